@@ -1,0 +1,72 @@
+"""Optimality certificates for the bounded QP, computed from the forces alone (solver-independent).
+
+For ``min ½ Σ wᵢFᵢ²  s.t.  G F = τ, l ≤ F ≤ u`` the KKT conditions are: primal feasibility; and a
+multiplier ν ∈ R³ with ``wᵢFᵢ = gᵢ·ν`` on free muscles, ``wᵢFᵢ − gᵢ·ν ≥ 0`` at a lower bound and
+``≤ 0`` at an upper bound. ν is recovered by least squares on the free muscles. For an unattainable
+torque (lexicographic problem) τ is the least-residual torque and phase 1 must also hold: with
+``d = a ⊙ (G F − T)`` (``a`` the axis weights), ``gᵢ·d ≥ 0`` at a lower bound, ``≤ 0`` at an upper bound
+and ``= 0`` for free muscles.
+
+:func:`kkt_violation` returns a dimensionless violation: torque terms divided by 1 + ‖T‖ (N·mm),
+force/multiplier terms by 1 + max |wᵢFᵢ| (N), bound terms by 1 + max |u| (N).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["kkt_violation"]
+
+
+def kkt_violation(
+    G: np.ndarray,
+    T: np.ndarray,
+    F: np.ndarray,
+    w: np.ndarray,
+    l: np.ndarray,
+    u: np.ndarray,
+    axis_weights: np.ndarray | None = None,
+    *,
+    attainable: bool = True,
+    tol: float = 1e-9,
+) -> float:
+    """Largest relative KKT violation of F for one row (G (3, n), T (3,), F (n,))."""
+    a = np.ones(3) if axis_weights is None else axis_weights
+    Tn = 1.0 + float(np.linalg.norm(T))
+    fscale = 1.0 + float(np.max(np.abs(w * F)))
+    bscale = 1.0 + float(np.max(np.abs(np.where(np.isfinite(u), u, 0.0))))
+    viol = [float(max(np.max(l - F), np.max(F - u), 0.0)) / bscale]
+    span = np.maximum(u - l, 0.0)
+    at_l = (F - l) <= tol * (1.0 + span)
+    at_u = ((u - F) <= tol * (1.0 + span)) & ~at_l
+    free = ~(at_l | at_u)
+    produced = G @ F
+    if attainable:
+        viol.append(float(np.linalg.norm(produced - T)) / Tn)
+    else:
+        d = a * (produced - T)
+        grad = G.T @ d  # ∂/∂F of ½ Σ a (G F − T)²
+        gscale = 1.0 + float(np.linalg.norm(G, axis=0).max() * np.linalg.norm(d))
+        viol.append(float(np.max(np.abs(grad[free]), initial=0.0)) / gscale)
+        viol.append(float(np.max(-grad[at_l], initial=0.0)) / gscale)
+        viol.append(float(np.max(grad[at_u], initial=0.0)) / gscale)
+    wF = w * F
+    if free.any():
+        nu, *_ = np.linalg.lstsq(G[:, free].T, wF[free], rcond=None)
+    else:
+        nu = np.zeros(3)
+    mu = wF - G.T @ nu
+    viol.append(float(np.max(np.abs(mu[free]), initial=0.0)) / fscale)
+    if attainable:
+        viol.append(float(np.max(-mu[at_l], initial=0.0)) / fscale)
+        viol.append(float(np.max(mu[at_u], initial=0.0)) / fscale)
+    else:
+        # On the least-residual face ν is only defined up to the face normal; the bounds that phase 1
+        # forces are certified above, so only muscles phase 1 left undetermined (gᵢ·d = 0) count here.
+        d = a * (produced - T)
+        grad = G.T @ d
+        gscale = 1.0 + float(np.linalg.norm(G, axis=0).max() * np.linalg.norm(d))
+        undetermined = np.abs(grad) <= 1e-7 * gscale
+        viol.append(float(np.max(-mu[at_l & undetermined], initial=0.0)) / fscale)
+        viol.append(float(np.max(mu[at_u & undetermined], initial=0.0)) / fscale)
+    return max(viol)

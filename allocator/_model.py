@@ -1,0 +1,400 @@
+"""The eye model: signed muscle geometry, strengths and globe, loaded from package data or a file."""
+
+from __future__ import annotations
+
+import copy
+import hashlib
+import json
+import math
+import re
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ._errors import ModelError, UnknownMuscleError
+from ._gaze import gaze_rotations
+from ._geometry import MusclePaths, muscle_paths
+
+__all__ = ["EyeModel", "HUMAN_MUSCLES", "WRAPS", "bundled_models"]
+
+#: The six human extraocular muscles, in the default data-file order.
+HUMAN_MUSCLES = ("LR", "MR", "SR", "IR", "SO", "IO")
+#: Wrap-sphere choices: each muscle's own virtual globe through its insertion (SEE++), or the globe.
+WRAPS = ("virtual_globe", "globe")
+_EYES = ("right", "left")
+_TOP_KEYS = {"schema", "name", "title", "eye", "frame", "units", "globe", "sources", "muscles", "muscle_set", "wrap"}
+_REQUIRED_TOP = ("name", "globe", "muscles")
+_MUSCLE_KEYS = {
+    "name", "long_name", "origin_mm", "insertion_mm", "pulley_mm", "lambda", "max_force_N",
+    "optimal_fiber_length_mm", "tendon_slack_length_mm", "rest_length_mm",
+}
+_REQUIRED_MUSCLE = ("name", "origin_mm", "insertion_mm", "lambda", "max_force_N")
+_NAME_RE = re.compile(r"^[A-Za-z][A-Za-z0-9_]{0,31}$")
+_MIN_SEPARATION_MM = 1e-6
+
+
+def bundled_models() -> tuple[str, ...]:
+    """Names of the geometry sets shipped as package data."""
+    files = resources.files("allocator") / "data"
+    return tuple(sorted(p.name[:-5] for p in files.iterdir() if p.name.endswith(".json") and p.name != "paper_groups.json"))
+
+
+def _vec3(field: str, value: Any) -> np.ndarray:
+    if isinstance(value, (str, bytes, bool)) or not isinstance(value, Sequence) or len(value) != 3:
+        raise ModelError(field, "must be a list of three numbers [x, y, z] in mm")
+    try:
+        arr = np.array([float(v) if not isinstance(v, bool) else math.nan for v in value])
+    except (TypeError, ValueError):
+        raise ModelError(field, "must be a list of three numbers [x, y, z] in mm") from None
+    if not np.all(np.isfinite(arr)):
+        raise ModelError(field, "must be finite numbers (no NaN or infinity)")
+    return arr
+
+
+def _positive(field: str, value: Any) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ModelError(field, f"must be a number, got {type(value).__name__}")
+    v = float(value)
+    if not math.isfinite(v) or v <= 0:
+        raise ModelError(field, f"must be a finite number > 0, got {value!r}")
+    return v
+
+
+def _ro(a: np.ndarray) -> np.ndarray:
+    a = np.array(a, dtype=float)
+    a.setflags(write=False)
+    return a
+
+
+@dataclass(frozen=True, eq=False)
+class EyeModel:
+    """One eye's muscle geometry and strengths.
+
+    Frame: head-fixed, origin at the globe centre, x temporal (for the right eye), y anterior, z
+    superior, right-handed, mm (eye-geometry.md). A left eye (:meth:`mirrored`) keeps the same head
+    axes, with every point's x negated; its torques are therefore in the same head frame (for a left
+    eye +z is abduction and +y intorsion — see :meth:`anatomical_components`).
+
+    Arrays are in :attr:`muscles` order: ``origin``, ``insertion``, ``pulley`` (n, 3) mm (``pulley``
+    equals ``origin`` where the muscle has none), ``lam`` (n,) the paper's λ, ``max_force`` (n,) N.
+    """
+
+    name: str
+    title: str
+    eye: str
+    muscles: tuple[str, ...]
+    long_names: tuple[str, ...]
+    origin: np.ndarray
+    insertion: np.ndarray
+    pulley: np.ndarray
+    has_pulley: tuple[bool, ...]
+    lam: np.ndarray
+    max_force: np.ndarray
+    optimal_fiber_length: np.ndarray | None
+    tendon_slack_length: np.ndarray | None
+    rest_length: np.ndarray | None
+    globe_mass_g: float
+    globe_radius_mm: float
+    wrap: str = "virtual_globe"
+    muscle_set: str = "human"
+    sources: Mapping[str, str] = field(default_factory=dict)
+
+    # ---------------------------------------------------------------- construction
+    @classmethod
+    def default(cls) -> EyeModel:
+        """The paper's Table 2 geometry (SEE++ "Miller and Demer"), right eye, virtual-globe wrap."""
+        return cls.named("miller_demer")
+
+    @classmethod
+    def named(cls, name: str, *, eye: str = "right", wrap: str = "virtual_globe") -> EyeModel:
+        """A bundled geometry set by name (see :func:`bundled_models`), optionally mirrored/re-wrapped."""
+        names = bundled_models()
+        if name not in names:
+            raise ModelError("model", f"unknown model {name!r}", choices=names)
+        if eye not in _EYES:
+            raise ModelError("eye", f"unknown eye {eye!r}", choices=_EYES)
+        text = (resources.files("allocator") / "data" / f"{name}.json").read_text()
+        m = cls.from_dict(json.loads(text))
+        m = m if wrap == m.wrap else m.with_wrap(wrap)
+        return m.mirrored() if eye != m.eye else m
+
+    @classmethod
+    def from_file(cls, path: str | Path) -> EyeModel:
+        """Load a model file (JSON, the schema of the bundled ``allocator/data/*.json``)."""
+        p = Path(path)
+        try:
+            data = json.loads(p.read_text())
+        except FileNotFoundError:
+            raise ModelError("path", f"no such file: {p}") from None
+        except json.JSONDecodeError as exc:
+            raise ModelError("path", f"{p} is not valid JSON ({exc})") from None
+        return cls.from_dict(data)
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> EyeModel:
+        """Validate a model mapping and build the model. Raises :class:`ModelError` naming the field."""
+        if not isinstance(data, Mapping):
+            raise ModelError("model", "must be a JSON object")
+        extra = sorted(set(data) - _TOP_KEYS)
+        if extra:
+            raise ModelError(extra[0], "unknown top-level field", choices=sorted(_TOP_KEYS))
+        for k in _REQUIRED_TOP:
+            if k not in data:
+                raise ModelError(k, "is required")
+        name = data["name"]
+        if not isinstance(name, str) or not name:
+            raise ModelError("name", "must be a non-empty string")
+        eye = data.get("eye", "right")
+        if eye not in _EYES:
+            raise ModelError("eye", f"unknown eye {eye!r}", choices=_EYES)
+        wrap = data.get("wrap", "virtual_globe")
+        if wrap not in WRAPS:
+            raise ModelError("wrap", f"unknown wrap {wrap!r}", choices=WRAPS)
+        muscle_set = data.get("muscle_set", "human")
+        if muscle_set not in ("human", "custom"):
+            raise ModelError("muscle_set", f"unknown muscle set {muscle_set!r}", choices=("human", "custom"))
+        globe = data["globe"]
+        if not isinstance(globe, Mapping) or set(globe) != {"mass_g", "radius_mm"}:
+            raise ModelError("globe", "must be an object with exactly mass_g and radius_mm")
+        mass = _positive("globe.mass_g", globe["mass_g"])
+        radius = _positive("globe.radius_mm", globe["radius_mm"])
+        muscles = data["muscles"]
+        if not isinstance(muscles, Sequence) or isinstance(muscles, (str, bytes)) or not muscles:
+            raise ModelError("muscles", "must be a non-empty list of muscle objects")
+
+        names: list[str] = []
+        rows: list[dict[str, Any]] = []
+        for k, m in enumerate(muscles):
+            where = f"muscles[{k}]"
+            if not isinstance(m, Mapping):
+                raise ModelError(where, "must be an object")
+            mname = m.get("name")
+            if not isinstance(mname, str) or not _NAME_RE.match(mname):
+                raise ModelError(f"{where}.name", "must be a short identifier such as 'LR'")
+            where = f"muscles.{mname}"
+            if mname in names:
+                raise ModelError(where, "appears twice")
+            extra = sorted(set(m) - _MUSCLE_KEYS)
+            if extra:
+                raise ModelError(f"{where}.{extra[0]}", "unknown field", choices=sorted(_MUSCLE_KEYS))
+            for req in _REQUIRED_MUSCLE:
+                if req not in m:
+                    raise ModelError(f"{where}.{req}", "is required")
+            names.append(mname)
+            row: dict[str, Any] = {
+                "long_name": str(m.get("long_name", mname)),
+                "origin": _vec3(f"{where}.origin_mm", m["origin_mm"]),
+                "insertion": _vec3(f"{where}.insertion_mm", m["insertion_mm"]),
+                "lam": _positive(f"{where}.lambda", m["lambda"]),
+                "max_force": _positive(f"{where}.max_force_N", m["max_force_N"]),
+            }
+            pul = m.get("pulley_mm")
+            row["has_pulley"] = pul is not None
+            row["pulley"] = row["origin"] if pul is None else _vec3(f"{where}.pulley_mm", pul)
+            for key in ("optimal_fiber_length_mm", "tendon_slack_length_mm", "rest_length_mm"):
+                row[key] = _positive(f"{where}.{key}", m[key]) if key in m else None
+            _check_points(where, row, radius, wrap)
+            rows.append(row)
+
+        if muscle_set == "human":
+            missing = [h for h in HUMAN_MUSCLES if h not in names]
+            extra = [x for x in names if x not in HUMAN_MUSCLES]
+            if missing:
+                raise ModelError(f"muscles.{missing[0]}", f"missing muscle(s) {missing}", choices=HUMAN_MUSCLES)
+            if extra:
+                raise ModelError(
+                    f"muscles.{extra[0]}",
+                    "is not a human extraocular muscle (set muscle_set to 'custom' for other actuator sets)",
+                    choices=HUMAN_MUSCLES,
+                )
+        elif len(names) < 3:
+            raise ModelError("muscles", "a custom model needs at least three muscles to span three torque axes")
+
+        def opt(key: str) -> np.ndarray | None:
+            vals = [r[key] for r in rows]
+            if all(v is None for v in vals):
+                return None
+            if any(v is None for v in vals):
+                miss = names[[v is None for v in vals].index(True)]
+                raise ModelError(f"muscles.{miss}.{key}", "given for some muscles but not this one")
+            return _ro(vals)
+
+        return cls(
+            name=name,
+            title=str(data.get("title", name)),
+            eye=eye,
+            muscles=tuple(names),
+            long_names=tuple(r["long_name"] for r in rows),
+            origin=_ro([r["origin"] for r in rows]),
+            insertion=_ro([r["insertion"] for r in rows]),
+            pulley=_ro([r["pulley"] for r in rows]),
+            has_pulley=tuple(r["has_pulley"] for r in rows),
+            lam=_ro([r["lam"] for r in rows]),
+            max_force=_ro([r["max_force"] for r in rows]),
+            optimal_fiber_length=opt("optimal_fiber_length_mm"),
+            tendon_slack_length=opt("tendon_slack_length_mm"),
+            rest_length=opt("rest_length_mm"),
+            globe_mass_g=mass,
+            globe_radius_mm=radius,
+            wrap=wrap,
+            muscle_set=muscle_set,
+            sources=dict(data.get("sources", {})),
+        )
+
+    def to_dict(self) -> dict[str, Any]:
+        """The model in the file schema (round-trips through :meth:`from_dict`)."""
+        muscles = []
+        for i, n in enumerate(self.muscles):
+            m: dict[str, Any] = {
+                "name": n,
+                "long_name": self.long_names[i],
+                "origin_mm": self.origin[i].tolist(),
+                "insertion_mm": self.insertion[i].tolist(),
+                "pulley_mm": self.pulley[i].tolist() if self.has_pulley[i] else None,
+                "lambda": float(self.lam[i]),
+                "max_force_N": float(self.max_force[i]),
+            }
+            for key, arr in (
+                ("optimal_fiber_length_mm", self.optimal_fiber_length),
+                ("tendon_slack_length_mm", self.tendon_slack_length),
+                ("rest_length_mm", self.rest_length),
+            ):
+                if arr is not None:
+                    m[key] = float(arr[i])
+            muscles.append(m)
+        return {
+            "schema": "eye-muscle-allocator/eye-model/1",
+            "name": self.name,
+            "title": self.title,
+            "eye": self.eye,
+            "wrap": self.wrap,
+            "muscle_set": self.muscle_set,
+            "globe": {"mass_g": self.globe_mass_g, "radius_mm": self.globe_radius_mm},
+            "sources": dict(self.sources),
+            "muscles": muscles,
+        }
+
+    # ---------------------------------------------------------------- variants
+    def mirrored(self) -> EyeModel:
+        """The other eye: every point's x negated (eye-geometry.md); same head axes."""
+        d = self.to_dict()
+        for m in d["muscles"]:
+            for key in ("origin_mm", "insertion_mm", "pulley_mm"):
+                if m[key] is not None:
+                    m[key][0] = -m[key][0]
+        d["eye"] = "left" if self.eye == "right" else "right"
+        return EyeModel.from_dict(d)
+
+    def with_wrap(self, wrap: str) -> EyeModel:
+        """The same model with another wrap sphere (see :data:`WRAPS`)."""
+        if wrap not in WRAPS:
+            raise ModelError("wrap", f"unknown wrap {wrap!r}", choices=WRAPS)
+        d = copy.deepcopy(self.to_dict())
+        d["wrap"] = wrap
+        return EyeModel.from_dict(d)
+
+    # ---------------------------------------------------------------- properties
+    @property
+    def n_muscles(self) -> int:
+        return len(self.muscles)
+
+    @property
+    def wrap_radius(self) -> np.ndarray:
+        """Radius (n,) of each muscle's wrap sphere, mm."""
+        if self.wrap == "globe":
+            return np.full(self.n_muscles, self.globe_radius_mm)
+        return np.linalg.norm(self.insertion, axis=1)
+
+    @property
+    def wrap_insertion(self) -> np.ndarray:
+        """Insertions (n, 3) on their wrap spheres (projected radially onto the globe for ``wrap='globe'``)."""
+        if self.wrap == "globe":
+            return self.insertion * (self.globe_radius_mm / np.linalg.norm(self.insertion, axis=1))[:, None]
+        return np.asarray(self.insertion)
+
+    @property
+    def inertia_kg_mm2(self) -> float:
+        """Moment of inertia of a uniform solid sphere, (2/5) M R², in kg·mm²."""
+        return 0.4 * self.globe_mass_g * 1e-3 * self.globe_radius_mm**2
+
+    @property
+    def content_hash(self) -> str:
+        """SHA-256 of the canonical JSON of :meth:`to_dict` (identifies the numbers, not the file)."""
+        blob = json.dumps(self.to_dict(), sort_keys=True, separators=(",", ":")).encode()
+        return hashlib.sha256(blob).hexdigest()
+
+    def index(self, muscle: str, field: str = "muscle") -> int:
+        """Position of a muscle name in :attr:`muscles`; :class:`UnknownMuscleError` otherwise."""
+        try:
+            return self.muscles.index(muscle)
+        except ValueError:
+            raise UnknownMuscleError(field, f"unknown muscle {muscle!r}", choices=self.muscles) from None
+
+    # ---------------------------------------------------------------- mechanics
+    def paths(self, gaze: Any = None) -> MusclePaths:
+        """Muscle paths (:class:`MusclePaths`, arrays with a leading gaze axis) at one gaze or many."""
+        rot, _ = gaze_rotations(gaze, self.eye)
+        return self.paths_at(rot)
+
+    def paths_at(self, rotations: np.ndarray) -> MusclePaths:
+        """Muscle paths for globe rotation matrices (N, 3, 3)."""
+        return muscle_paths(rotations, self.origin, self.wrap_insertion, self.pulley, self.wrap_radius)
+
+    def moment_matrix(self, gaze: Any = None) -> np.ndarray:
+        """G(gaze): shape (3, n) for one gaze, (N, 3, n) for a sequence/array of N gazes.
+
+        Column i is ``λ_i`` × the moment about the globe centre of a 1 N pull of muscle i, in mm, so
+        ``G @ F`` is the torque in N·mm (head frame) for activation forces F in N. The wrap sphere is
+        :attr:`wrap` (default: each muscle's virtual globe through its insertion, as SEE++).
+        """
+        rot, batched = gaze_rotations(gaze, self.eye)
+        g = self.moment_matrix_at(rot)
+        return g if batched else g[0]
+
+    def moment_matrix_at(self, rotations: np.ndarray) -> np.ndarray:
+        """G for rotation matrices (N, 3, 3) → (N, 3, n)."""
+        return np.swapaxes(self.paths_at(rotations).moment * self.lam[None, :, None], 1, 2)
+
+    def path_lengths(self, gaze: Any = None) -> np.ndarray:
+        """Path lengths origin → pulley → tangent point → arc → insertion, mm: (n,) or (N, n)."""
+        rot, batched = gaze_rotations(gaze, self.eye)
+        length = self.paths_at(rot).length
+        return length if batched else length[0]
+
+    def anatomical_components(self, torque: Any) -> dict[str, np.ndarray]:
+        """Name head-frame torque components anatomically for this eye.
+
+        Returns ``elevation`` (x), ``extorsion`` and ``adduction``: for a right eye these are +x, +y,
+        +z; for a left eye +x, −y, −z (the mirror flips the sense of rotations about y and z).
+        """
+        t = np.asarray(torque, dtype=float)
+        s = 1.0 if self.eye == "right" else -1.0
+        return {"elevation": t[..., 0], "extorsion": s * t[..., 1], "adduction": s * t[..., 2]}
+
+    def __repr__(self) -> str:
+        return f"EyeModel(name={self.name!r}, eye={self.eye!r}, wrap={self.wrap!r}, muscles={self.muscles})"
+
+
+def _check_points(where: str, row: dict[str, Any], radius: float, wrap: str) -> None:
+    o, i, p = row["origin"], row["insertion"], row["pulley"]
+    ilen = float(np.linalg.norm(i))
+    if ilen < radius - 0.01:
+        raise ModelError(f"{where}.insertion_mm", f"lies inside the globe (|I| = {ilen:.3f} mm < radius {radius} mm)")
+    r_wrap = radius if wrap == "globe" else ilen
+    for key, pt in (("pulley_mm" if row["has_pulley"] else "origin_mm", p), ("origin_mm", o)):
+        dist = float(np.linalg.norm(pt))
+        if dist <= r_wrap:
+            raise ModelError(
+                f"{where}.{key}",
+                f"lies inside the globe/wrap sphere (distance {dist:.3f} mm ≤ wrap radius {r_wrap:.3f} mm)",
+            )
+    if row["has_pulley"] and np.linalg.norm(p - o) < _MIN_SEPARATION_MM:
+        raise ModelError(f"{where}.pulley_mm", "coincides with the origin (zero-length segment); use null for no pulley")
+    if np.linalg.norm(p - i) < _MIN_SEPARATION_MM:
+        raise ModelError(f"{where}.{'pulley_mm' if row['has_pulley'] else 'origin_mm'}", "coincides with the insertion")
+    if np.linalg.norm(np.cross(i, p)) < 1e-9 * max(1.0, ilen * float(np.linalg.norm(p))):
+        raise ModelError(f"{where}.insertion_mm", "the centre, insertion and pulley are collinear: no moment arm")

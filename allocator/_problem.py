@@ -1,0 +1,79 @@
+"""An allocation problem: torques with their moment matrices, built once and handed to a strategy."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ._errors import GazeError, TorqueError
+from ._gaze import gaze_rotations, normalise_gaze
+from ._model import EyeModel
+
+__all__ = ["AllocationProblem", "build_problem", "as_torques"]
+
+
+@dataclass(frozen=True, eq=False)
+class AllocationProblem:
+    """N torque requests (N·mm, head frame) with G of shape (N, 3, n), or (1, 3, n) when shared."""
+
+    model: EyeModel
+    torques: np.ndarray
+    G: np.ndarray
+    gazes: tuple[dict[str, Any] | None, ...] | None
+
+    @property
+    def n_requests(self) -> int:
+        return int(self.torques.shape[0])
+
+    @property
+    def shared_G(self) -> bool:
+        return self.G.shape[0] == 1
+
+    def G_rows(self) -> np.ndarray:
+        """G broadcast to (N, 3, n) (a view when shared)."""
+        return np.broadcast_to(self.G, (self.n_requests,) + self.G.shape[1:])
+
+
+def as_torques(torques: Any, field: str = "torques") -> np.ndarray:
+    """Validate torques: shape (3,) or (N, 3), finite numbers, N ≥ 1. Returns (N, 3) float64."""
+    if isinstance(torques, (str, bytes)) or torques is None:
+        raise TorqueError(field, "must be [x, y, z] numbers (N·mm) or an (N, 3) array")
+    try:
+        arr = np.array(torques, dtype=float)
+    except (TypeError, ValueError):
+        raise TorqueError(field, "must be numbers: [x, y, z] (N·mm) or an (N, 3) array") from None
+    if arr.ndim == 1:
+        arr = arr[None, :]
+    if arr.ndim != 2 or arr.shape[1] != 3:
+        raise TorqueError(field, f"must have shape (3,) or (N, 3), got {np.shape(torques)}")
+    if arr.shape[0] == 0:
+        raise TorqueError(field, "is empty: give at least one torque")
+    if not np.all(np.isfinite(arr)):
+        bad = int(np.argwhere(~np.isfinite(arr))[0, 0])
+        raise TorqueError(f"{field}[{bad}]", "must be finite numbers (no NaN or infinity)")
+    return arr
+
+
+def build_problem(model: EyeModel, torques: Any, gazes: Any = None, *, field: str = "torques") -> AllocationProblem:
+    """Validate inputs and compute G once per distinct gaze (a single G when all rows share one)."""
+    t = as_torques(torques, field)
+    rot, batched = gaze_rotations(gazes, model.eye, "gazes" if field == "torques" else "gaze")
+    if batched and rot.shape[0] != t.shape[0]:
+        raise GazeError("gazes", f"has {rot.shape[0]} entries for {t.shape[0]} torques; give one gaze per torque or one for all")
+    G = model.moment_matrix_at(rot)
+    if gazes is None:
+        glist = None
+    elif batched and isinstance(gazes, (list, tuple)) and all(isinstance(g, dict) or g is None for g in gazes):
+        glist = tuple(normalise_gaze(g) for g in gazes)
+    elif batched:
+        arr = np.asarray(gazes, dtype=float)
+        glist = (
+            tuple({"horizontal_deg": float(h), "vertical_deg": float(v)} for h, v in arr)
+            if arr.ndim == 2
+            else tuple({"matrix": m.tolist()} for m in arr)
+        )
+    else:
+        glist = (normalise_gaze(gazes),)
+    return AllocationProblem(model=model, torques=t, G=G, gazes=glist)

@@ -1,0 +1,46 @@
+"""Argument helpers shared by subcommands."""
+
+from __future__ import annotations
+
+import argparse
+from typing import Any
+
+from .._api import _parse_value
+from .._errors import OptionError
+
+__all__ = ["parse_options", "add_model_arguments", "add_gaze_argument"]
+
+
+def parse_options(pairs: list[str] | None) -> dict[str, Any]:
+    """``["k=v", ...]`` → options; values parse as JSON when they can (``upper=1.0``,
+    ``weights={"SO":2}``), a comma list becomes a list (``muscles_off=SO,IR``), else a string."""
+    out: dict[str, Any] = {}
+    for p in pairs or []:
+        key, sep, val = p.partition("=")
+        if not sep or not key.strip():
+            raise OptionError("--option", f"expected key=value, got {p!r}")
+        out[key.strip()] = _parse_value(val)
+    return out
+
+
+def add_model_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--model", default=None, help="bundled geometry name (default: miller_demer) or a JSON model file")
+    p.add_argument("--eye", choices=("right", "left"), default=None, help="eye (default: the model's, right)")
+
+
+def add_gaze_argument(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--gaze", nargs=2, type=float, metavar=("H", "V"), default=None,
+        help="Fick gaze in degrees: horizontal (+ adduction) then vertical (+ elevation); Listing's law torsion",
+    )
+
+
+def load_model(name: str | None, eye: str | None):
+    from pathlib import Path
+
+    from .._api import resolve_model
+    from .._model import EyeModel
+
+    if name is not None and (name.endswith(".json") or Path(name).exists()):
+        return resolve_model(EyeModel.from_file(name), eye)
+    return resolve_model(name, eye)

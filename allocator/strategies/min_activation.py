@@ -1,0 +1,200 @@
+"""Minimum-activation-count allocation.
+
+Find the fewest muscles with Fᵢ > tolerance that produce T exactly within ``lower ≤ F ≤ upper``; among
+all supports of that size, the least Σ wᵢFᵢ². For an unattainable T the target becomes the unique
+least-residual torque τ* of the bounded problem (lexicographic, as ``nonnegative_qp``), and the same
+search runs on τ*: the result has the least residual, then the fewest muscles, then the least effort.
+
+Exact methods:
+
+* ``enumerate`` — supports S by increasing size (muscles with ``lower > tolerance`` are in every S);
+  for |S| ≤ 3 with independent columns F_S = G_S⁺ T is unique (exact feasibility check, vectorised);
+  larger or dependent supports use the bounded QP engine restricted to S, rows it cannot certify
+  going to the reference solver;
+* ``milp`` — HiGHS through ``scipy.optimize.milp``: binaries zᵢ with ``lᵢzᵢ ≤ Fᵢ ≤ uᵢzᵢ``,
+  ``G F = T``, minimise Σ zᵢ; every support of the minimal size is then listed with no-good cuts and
+  the least-effort one kept. ``auto`` enumerates up to 10 muscles and uses the MILP beyond.
+"""
+
+from __future__ import annotations
+
+from itertools import combinations
+from typing import Any
+
+import numpy as np
+
+from .._model import EyeModel
+from .._options import OptionSpec, parse_bool, parse_choice
+from .._problem import AllocationProblem
+from ._base import TOLERANCE_SPEC, RawSolution, Strategy, torque_scale
+from ._qp_dual import dual_newton
+from ._qp_reference import lexicographic_row
+from .nonnegative_qp import bounds_options, resolve_bounds, solve_qp_rows
+
+__all__ = ["MinActivation"]
+
+METHODS = ("auto", "enumerate", "milp")
+ENUMERATE_MAX_MUSCLES = 10
+
+
+class MinActivation(Strategy):
+    name = "min_activation"
+    description = (
+        "Fewest active muscles that produce T within the bounds (exact: enumeration or MILP); "
+        "ties broken by least Σ wᵢFᵢ²; unattainable T gets the least residual first."
+    )
+    options_spec = bounds_options() + (
+        OptionSpec("all_sets", "bool", False, "Also return every minimal muscle set."),
+        OptionSpec("method", "string", "auto", "Exact search method.", choices=METHODS),
+        TOLERANCE_SPEC,
+    )
+
+    def resolve(self, model: EyeModel) -> dict[str, Any]:
+        out = resolve_bounds(self, model)
+        out["all_sets"] = parse_bool("options.all_sets", self.option("all_sets"))
+        method = parse_choice("options.method", self.option("method"), METHODS)
+        if method == "auto":
+            method = "enumerate" if model.n_muscles <= ENUMERATE_MAX_MUSCLES else "milp"
+        out["method"] = method
+        out["backend"] = "active_set"
+        return out
+
+    def solve(self, problem: AllocationProblem, resolved: dict[str, Any]) -> RawSolution:
+        tol = self.tolerance()
+        G, T = problem.G, problem.torques
+        N, n = T.shape[0], G.shape[2]
+        full = solve_qp_rows(G, T, resolved, tol)
+        Gb = np.broadcast_to(G, (N, 3, n))
+        attainable = full.status == "optimal"
+        target = np.where(attainable[:, None], T, np.einsum("Nik,Nk->Ni", Gb, full.forces))
+        search = _enumerate if resolved["method"] == "enumerate" else _milp
+        F, sets, n_ref = search(G, target, resolved, tol, problem.model)
+        failed = np.isnan(F).any(axis=1) | (full.status == "solver_error")
+        F[failed] = full.forces[failed]
+        status = np.where(attainable, "optimal", "unattainable").astype(object)
+        status[failed] = "solver_error"
+        return RawSolution(
+            forces=F,
+            status=status,
+            backend=np.full(N, f"min_activation:{resolved['method']}", dtype=object),
+            certificate=np.full(N, np.nan),
+            n_reference=n_ref + full.n_reference,
+            minimal_sets=sets if resolved["all_sets"] else None,
+        )
+
+
+def _restricted(resolved: dict[str, Any], S: tuple[int, ...], n: int) -> tuple[np.ndarray, np.ndarray]:
+    l, u = resolved["lower"].copy(), resolved["upper"].copy()
+    out = np.setdiff1d(np.arange(n), S)
+    u[out] = l[out]  # muscles outside S sit at their lower bound (≤ tolerance: inactive)
+    return l, u
+
+
+def _enumerate(G, target, resolved, tol, model: EyeModel):
+    N, n = target.shape[0], G.shape[2]
+    w = resolved["weights"]
+    mandatory = tuple(int(i) for i in np.flatnonzero(resolved["lower"] > tol))
+    optional = [i for i in range(n) if i not in mandatory]
+    tol_abs = tol * torque_scale(target)
+    best_F = np.full((N, n), np.nan)
+    best_obj = np.full(N, np.inf)
+    found_k = np.full(N, -1)
+    sets: list[list[tuple[str, ...]]] = [[] for _ in range(N)]
+    n_ref = 0
+    Gb = np.broadcast_to(G, (N, 3, n))
+    for extra in range(len(optional) + 1):
+        rows = np.flatnonzero(found_k < 0)
+        if rows.size == 0:
+            break
+        k = len(mandatory) + extra
+        for combo in combinations(optional, extra):
+            S = tuple(sorted(mandatory + combo))
+            l, u = _restricted(resolved, S, n)
+            Sl = list(S)
+            off_torque = np.einsum("Nik,k->Ni", Gb[rows], np.where(np.isin(np.arange(n), S), 0.0, l))
+            F = np.broadcast_to(l, (rows.size, n)).copy()
+            ok = np.zeros(rows.size, dtype=bool)
+            unique = np.zeros(rows.size, dtype=bool)
+            if len(S) == 0:
+                unique[:] = True
+                res = np.linalg.norm(np.einsum("Nik,Nk->Ni", Gb[rows], F) - target[rows], axis=1)
+                ok = res <= tol_abs[rows]
+            elif len(S) <= 3:
+                Gs = (G if G.shape[0] == 1 else G[rows])[..., Sl]
+                sv = np.linalg.svd(Gs, compute_uv=False)
+                unique = np.broadcast_to(sv[:, -1] > 1e-10 * sv[:, 0], (rows.size,)).copy()
+                x = np.einsum("Nki,Ni->Nk", np.broadcast_to(np.linalg.pinv(Gs), (rows.size, len(S), 3)),
+                              target[rows] - off_torque)
+                F[:, Sl] = x
+                res = np.linalg.norm(np.einsum("Nik,Nk->Ni", Gb[rows], F) - target[rows], axis=1)
+                ok = unique & (res <= tol_abs[rows]) & np.all(F >= l - tol, axis=1) & np.all(F <= u + tol, axis=1)
+                F = np.clip(F, l, u)
+            general = np.flatnonzero(~unique)
+            if general.size:
+                sub = rows[general]
+                Gr = G if G.shape[0] == 1 else G[sub]
+                Fg, _, okg = dual_newton(Gr, target[sub], w, l, u, tol_abs[sub])
+                for j in np.flatnonzero(~okg):
+                    i = sub[j]
+                    x, att, _ = lexicographic_row(Gb[i], target[i], w, l, u, resolved["axis_weights"], tol_abs[i])
+                    n_ref += 1
+                    if att:
+                        Fg[j], okg[j] = x, True
+                F[general], ok[general] = Fg, okg
+            obj = np.einsum("Nk,k,Nk->N", F, w, F)
+            better = ok & (obj < best_obj[rows])
+            best_F[rows[better]] = F[better]
+            best_obj[rows[better]] = obj[better]
+            names = tuple(model.muscles[i] for i in S)
+            for j in np.flatnonzero(ok):
+                sets[rows[j]].append(names)
+        found_k[rows[np.isfinite(best_obj[rows])]] = k
+    return best_F, sets, n_ref
+
+
+def _milp(G, target, resolved, tol, model: EyeModel):
+    from scipy.optimize import Bounds, LinearConstraint, milp
+
+    N, n = target.shape[0], G.shape[2]
+    l, u, w = resolved["lower"], resolved["upper"], resolved["weights"]
+    tol_abs = tol * torque_scale(target)
+    best_F = np.full((N, n), np.nan)
+    sets: list[list[tuple[str, ...]]] = [[] for _ in range(N)]
+    n_ref = 0
+    Gb = np.broadcast_to(G, (N, 3, n))
+    c = np.concatenate([np.zeros(n), np.ones(n)])
+    link_hi = np.hstack([np.eye(n), -np.diag(u)])  # F − u z ≤ 0
+    link_lo = np.hstack([np.eye(n), -np.diag(l)])  # F − l z ≥ 0
+    integrality = np.concatenate([np.zeros(n), np.ones(n)])
+    zlo = (l > tol).astype(float)  # a muscle forced above tolerance is always in the support
+    bounds = Bounds(np.concatenate([np.zeros(n), zlo]), np.concatenate([u, np.ones(n)]))
+    for i in range(N):
+        Gi = Gb[i]
+        cons = [
+            LinearConstraint(np.hstack([Gi, np.zeros((3, n))]), target[i] - tol_abs[i] / 10, target[i] + tol_abs[i] / 10),
+            LinearConstraint(link_hi, -np.inf, 0.0),
+            LinearConstraint(link_lo, 0.0, np.inf),
+        ]
+        first = milp(c, constraints=cons, integrality=integrality, bounds=bounds)
+        if first.x is None:
+            continue
+        k = int(round(first.fun))
+        cons.append(LinearConstraint(np.concatenate([np.zeros(n), np.ones(n)])[None], k, k))
+        best_obj = np.inf
+        while True:
+            sol = milp(c, constraints=cons, integrality=integrality, bounds=bounds)
+            if sol.x is None:
+                break
+            S = tuple(int(j) for j in np.flatnonzero(sol.x[n:] > 0.5))
+            lr, ur = _restricted(resolved, S, n)
+            x, att, _ = lexicographic_row(Gi, target[i], w, lr, ur, resolved["axis_weights"], tol_abs[i])
+            n_ref += 1
+            if att:
+                sets[i].append(tuple(model.muscles[j] for j in S))
+                obj = float(x @ (w * x))
+                if obj < best_obj:
+                    best_obj, best_F[i] = obj, x
+            cut = np.zeros(2 * n)
+            cut[n + np.array(S)] = 1.0
+            cons.append(LinearConstraint(cut[None], -np.inf, len(S) - 1))
+    return best_F, sets, n_ref

@@ -1,0 +1,132 @@
+"""Nonnegative (bounded) minimum-effort QP.
+
+    minimise Σ wᵢ Fᵢ²   subject to   G F = T,   lower ≤ F ≤ upper
+
+G is λ-scaled, so F is in LR-equivalent newtons: the default bounds 0 … 1.471 N (the LR's maximum
+force) are 0–100 % activation for every muscle, and each tension λᵢFᵢ stays within that muscle's own
+maximum force. A torque outside the attainable set is not an error: the solution is lexicographic —
+first the least weighted torque error Σ aₖ (G F − T)ₖ² (``axis_weights`` a over x, y, z), then the least
+effort among those — with status ``unattainable`` and a nonzero residual.
+
+Backends: ``active_set`` (default; the project's vectorised exact engine, see ``_qp_dual``; rows it
+does not certify are re-solved by the reference in ``_qp_reference`` and counted), or a third-party
+solver per row: ``clarabel``, ``osqp``, ``daqp``, ``quadprog`` (through qpsolvers) and ``cvxpy`` (with
+Clarabel). A third-party answer that fails certification falls back to the reference; the result's
+``backend`` says which one answered each row.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from .._errors import OptionError, UnknownBackendError
+from .._model import EyeModel
+from .._options import OptionSpec, axis_vector, parse_float, per_muscle
+from .._problem import AllocationProblem
+from .._certify import kkt_violation
+from ._base import TOLERANCE_SPEC, RawSolution, Strategy, torque_scale
+from ._qp_backends import ALL_BACKENDS, available_backends, solve_row_with
+from ._qp_dual import dual_newton
+from ._qp_reference import lexicographic_row
+
+__all__ = ["NonnegativeQP", "bounds_options", "resolve_bounds"]
+
+LR_MAX_FORCE_N = 1.471
+#: Relative KKT violation above which a row is not accepted as certified.
+CERTIFY_TOL = 1e-7
+
+
+def bounds_options() -> tuple[OptionSpec, ...]:
+    return (
+        OptionSpec("lower", "number | {muscle: number} | list", 0.0,
+                   "Lower force bound per muscle (≥ 0: muscles only pull).", "N"),
+        OptionSpec("upper", "number | {muscle: number} | list", LR_MAX_FORCE_N,
+                   "Upper force bound per muscle, LR-equivalent (default: the LR's maximum force, 100 % activation).",
+                   "N"),
+        OptionSpec("weights", "number | {muscle: number} | list", 1.0, "Effort weights wᵢ in Σ wᵢFᵢ² (> 0).", "1/N²"),
+        OptionSpec("axis_weights", "number | {x, y, z} | [x, y, z]", 1.0,
+                   "Weights aₖ of the torque error Σ aₖ(GF − T)ₖ² used when T is unattainable (> 0).", "1/(N·mm)²"),
+    )
+
+
+def resolve_bounds(strategy: Strategy, model: EyeModel) -> dict[str, Any]:
+    nonneg = lambda f, v: parse_float(f, v, minimum=0.0)  # noqa: E731
+    pos = lambda f, v: parse_float(f, v, minimum=0.0, strict=True)  # noqa: E731
+    lower = per_muscle("options.lower", strategy.option("lower"), model, 0.0, nonneg)
+    upper = per_muscle("options.upper", strategy.option("upper"), model, LR_MAX_FORCE_N, nonneg)
+    bad = np.flatnonzero(lower > upper)
+    if bad.size:
+        m = model.muscles[bad[0]]
+        raise OptionError(f"options.lower.{m}", f"lower bound {lower[bad[0]]:g} N exceeds upper bound {upper[bad[0]]:g} N")
+    return {
+        "lower": lower,
+        "upper": upper,
+        "weights": per_muscle("options.weights", strategy.option("weights"), model, 1.0, pos),
+        "axis_weights": axis_vector("options.axis_weights", strategy.option("axis_weights")),
+    }
+
+
+class NonnegativeQP(Strategy):
+    name = "nonnegative_qp"
+    description = (
+        "Minimum effort Σ wᵢFᵢ² with G F = T and lower ≤ F ≤ upper; unattainable torques get the least "
+        "torque error first, then the least effort (status 'unattainable')."
+    )
+    options_spec = bounds_options() + (
+        OptionSpec("backend", "string", "active_set", "Solver backend.", choices=ALL_BACKENDS),
+        TOLERANCE_SPEC,
+    )
+
+    def resolve(self, model: EyeModel) -> dict[str, Any]:
+        out = resolve_bounds(self, model)
+        backend = self.option("backend")
+        if backend not in ALL_BACKENDS:
+            raise UnknownBackendError("options.backend", f"unknown backend {backend!r}", choices=available_backends())
+        if backend not in available_backends():
+            raise UnknownBackendError("options.backend", f"backend {backend!r} is not installed", choices=available_backends())
+        out["backend"] = backend
+        return out
+
+    def solve(self, problem: AllocationProblem, resolved: dict[str, Any]) -> RawSolution:
+        return solve_qp_rows(problem.G, problem.torques, resolved, self.tolerance())
+
+
+def solve_qp_rows(G: np.ndarray, T: np.ndarray, resolved: dict[str, Any], tol: float) -> RawSolution:
+    """Solve every row of the lexicographic bounded QP with the resolved options (shared with
+    ``min_activation``). G (N|1, 3, n), T (N, 3)."""
+    N, n = T.shape[0], G.shape[2]
+    w, l, u, a = resolved["weights"], resolved["lower"], resolved["upper"], resolved["axis_weights"]
+    backend = resolved["backend"]
+    scale = torque_scale(T)
+    tol_abs = tol * scale
+    F = np.zeros((N, n))
+    status = np.full(N, "optimal", dtype=object)
+    labels = np.full(N, backend, dtype=object)
+    cert = np.full(N, np.nan)
+    todo = np.ones(N, dtype=bool)
+    if backend == "active_set":
+        F, resn, conv = dual_newton(G, T, w, l, u, tol_abs)
+        cert[conv] = resn[conv] / scale[conv]
+        todo = ~conv
+    else:
+        row = solve_row_with(backend)
+        for i in range(N):
+            Gi = G[0] if G.shape[0] == 1 else G[i]
+            x, att = row(Gi, T[i], w, l, u, a, tol_abs[i])
+            if x is None:
+                continue
+            c = kkt_violation(Gi, T[i], x, w, l, u, a, attainable=att, tol=max(tol, 1e-9))
+            if c <= CERTIFY_TOL * 10:
+                F[i], cert[i], todo[i] = x, c, False
+                status[i] = "optimal" if att else "unattainable"
+    n_ref = int(todo.sum())
+    for i in np.flatnonzero(todo):
+        Gi = G[0] if G.shape[0] == 1 else G[i]
+        x, att, how = lexicographic_row(Gi, T[i], w, l, u, a, tol_abs[i])
+        c = kkt_violation(Gi, T[i], x, w, l, u, a, attainable=att, tol=max(tol, 1e-9))
+        F[i], cert[i] = x, c
+        labels[i] = f"reference:{how}" if backend == "active_set" else f"reference:{how} ({backend} failed)"
+        status[i] = ("optimal" if att else "unattainable") if c <= CERTIFY_TOL else "solver_error"
+    return RawSolution(forces=F, status=status, backend=labels, certificate=cert, n_reference=n_ref)

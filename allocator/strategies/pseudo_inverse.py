@@ -1,0 +1,183 @@
+"""Pseudo-inverse with null space and constraint augmentation (Kim, Imran & Yi 2020, Eqs. 6–9).
+
+    F = B⁺ [T; α] + (I − B⁺B) ε,   B = [G; A]   (B = G and no α when nothing is augmented)
+
+``A``'s rows come from ``group`` (the paper's Table 4, by muscle name), ``muscles_off`` (one row eᵢᵀ
+per muscle, α = 0) and explicit ``A``/``alpha``, stacked in that order. F is returned exactly as
+computed: a negative component is reported (status ``negative_tension``, the muscles named), never
+clipped. ``redistribute=True`` runs the classical redistributed pseudo-inverse: switch off the most
+negative muscle, solve again, until every force is ≥ −tolerance or no muscle is left.
+
+Status precedence: ``negative_tension`` > ``unattainable`` (the augmented system cannot produce T:
+residual > tolerance·(1 + ‖T‖)) > ``above_maximum`` (a force above ``upper``) > ``optimal``.
+Shapes: G (N, 3, n), T (N, 3) N·mm, F (N, n) N.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+
+from .._errors import OptionError
+from .._groups import GROUPS, group_constraints
+from .._model import EyeModel
+from .._options import OptionSpec, muscle_list, parse_bool, parse_choice, parse_float, per_muscle
+from .._problem import AllocationProblem
+from ._base import TOLERANCE_SPEC, RawSolution, Strategy, torque_scale
+
+__all__ = ["PseudoInverse"]
+
+LR_MAX_FORCE_N = 1.471
+
+
+class PseudoInverse(Strategy):
+    name = "pseudo_inverse"
+    description = (
+        "Minimum-norm pseudo-inverse F = B⁺[T; α] + (I − B⁺B)ε with the paper's constraint augmentation "
+        "(Table 4 groups, muscles switched off, or explicit A, α); negative forces are reported, not clipped."
+    )
+    options_spec = (
+        OptionSpec("epsilon", "number | {muscle: number} | list", 0.0,
+                   "Null-space vector ε of Eq. 6/9 (per muscle, in model.muscles order for a list).", "N"),
+        OptionSpec("group", "string | null", None, "A Table 4 muscle group (switches its three other muscles off).",
+                   choices=GROUPS),
+        OptionSpec("muscles_off", "list of muscle names", [], "Muscles constrained to zero force (rows eᵢᵀ, α = 0)."),
+        OptionSpec("A", "list of rows ({muscle: coefficient} or list in model.muscles order)", None,
+                   "Extra constraint rows of Eq. 7, A F = α.", "1"),
+        OptionSpec("alpha", "list of numbers", None, "Right-hand side of A F = α (default zeros).", "N"),
+        OptionSpec("redistribute", "bool", False,
+                   "Switch off the most negative muscle and solve again until all forces are ≥ 0."),
+        OptionSpec("upper", "number | {muscle: number} | list", LR_MAX_FORCE_N,
+                   "Force above which the status is above_maximum (default: LR maximum force).", "N"),
+        TOLERANCE_SPEC,
+    )
+
+    def resolve(self, model: EyeModel) -> dict[str, Any]:
+        n = model.n_muscles
+        rows: list[np.ndarray] = []
+        alphas: list[np.ndarray] = []
+        group = self.option("group")
+        if group is not None:
+            parse_choice("options.group", group, GROUPS)
+            A, a = group_constraints(group, model)
+            rows.append(A)
+            alphas.append(a)
+        off = muscle_list("options.muscles_off", self.option("muscles_off"), model)
+        if off:
+            E = np.zeros((len(off), n))
+            for k, m in enumerate(off):
+                E[k, model.index(m)] = 1.0
+            rows.append(E)
+            alphas.append(np.zeros(len(off)))
+        A_user = self.option("A")
+        alpha_user = self.option("alpha")
+        if A_user is not None:
+            A = _parse_A(A_user, model)
+            if alpha_user is None:
+                a = np.zeros(A.shape[0])
+            else:
+                if isinstance(alpha_user, (str, bytes)) or not isinstance(alpha_user, (Sequence, np.ndarray)):
+                    raise OptionError("options.alpha", "must be a list of numbers, one per row of A")
+                a = np.array([parse_float(f"options.alpha[{k}]", v) for k, v in enumerate(alpha_user)])
+                if a.shape != (A.shape[0],):
+                    raise OptionError("options.alpha", f"must have one value per row of A ({A.shape[0]}), got {a.size}")
+            rows.append(A)
+            alphas.append(a)
+        elif alpha_user is not None:
+            raise OptionError("options.alpha", "given without A")
+        A_all = np.vstack(rows) if rows else np.zeros((0, n))
+        alpha_all = np.concatenate(alphas) if alphas else np.zeros(0)
+        return {
+            "A": A_all,
+            "alpha": alpha_all,
+            "epsilon": per_muscle("options.epsilon", self.option("epsilon"), model, 0.0),
+            "redistribute": parse_bool("options.redistribute", self.option("redistribute")),
+            "lower": np.zeros(n),
+            "upper": per_muscle("options.upper", self.option("upper"), model, LR_MAX_FORCE_N,
+                                lambda f, v: parse_float(f, v, minimum=0.0, strict=True)),
+            "weights": np.ones(n),
+        }
+
+    def solve(self, problem: AllocationProblem, resolved: dict[str, Any]) -> RawSolution:
+        G, T = problem.G, problem.torques
+        N, n = T.shape[0], problem.model.n_muscles
+        A, alpha, eps = resolved["A"], resolved["alpha"], resolved["epsilon"]
+        tol = self.tolerance()
+        off = np.zeros((N, n), dtype=bool)
+        F = _augmented_solve(G, T, A, alpha, eps, off)
+        if resolved["redistribute"]:
+            for _ in range(n):
+                neg = (F < -tol) & ~off
+                todo = neg.any(axis=1)
+                if not todo.any():
+                    break
+                worst = np.argmin(np.where(neg, F, np.inf), axis=1)
+                off[np.flatnonzero(todo), worst[todo]] = True
+                idx = np.flatnonzero(todo)
+                G_sub = G if problem.shared_G else G[idx]
+                F[idx] = _augmented_solve(G_sub, T[idx], A, alpha, eps, off[idx])
+        produced = np.einsum("Nik,Nk->Ni", np.broadcast_to(G, (N, 3, n)), F)
+        res = np.linalg.norm(T - produced, axis=1)
+        status = np.full(N, "optimal", dtype=object)
+        status[(F > resolved["upper"][None, :] + tol).any(axis=1)] = "above_maximum"
+        status[res > tol * torque_scale(T)] = "unattainable"
+        status[(F < -tol).any(axis=1)] = "negative_tension"
+        constraint_res = np.abs(F @ A.T - alpha[None, :]).max(axis=1) if A.shape[0] else np.zeros(N)
+        return RawSolution(
+            forces=F,
+            status=status,
+            backend=np.full(N, "numpy_pinv", dtype=object),
+            certificate=np.full(N, np.nan),
+            switched_off=off if resolved["redistribute"] else None,
+            extra={"constraint_residual": constraint_res},
+        )
+
+
+def _augmented_solve(
+    G: np.ndarray, T: np.ndarray, A: np.ndarray, alpha: np.ndarray, eps: np.ndarray, off: np.ndarray
+) -> np.ndarray:
+    """F = B⁺[T; α; 0] + (I − B⁺B)ε with B = [G; A; diag(off)] per row (zero rows for muscles on)."""
+    N, n = off.shape
+    h = A.shape[0]
+    Gb = np.broadcast_to(G, (N if G.shape[0] != 1 else 1, 3, n))
+    use_off = off.any()
+    rows = [Gb]
+    if h:
+        rows.append(np.broadcast_to(A, (Gb.shape[0], h, n)))
+    if use_off:
+        rows = [np.broadcast_to(r, (N,) + r.shape[1:]) for r in rows]
+        rows.append(off[:, :, None] * np.eye(n)[None])
+    B = np.concatenate(rows, axis=1)
+    Bp = np.linalg.pinv(B)  # (M, n, m), M = 1 when G is shared and nothing is switched off
+    rhs = np.concatenate([T, np.broadcast_to(alpha, (N, h)), np.zeros((N, n if use_off else 0))], axis=1)
+    Bp_b = np.broadcast_to(Bp, (N,) + Bp.shape[1:])
+    F = np.einsum("Nkm,Nm->Nk", Bp_b, rhs)
+    if np.any(eps):
+        P = np.eye(n)[None] - np.einsum("Nkm,Nmj->Nkj", Bp, B)
+        F = F + np.einsum("Nkj,j->Nk", np.broadcast_to(P, (N, n, n)), eps)
+    return F
+
+
+def _parse_A(value: Any, model: EyeModel) -> np.ndarray:
+    n = model.n_muscles
+    if isinstance(value, (str, bytes)) or not isinstance(value, (Sequence, np.ndarray)) or len(value) == 0:
+        raise OptionError("options.A", f"must be a non-empty list of rows, each {{muscle: coefficient}} or {n} numbers")
+    out = np.zeros((len(value), n))
+    for k, row in enumerate(value):
+        field = f"options.A[{k}]"
+        if isinstance(row, Mapping):
+            if not row:
+                raise OptionError(field, "is an empty row")
+            for m, v in row.items():
+                out[k, model.index(m, f"{field}.{m}")] = parse_float(f"{field}.{m}", v)
+        elif isinstance(row, (Sequence, np.ndarray)) and not isinstance(row, (str, bytes)):
+            if len(row) != n:
+                raise OptionError(field, f"must have {n} coefficients (model.muscles order: {', '.join(model.muscles)}), got {len(row)}")
+            out[k] = [parse_float(f"{field}[{j}]", v) for j, v in enumerate(row)]
+        else:
+            raise OptionError(field, "must be a {muscle: coefficient} mapping or a list of numbers")
+    if len(out) > n:
+        raise OptionError("options.A", f"has {len(out)} rows; at most {n} (one per muscle) make sense")
+    return out
