@@ -50,23 +50,46 @@ def kkt_violation(
         viol.append(float(np.max(np.abs(grad[free]), initial=0.0)) / gscale)
         viol.append(float(np.max(-grad[at_l], initial=0.0)) / gscale)
         viol.append(float(np.max(grad[at_u], initial=0.0)) / gscale)
-    wF = w * F
-    if free.any():
-        nu, *_ = np.linalg.lstsq(G[:, free].T, wF[free], rcond=None)
-    else:
-        nu = np.zeros(3)
-    mu = wF - G.T @ nu
-    viol.append(float(np.max(np.abs(mu[free]), initial=0.0)) / fscale)
-    if attainable:
-        viol.append(float(np.max(-mu[at_l], initial=0.0)) / fscale)
-        viol.append(float(np.max(mu[at_u], initial=0.0)) / fscale)
-    else:
+    if not attainable:
         # On the least-residual face ν is only defined up to the face normal; the bounds that phase 1
         # forces are certified above, so only muscles phase 1 left undetermined (gᵢ·d = 0) count here.
         d = a * (produced - T)
         grad = G.T @ d
         gscale = 1.0 + float(np.linalg.norm(G, axis=0).max() * np.linalg.norm(d))
         undetermined = np.abs(grad) <= 1e-7 * gscale
-        viol.append(float(np.max(-mu[at_l & undetermined], initial=0.0)) / fscale)
-        viol.append(float(np.max(mu[at_u & undetermined], initial=0.0)) / fscale)
+        at_l, at_u = at_l & undetermined, at_u & undetermined
+    viol.append(_multiplier_violation(G, w * F, free, at_l, at_u) / fscale)
     return max(viol)
+
+
+def _multiplier_violation(G: np.ndarray, wF: np.ndarray, free: np.ndarray, at_l: np.ndarray, at_u: np.ndarray) -> float:
+    """min over ν of the largest violation of wF = Gᵀν (free), wF − Gᵀν ≥ 0 (lower), ≤ 0 (upper).
+
+    With three independent free columns ν is unique (least squares). Otherwise ν has freedom the
+    sign conditions may need, so the smallest violation is found by a small LP (HiGHS)."""
+    Gf = G[:, free]
+    if free.sum() >= 3 and np.linalg.matrix_rank(Gf) == 3:
+        nu, *_ = np.linalg.lstsq(Gf.T, wF[free], rcond=None)
+        mu = wF - G.T @ nu
+        return max(
+            float(np.max(np.abs(mu[free]), initial=0.0)),
+            float(np.max(-mu[at_l], initial=0.0)),
+            float(np.max(mu[at_u], initial=0.0)),
+        )
+    from scipy.optimize import linprog
+
+    rows, rhs = [], []
+    for i in np.flatnonzero(free):  # |wF_i − g_i·ν| ≤ s
+        rows += [np.append(-G[:, i], -1.0), np.append(G[:, i], -1.0)]
+        rhs += [-wF[i], wF[i]]
+    for i in np.flatnonzero(at_l):  # g_i·ν − wF_i ≤ s
+        rows.append(np.append(G[:, i], -1.0))
+        rhs.append(wF[i])
+    for i in np.flatnonzero(at_u):  # wF_i − g_i·ν ≤ s
+        rows.append(np.append(-G[:, i], -1.0))
+        rhs.append(-wF[i])
+    if not rows:
+        return 0.0
+    res = linprog(np.array([0, 0, 0, 1.0]), A_ub=np.array(rows), b_ub=np.array(rhs),
+                  bounds=[(None, None)] * 3 + [(0, None)], method="highs")
+    return float(res.fun) if res.status == 0 else float("inf")

@@ -49,7 +49,10 @@ def dual_newton(
     Gfull = np.broadcast_to(G, (N, 3, n))
     winv = 1.0 / w
     M = np.einsum("Nik,k,Njk->Nij", G, winv, G)
-    nu = np.linalg.solve(np.broadcast_to(M, (N, 3, 3)), T[..., None])[..., 0]
+    # Start from the unconstrained minimum-effort multiplier; the tiny ridge keeps rank-deficient
+    # geometries (all moments in a plane or on a line) solvable.
+    ridge = 1e-12 * np.trace(M, axis1=1, axis2=2)[:, None, None] * np.eye(3)
+    nu = np.linalg.solve(np.broadcast_to(M + ridge, (N, 3, 3)), T[..., None])[..., 0]
     F = np.empty((N, n))
     resn = np.full(N, np.inf)
     done = np.zeros(N, dtype=bool)

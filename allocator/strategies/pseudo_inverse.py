@@ -2,6 +2,10 @@
 
     F = B⁺ [T; α] + (I − B⁺B) ε,   B = [G; A]   (B = G and no α when nothing is augmented)
 
+The constraint rows are kept exactly: when [G; A] F = [T; α] has no solution, A F = α still holds and
+the torque is matched in least squares (the residual and status say so); when it has one, this is
+exactly Eq. 9.
+
 ``A``'s rows come from ``group`` (the paper's Table 4, by muscle name), ``muscles_off`` (one row eᵢᵀ
 per muscle, α = 0) and explicit ``A``/``alpha``, stacked in that order. F is returned exactly as
 computed: a negative component is reported (status ``negative_tension``, the muscles named), never
@@ -21,7 +25,7 @@ from typing import Any
 import numpy as np
 
 from .._errors import OptionError
-from .._groups import GROUPS, group_constraints
+from .._groups import GROUPS, group_off_muscles
 from .._model import EyeModel
 from .._options import OptionSpec, muscle_list, parse_bool, parse_choice, parse_float, per_muscle
 from .._problem import AllocationProblem
@@ -56,21 +60,18 @@ class PseudoInverse(Strategy):
 
     def resolve(self, model: EyeModel) -> dict[str, Any]:
         n = model.n_muscles
-        rows: list[np.ndarray] = []
-        alphas: list[np.ndarray] = []
+        # Group and muscles_off rows are unit rows with α = 0: they are applied by zeroing the muscle's
+        # column, which is the same constraint and gives exact zeros.
+        off0 = np.zeros(n, dtype=bool)
         group = self.option("group")
         if group is not None:
             parse_choice("options.group", group, GROUPS)
-            A, a = group_constraints(group, model)
-            rows.append(A)
-            alphas.append(a)
-        off = muscle_list("options.muscles_off", self.option("muscles_off"), model)
-        if off:
-            E = np.zeros((len(off), n))
-            for k, m in enumerate(off):
-                E[k, model.index(m)] = 1.0
-            rows.append(E)
-            alphas.append(np.zeros(len(off)))
+            for m in group_off_muscles(group):
+                off0[model.index(m)] = True
+        for m in muscle_list("options.muscles_off", self.option("muscles_off"), model):
+            off0[model.index(m)] = True
+        rows: list[np.ndarray] = []
+        alphas: list[np.ndarray] = []
         A_user = self.option("A")
         alpha_user = self.option("alpha")
         if A_user is not None:
@@ -90,6 +91,7 @@ class PseudoInverse(Strategy):
         A_all = np.vstack(rows) if rows else np.zeros((0, n))
         alpha_all = np.concatenate(alphas) if alphas else np.zeros(0)
         return {
+            "off": off0,
             "A": A_all,
             "alpha": alpha_all,
             "epsilon": per_muscle("options.epsilon", self.option("epsilon"), model, 0.0),
@@ -105,7 +107,7 @@ class PseudoInverse(Strategy):
         N, n = T.shape[0], problem.model.n_muscles
         A, alpha, eps = resolved["A"], resolved["alpha"], resolved["epsilon"]
         tol = self.tolerance()
-        off = np.zeros((N, n), dtype=bool)
+        off = np.broadcast_to(resolved["off"], (N, n)).copy()
         F = _augmented_solve(G, T, A, alpha, eps, off)
         if resolved["redistribute"]:
             for _ in range(n):
@@ -130,7 +132,7 @@ class PseudoInverse(Strategy):
             status=status,
             backend=np.full(N, "numpy_pinv", dtype=object),
             certificate=np.full(N, np.nan),
-            switched_off=off if resolved["redistribute"] else None,
+            switched_off=(off & ~resolved["off"]) if resolved["redistribute"] else None,
             extra={"constraint_residual": constraint_res},
         )
 
@@ -138,26 +140,44 @@ class PseudoInverse(Strategy):
 def _augmented_solve(
     G: np.ndarray, T: np.ndarray, A: np.ndarray, alpha: np.ndarray, eps: np.ndarray, off: np.ndarray
 ) -> np.ndarray:
-    """F = B⁺[T; α; 0] + (I − B⁺B)ε with B = [G; A; diag(off)] per row (zero rows for muscles on)."""
+    """Eq. 9 with the constraint rows kept exactly, per row (shapes: G (N|1, 3, n), T (N, 3)).
+
+    With Aₘ = A restricted to the muscles that are on (switched-off columns zeroed), P_A = I − Aₘ⁺Aₘ:
+
+        F = Aₘ⁺α + (G P_A)⁺ (T − G Aₘ⁺α) + (P_A − (G P_A)⁺ G P_A)(ε ⊙ on)
+
+    When [G; A] has a solution this is exactly B⁺[T; α] + (I − B⁺B)ε (the minimum-norm solution, and
+    the projector onto null(G) ∩ null(A)); when it has none, the constraints (the muscle group) hold
+    and the torque is matched in least squares, where B⁺ would trade the two against each other.
+    Switched-off muscles get exactly zero: their columns are zeroed and the minimum norm keeps them 0.
+    """
     N, n = off.shape
     h = A.shape[0]
-    Gb = np.broadcast_to(G, (N if G.shape[0] != 1 else 1, 3, n))
-    use_off = off.any()
-    rows = [Gb]
+    on = ~off
+    if off.any():
+        Gm = np.broadcast_to(G, (N, 3, n)) * on[:, None, :]
+        Am = A[None] * on[:, None, :]
+    else:
+        Gm, Am = G, np.broadcast_to(A, (1, h, n))
+    M = Gm.shape[0]
+    eye = np.eye(n)[None]
     if h:
-        rows.append(np.broadcast_to(A, (Gb.shape[0], h, n)))
-    if use_off:
-        rows = [np.broadcast_to(r, (N,) + r.shape[1:]) for r in rows]
-        rows.append(off[:, :, None] * np.eye(n)[None])
-    B = np.concatenate(rows, axis=1)
-    Bp = np.linalg.pinv(B)  # (M, n, m), M = 1 when G is shared and nothing is switched off
-    rhs = np.concatenate([T, np.broadcast_to(alpha, (N, h)), np.zeros((N, n if use_off else 0))], axis=1)
-    Bp_b = np.broadcast_to(Bp, (N,) + Bp.shape[1:])
-    F = np.einsum("Nkm,Nm->Nk", Bp_b, rhs)
+        Ap = np.linalg.pinv(Am)  # (M, n, h)
+        PA = eye - Ap @ Am
+        F0 = np.einsum("Mkh,h->Mk", Ap, alpha)
+    else:
+        PA = np.broadcast_to(eye, (M, n, n))
+        F0 = np.zeros((M, n))
+    GP = Gm @ PA
+    GPp = np.linalg.pinv(GP)  # (M, n, 3)
+    F0 = np.broadcast_to(F0, (N, n))
+    rhs = T - np.einsum("Nik,Nk->Ni", np.broadcast_to(Gm, (N, 3, n)), F0)
+    F = F0 + np.einsum("Nki,Ni->Nk", np.broadcast_to(GPp, (N, n, 3)), rhs)
     if np.any(eps):
-        P = np.eye(n)[None] - np.einsum("Nkm,Nmj->Nkj", Bp, B)
-        F = F + np.einsum("Nkj,j->Nk", np.broadcast_to(P, (N, n, n)), eps)
-    return F
+        P = PA - GPp @ GP
+        F = F + np.einsum("Nkj,Nj->Nk", np.broadcast_to(P, (N, n, n)), eps[None, :] * on)
+    # The SVD inside pinv leaves ~1e-16 on zeroed columns; a switched-off muscle is exactly zero.
+    return np.where(off, 0.0, F)
 
 
 def _parse_A(value: Any, model: EyeModel) -> np.ndarray:

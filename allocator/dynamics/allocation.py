@@ -1,0 +1,219 @@
+"""Allocation under muscle physiology: the ``physiology`` switch of the library.
+
+With physiology on (see :mod:`.physiology`), at the globe's current orientation
+
+* each muscle's upper bound becomes ``min(upper_option, F_max f_L(l̃) / λ)`` (LR-equivalent N), and
+* the passive tensions' torque T_pm (N·mm) is part of the balance: the strategy allocates the
+  *active* torque ``T − T_pm`` so that active + passive muscle forces produce the net torque T.
+
+With it off, this is exactly the core :func:`allocator.allocate` at that orientation (the muscle
+lengths are still reported). Torques are N·mm in the head frame (+x elevation, +y extorsion, +z
+adduction for a right eye); forces and tensions N.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from .._api import resolve_model
+from .._gaze import gaze_rotations, normalise_gaze
+from .._model import EyeModel
+from .._options import parse_float, per_muscle
+from .._problem import AllocationProblem, as_torques
+from .._result import AllocationResult
+from ..strategies import get_strategy, make_strategy
+from .physiology import HillParameters, muscle_state, parse_physiology, rest_lengths
+from .tissue import TissueParameters
+
+__all__ = ["LoadedAllocation", "allocate_with_physiology", "allocate_at", "kinematics"]
+
+_LR_MAX_FORCE_N = 1.471
+
+
+@dataclass(frozen=True, eq=False)
+class Kinematics:
+    """G (3, n) mm, path lengths and length − rest (n,) mm at one orientation; physiology if computed."""
+
+    G: np.ndarray
+    length: np.ndarray
+    length_change: np.ndarray
+    state: Any = None  # MuscleState with a leading axis of 1, or None
+
+
+def kinematics(model: EyeModel, rotation: np.ndarray, physiology: HillParameters | None) -> Kinematics:
+    """G recomputed from :meth:`EyeModel.moment_matrix_at` at ``rotation`` (3, 3) and the muscle lengths."""
+    R = np.asarray(rotation, dtype=float)[None]
+    if physiology is not None:
+        st = muscle_state(model, R, physiology)
+        return Kinematics(st.G[0], st.length[0], st.length_change[0], st)
+    G = model.moment_matrix_at(R)[0]
+    length = model.paths_at(R).length[0]
+    return Kinematics(G, length, length - rest_lengths(model), None)
+
+
+@dataclass(frozen=True, eq=False)
+class LoadedAllocation:
+    """One allocation with passive loads. Per-muscle arrays follow :attr:`muscles`.
+
+    ``torque``: net torque the muscles (active + passive) must produce (N·mm); ``tissue_torque``: the
+    orbital tissue's torque that ``torque`` balances (N·mm, zero if tissue is off); ``passive_torque``:
+    the passive muscle tensions' torque (N·mm); ``active_torque``: ``torque − passive_torque``, what the
+    strategy was asked for; ``allocation``: the strategy's :class:`AllocationResult` (its ``residual`` is
+    the unproduced part of the net torque). ``passive_tensions``/``tensions`` (N): passive and total
+    (active λF + passive) pull per muscle; ``upper`` (N, LR-equivalent) the bounds used; ``length`` and
+    ``length_change`` (mm); ``fiber_length_norm``, ``active_multiplier``, ``passive_multiplier``
+    (dimensionless, NaN with physiology off).
+    """
+
+    muscles: tuple[str, ...]
+    rotation: np.ndarray
+    gaze: dict[str, Any] | None
+    torque: np.ndarray
+    tissue_torque: np.ndarray
+    passive_torque: np.ndarray
+    active_torque: np.ndarray
+    allocation: AllocationResult
+    passive_tensions: np.ndarray
+    tensions: np.ndarray
+    upper: np.ndarray
+    length: np.ndarray
+    length_change: np.ndarray
+    fiber_length_norm: np.ndarray
+    active_multiplier: np.ndarray
+    passive_multiplier: np.ndarray
+    physiology: dict[str, Any] | None
+    tissue: dict[str, Any] | None
+
+    @property
+    def status(self) -> str:
+        return self.allocation.status
+
+    @property
+    def residual(self) -> np.ndarray:
+        return self.allocation.residual
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready; per-muscle values keyed by muscle name; units in the key names' docs above."""
+        by = lambda a: {m: (None if not np.isfinite(v) else float(v)) for m, v in zip(self.muscles, a)}  # noqa: E731
+        return {
+            "muscles": list(self.muscles),
+            "gaze": self.gaze,
+            "rotation_matrix": self.rotation.tolist(),
+            "rotation_vector_deg": np.degrees(Rotation.from_matrix(self.rotation).as_rotvec()).tolist(),
+            "torque": self.torque.tolist(),
+            "tissue_torque": self.tissue_torque.tolist(),
+            "passive_torque": self.passive_torque.tolist(),
+            "active_torque": self.active_torque.tolist(),
+            "tensions": by(self.tensions),
+            "active_tensions": by(self.allocation.tensions),
+            "passive_tensions": by(self.passive_tensions),
+            "upper": by(self.upper),
+            "length_mm": by(self.length),
+            "length_change_mm": by(self.length_change),
+            "fiber_length_norm": by(self.fiber_length_norm),
+            "active_multiplier": by(self.active_multiplier),
+            "passive_multiplier": by(self.passive_multiplier),
+            "physiology": self.physiology,
+            "tissue": self.tissue,
+            "status": self.status,
+            "residual_torque": self.residual.tolist(),
+            "residual_norm": self.allocation.residual_norm,
+            "allocation": self.allocation.to_dict(),
+        }
+
+
+def _user_upper(strategy: str, options: dict[str, Any], model: EyeModel) -> np.ndarray:
+    default = next((s.default for s in get_strategy(strategy).options_spec if s.name == "upper"), _LR_MAX_FORCE_N)
+    return per_muscle("options.upper", options.get("upper"), model, default,
+                      lambda f, v: parse_float(f, v, minimum=0.0))
+
+
+def allocate_at(
+    model: EyeModel,
+    rotation: np.ndarray,
+    torque: Any,
+    *,
+    strategy: str = "nonnegative_qp",
+    options: dict[str, Any] | None = None,
+    physiology: HillParameters | None = None,
+    tissue_torque: np.ndarray | None = None,
+    tissue: TissueParameters | None = None,
+    gaze: dict[str, Any] | None = None,
+    kin: Kinematics | None = None,
+) -> LoadedAllocation:
+    """Allocate the net torque ``torque`` (3,) N·mm at the orientation ``rotation`` (3, 3).
+
+    ``physiology`` ``None`` = off. ``kin`` lets a caller that already computed the kinematics at this
+    orientation (the simulator) pass them in. ``tissue_torque`` is only recorded (the caller has
+    already folded it into ``torque``).
+    """
+    opts = dict(options or {})
+    t = as_torques(torque, "torque")[0]
+    k = kin if kin is not None else kinematics(model, rotation, physiology)
+    n = model.n_muscles
+    nan = np.full(n, np.nan)
+    passive_t = np.zeros(n)
+    passive_torque = np.zeros(3)
+    upper = _user_upper(strategy, opts, model)
+    l_norm = fa = fp = nan
+    if physiology is not None:
+        st = k.state
+        l_norm, fa, fp = st.fiber_length_norm[0], st.active_multiplier[0], st.passive_multiplier[0]
+        if physiology.active:
+            upper = np.minimum(upper, st.upper[0])
+            opts["upper"] = upper.tolist()
+        if physiology.passive:
+            passive_t = st.passive_tension[0]
+            passive_torque = st.passive_torque[0]
+    active_request = t - passive_torque
+    strat = make_strategy(strategy, opts)
+    problem = AllocationProblem(model=model, torques=active_request[None], G=k.G[None],
+                                gazes=None if gaze is None else (gaze,))
+    res = strat.run(problem).row(0)
+    return LoadedAllocation(
+        muscles=model.muscles,
+        rotation=np.asarray(rotation, dtype=float),
+        gaze=gaze,
+        torque=t,
+        tissue_torque=np.zeros(3) if tissue_torque is None else np.asarray(tissue_torque, dtype=float),
+        passive_torque=passive_torque,
+        active_torque=active_request,
+        allocation=res,
+        passive_tensions=passive_t,
+        tensions=np.asarray(res.tensions) + passive_t,
+        upper=upper,
+        length=k.length,
+        length_change=k.length_change,
+        fiber_length_norm=l_norm,
+        active_multiplier=fa,
+        passive_multiplier=fp,
+        physiology=None if physiology is None else physiology.to_dict(),
+        tissue=None if tissue is None else tissue.to_dict(),
+    )
+
+
+def allocate_with_physiology(
+    torque: Any,
+    *,
+    strategy: str = "nonnegative_qp",
+    model: EyeModel | str | None = None,
+    gaze: Any = None,
+    eye: str | None = None,
+    physiology: Any = True,
+    **options: Any,
+) -> LoadedAllocation:
+    """Like :func:`allocator.allocate` with a ``physiology`` switch (default on, Thelen 2003 curves).
+
+    ``torque`` [x, y, z] N·mm (head frame) is the net torque active + passive muscle forces must make;
+    ``physiology``: ``True``/``False`` or a mapping of :class:`HillParameters` fields; ``options`` the
+    strategy's (an ``upper`` option is combined with the length-scaled bound by the minimum).
+    """
+    m = resolve_model(model, eye)
+    params = parse_physiology(physiology)
+    rot, _ = gaze_rotations(gaze, m.eye)
+    return allocate_at(m, rot[0], torque, strategy=strategy, options=options, physiology=params,
+                       gaze=normalise_gaze(gaze))

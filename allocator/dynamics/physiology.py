@@ -1,0 +1,202 @@
+"""Hill-type muscle force–length physiology (Thelen 2003 curves, rigid tendon).
+
+Curve family: **Thelen 2003** — D. G. Thelen, "Adjustment of muscle mechanics model parameters to
+simulate dynamic contractions in older adults", J. Biomech. Eng. 125(1):70–77 (2003), the
+force–length relations as implemented in OpenSim's ``Thelen2003Muscle`` (defaults below are its
+defaults). With l̃ the fibre length normalised by the optimal fibre length:
+
+* active force–length  ``f_L(l̃) = exp(−(l̃ − 1)² / γ)``, γ = ``active_width`` = 0.45
+  (peaks at 1 at l̃ = 1, falls off on both sides);
+* passive force–length ``f_PE(l̃) = (exp(k_PE (l̃ − 1)/ε₀) − 1) / (exp(k_PE) − 1)`` for l̃ > 1, else 0;
+  k_PE = ``passive_shape`` = 5, ε₀ = ``passive_strain`` = 0.6 (f_PE = 1, i.e. the maximum isometric
+  force, at 60 % fibre strain).
+
+Length mapping (rigid tendon at its slack length, no pennation — eye muscles are parallel-fibred):
+the musculotendon length is ``L_MT = L_ts + L_opt + (L − L_rest)`` where ``L`` is the geometric path
+length of :meth:`EyeModel.paths_at` (origin → pulley → tangent point → arc → insertion, mm) and
+``L_rest`` the rest length: the model file's ``rest_length_mm`` or, when absent, the path length in
+primary position. So the fibres sit at their optimal length at rest and every path-length change
+goes into the fibre: ``l̃ = 1 + (L − L_rest)/L_opt``. The tendon slack length ``L_ts`` cancels out
+of l̃ under this rigid-tendon assumption; it only enters the reported ``L_MT``. Consequences: the
+passive force is zero at rest and grows with stretch; the active bound peaks at rest.
+
+Forces (N): passive tension ``P_i = F_max,i · f_PE(l̃_i)`` (the pull on the globe); the active upper
+bound on the allocator's LR-equivalent force is ``u_i = F_max,i · f_L(l̃_i) / λ_i`` (so the tension
+λ_i F_i never exceeds the muscle's length-scaled maximum). Parameters come from the model
+(``max_force_N``, ``optimal_fiber_length_mm``, ``tendon_slack_length_mm``: UPAT eye model, Filip et al.
+arXiv 1807.07332, Table 2, via eye-geometry.md). The passive torque on the globe is
+``T_pm = Σ_i (g_i/λ_i) P_i`` (N·mm, head frame) with g_i the λ-scaled column i of G.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import asdict, dataclass
+from typing import Any
+
+import numpy as np
+
+from .._errors import ModelError, OptionError
+from .._model import EyeModel
+
+__all__ = [
+    "FAMILIES",
+    "HillParameters",
+    "MuscleState",
+    "active_force_length",
+    "passive_force_length",
+    "parse_physiology",
+    "rest_lengths",
+    "muscle_state",
+]
+
+#: Curve families implemented (name → source).
+FAMILIES = {"thelen2003": "Thelen, J. Biomech. Eng. 125:70-77 (2003); OpenSim Thelen2003Muscle defaults"}
+
+
+def active_force_length(l_norm: np.ndarray, width: float = 0.45) -> np.ndarray:
+    """Thelen 2003 active force–length multiplier ``exp(−(l̃ − 1)²/γ)`` (dimensionless, peak 1 at l̃ = 1)."""
+    x = np.asarray(l_norm, dtype=float) - 1.0
+    return np.exp(-(x * x) / width)
+
+
+def passive_force_length(l_norm: np.ndarray, shape: float = 5.0, strain: float = 0.6) -> np.ndarray:
+    """Thelen 2003 passive force–length multiplier (dimensionless; 0 for l̃ ≤ 1, 1 at l̃ = 1 + ε₀)."""
+    x = np.asarray(l_norm, dtype=float) - 1.0
+    # exp of a negative argument would give a (wrong) negative force: slack fibres carry none.
+    return np.where(x > 0.0, np.expm1(shape * np.maximum(x, 0.0) / strain) / math.expm1(shape), 0.0)
+
+
+@dataclass(frozen=True)
+class HillParameters:
+    """Switch and parameters of the physiology model.
+
+    ``active``: scale each muscle's upper bound by f_L at its current length; ``passive``: add the
+    passive tensions' torque to the balance (the allocation supplies T − T_passive). ``active_width``
+    γ, ``passive_shape`` k_PE and ``passive_strain`` ε₀ are the Thelen 2003 constants (dimensionless).
+    """
+
+    family: str = "thelen2003"
+    active: bool = True
+    passive: bool = True
+    active_width: float = 0.45
+    passive_shape: float = 5.0
+    passive_strain: float = 0.6
+
+    def to_dict(self) -> dict[str, Any]:
+        d = asdict(self)
+        d["source"] = FAMILIES[self.family]
+        return d
+
+
+_FIELDS = ("family", "active", "passive", "active_width", "passive_shape", "passive_strain")
+
+
+def parse_physiology(value: Any, field: str = "physiology") -> HillParameters | None:
+    """``None``/``False`` → off; ``True`` → Thelen 2003 defaults; a mapping of :class:`HillParameters`
+    fields (unknown keys raise :class:`OptionError` naming the field and the valid keys); or an instance."""
+    if value is None or value is False:
+        return None
+    if value is True:
+        return HillParameters()
+    if isinstance(value, HillParameters):
+        return value
+    if isinstance(value, str) and value.lower() in ("true", "false", "on", "off", "thelen2003"):
+        return None if value.lower() in ("false", "off") else HillParameters()
+    if not isinstance(value, Mapping):
+        raise OptionError(field, f"must be true/false or a mapping of {', '.join(_FIELDS)}; got {type(value).__name__}")
+    unknown = sorted(set(value) - set(_FIELDS))
+    if unknown:
+        raise OptionError(f"{field}.{unknown[0]}", "unknown physiology parameter", choices=_FIELDS)
+    kw: dict[str, Any] = {}
+    if "family" in value:
+        if value["family"] not in FAMILIES:
+            raise OptionError(f"{field}.family", f"unknown curve family {value['family']!r}", choices=tuple(FAMILIES))
+        kw["family"] = value["family"]
+    for key in ("active", "passive"):
+        if key in value:
+            if not isinstance(value[key], bool):
+                raise OptionError(f"{field}.{key}", f"must be true or false, got {value[key]!r}")
+            kw[key] = value[key]
+    for key in ("active_width", "passive_shape", "passive_strain"):
+        if key in value:
+            v = value[key]
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
+                raise OptionError(f"{field}.{key}", f"must be a finite number > 0 (dimensionless), got {v!r}")
+            kw[key] = float(v)
+    return HillParameters(**kw)
+
+
+def rest_lengths(model: EyeModel) -> np.ndarray:
+    """Rest path lengths (n,) mm: the model's ``rest_length_mm`` or its path lengths in primary position."""
+    if model.rest_length is not None:
+        return np.asarray(model.rest_length, dtype=float)
+    return model.paths_at(np.eye(3)[None]).length[0]
+
+
+@dataclass(frozen=True, eq=False)
+class MuscleState:
+    """Muscle quantities at N orientations; per-muscle arrays (N, n) in :attr:`EyeModel.muscles` order.
+
+    ``length`` path length (mm); ``length_change`` length − rest (mm); ``fiber_length_norm`` l̃;
+    ``musculotendon_length`` L_MT (mm); ``active_multiplier`` f_L; ``passive_multiplier`` f_PE;
+    ``passive_tension`` P (N); ``upper`` active upper bound on the LR-equivalent force F (N);
+    ``passive_torque`` (N, 3) N·mm head frame; ``G`` (N, 3, n) mm (λ-scaled moment matrix).
+    """
+
+    length: np.ndarray
+    length_change: np.ndarray
+    fiber_length_norm: np.ndarray
+    musculotendon_length: np.ndarray
+    active_multiplier: np.ndarray
+    passive_multiplier: np.ndarray
+    passive_tension: np.ndarray
+    upper: np.ndarray
+    passive_torque: np.ndarray
+    G: np.ndarray
+
+
+def _require(model: EyeModel) -> tuple[np.ndarray, np.ndarray]:
+    if model.optimal_fiber_length is None:
+        raise ModelError(
+            f"muscles.{model.muscles[0]}.optimal_fiber_length_mm",
+            "the physiology option needs optimal fibre lengths (mm) for every muscle in the model",
+        )
+    lts = model.tendon_slack_length if model.tendon_slack_length is not None else np.zeros(model.n_muscles)
+    return np.asarray(model.optimal_fiber_length, dtype=float), np.asarray(lts, dtype=float)
+
+
+def muscle_state(model: EyeModel, rotations: np.ndarray, params: HillParameters | None = None) -> MuscleState:
+    """Evaluate the physiology at rotation matrices (N, 3, 3) (globe → head, primary = identity).
+
+    With ``params`` ``None`` the multipliers are those of Thelen 2003 defaults but nothing is switched
+    off; callers decide what to use (see :class:`HillParameters` ``active``/``passive``).
+    """
+    p = params or HillParameters()
+    lopt, lts = _require(model)
+    rot = np.asarray(rotations, dtype=float)
+    G = model.moment_matrix_at(rot)
+    length = model.paths_at(rot).length
+    rest = rest_lengths(model)
+    dl = length - rest[None, :]
+    l_norm = 1.0 + dl / lopt[None, :]
+    fa = active_force_length(l_norm, p.active_width)
+    fp = passive_force_length(l_norm, p.passive_shape, p.passive_strain)
+    fmax = np.asarray(model.max_force, dtype=float)
+    passive = fmax[None, :] * fp
+    upper = fmax[None, :] * fa / model.lam[None, :]
+    # Tension P_i pulls like a force P_i/λ_i of the λ-scaled column: T = Σ g_i P_i/λ_i.
+    t_passive = np.einsum("Nkn,Nn->Nk", G, passive / model.lam[None, :])
+    return MuscleState(
+        length=length,
+        length_change=dl,
+        fiber_length_norm=l_norm,
+        musculotendon_length=lts[None, :] + lopt[None, :] + dl,
+        active_multiplier=fa,
+        passive_multiplier=fp,
+        passive_tension=passive,
+        upper=upper,
+        passive_torque=t_passive,
+        G=G,
+    )

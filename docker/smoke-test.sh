@@ -1,0 +1,200 @@
+#!/usr/bin/env bash
+# Smoke test of the container image: build it, run it on a free loopback port, poke it, stop it.
+#
+#   docker/smoke-test.sh                    # from anywhere; uses docker if its daemon answers, else podman
+#   ENGINE=podman PULL=never docker/smoke-test.sh
+#
+# Environment:
+#   ENGINE       docker | podman (default: the first whose daemon/storage answers, docker first)
+#   IMAGE        tag to build (default eye-alloc-smoke:<pid>); removed afterwards unless KEEP_IMAGE=1
+#   PULL         podman only: --pull policy for the build (default: podman's own, "missing");
+#                CI without a registry sets PULL=never
+#   BUILD_ARGS   extra arguments for the build, e.g. "--build-arg BASE_IMAGE=python:3.11-slim"
+#   SKIP_BUILD=1 test an existing IMAGE instead of building it
+#   READY_S      seconds to wait for /healthz after start (default 90)
+#
+# Checks: /healthz, the image's HEALTHCHECK command, one POST /v1/allocate, one bad request (422),
+# the server process (PID 1) runs as non-root and is uvicorn itself, and it exits 0 within 10 s of
+# SIGTERM. Prints build time and image size, removes the container (and the image it built), and
+# ends with "N passed, N failed"; the exit status is 1 when anything failed.
+set -uo pipefail
+
+root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+IMAGE=${IMAGE:-eye-alloc-smoke:$$}
+READY_S=${READY_S:-90}
+STOP_LIMIT_S=10
+container="eye-alloc-smoke-$$"
+passed=0
+failed=0
+built=0
+
+log() { printf 'smoke: %s\n' "$*"; }
+ok() { passed=$((passed + 1)); printf 'PASS %s\n' "$*"; }
+bad() { failed=$((failed + 1)); printf 'FAIL %s\n' "$*"; }
+summary() { printf '%d passed, %d failed\n' "$passed" "$failed"; }
+
+if [ -z "${ENGINE:-}" ]; then
+  for candidate in docker podman; do
+    if command -v "$candidate" >/dev/null 2>&1 && timeout 20 "$candidate" info >/dev/null 2>&1; then
+      ENGINE=$candidate
+      break
+    fi
+  done
+fi
+case "${ENGINE:-}" in
+  docker | podman) ;;
+  "") log "neither docker nor podman answers (try ENGINE=...)"; bad "container engine available"; summary; exit 1 ;;
+  *) log "ENGINE must be docker or podman, not '$ENGINE'"; bad "container engine available"; summary; exit 1 ;;
+esac
+command -v python3 >/dev/null || { log "python3 is needed on the host for the HTTP checks"; bad "python3 on host"; summary; exit 1; }
+log "engine: $ENGINE ($("$ENGINE" --version 2>/dev/null | head -1))"
+
+cleanup() {
+  "$ENGINE" rm -f "$container" >/dev/null 2>&1 || true
+  if [ "$built" = 1 ] && [ "${KEEP_IMAGE:-0}" != 1 ]; then
+    "$ENGINE" rmi -f "$IMAGE" >/dev/null 2>&1 || true
+  fi
+}
+trap cleanup EXIT
+
+# One HTTP request from the host; prints "<status> <body>" (status 000 when nothing answered).
+http() { # method url [json-body]
+  python3 - "$@" <<'PY'
+import sys, urllib.request, urllib.error
+method, url = sys.argv[1], sys.argv[2]
+data = sys.argv[3].encode() if len(sys.argv) > 3 else None
+req = urllib.request.Request(url, data=data, method=method, headers={"Content-Type": "application/json"})
+try:
+    with urllib.request.urlopen(req, timeout=10) as r:
+        print(r.status, r.read().decode(errors="replace"))
+except urllib.error.HTTPError as e:
+    print(e.code, e.read().decode(errors="replace"))
+except Exception as e:  # connection refused/reset while the server is starting
+    print("000", type(e).__name__, e)
+PY
+}
+
+# --- build -------------------------------------------------------------------------------------
+if [ "${SKIP_BUILD:-0}" = 1 ]; then
+  log "using existing image $IMAGE"
+else
+  build=("$ENGINE" build -f "$root/docker/Dockerfile" -t "$IMAGE")
+  if [ "$ENGINE" = podman ]; then
+    # Docker format, because the OCI image format has no HEALTHCHECK or STOPSIGNAL field.
+    build+=(--format docker)
+    [ -n "${PULL:-}" ] && build+=("--pull=$PULL")
+  fi
+  # shellcheck disable=SC2206  # BUILD_ARGS is a word list on purpose
+  [ -n "${BUILD_ARGS:-}" ] && build+=(${BUILD_ARGS})
+  log "${build[*]} $root"
+  t0=$(date +%s)
+  if "${build[@]}" "$root"; then
+    built=1
+    ok "image builds ($(($(date +%s) - t0)) s)"
+  else
+    bad "image builds"
+    summary
+    exit 1
+  fi
+fi
+size=$("$ENGINE" image inspect --format '{{.Size}}' "$IMAGE" 2>/dev/null || echo 0)
+log "image size: $((size / 1000000)) MB ($size bytes)"
+
+# --- run ---------------------------------------------------------------------------------------
+port=$(python3 -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
+base="http://127.0.0.1:$port"
+log "run $IMAGE as $container on $base"
+if ! "$ENGINE" run -d --name "$container" -p "127.0.0.1:$port:8000" "$IMAGE" >/dev/null; then
+  bad "container starts"
+  summary
+  exit 1
+fi
+
+ready=0
+for _ in $(seq 1 "$READY_S"); do
+  reply=$(http GET "$base/healthz")
+  case "$reply" in 200\ *) ready=1; break ;; esac
+  [ "$("$ENGINE" inspect --format '{{.State.Running}}' "$container" 2>/dev/null)" = true ] || break
+  sleep 1
+done
+if [ "$ready" = 1 ]; then
+  ok "GET /healthz -> 200: ${reply#200 }"
+else
+  bad "GET /healthz -> 200 within ${READY_S} s (last: $reply)"
+  "$ENGINE" logs --tail 40 "$container" 2>&1 | sed 's/^/  | /'
+fi
+
+if [ "$ready" = 1 ]; then
+  # The image's own HEALTHCHECK command, run inside the container exactly as the engine would.
+  hc=$("$ENGINE" image inspect --format '{{json .Config.Healthcheck}}' "$IMAGE" 2>/dev/null)
+  if python3 -c 'import json, sys; t = (json.loads(sys.argv[1]) or {}).get("Test") or []; sys.exit(0 if t[:1] == ["CMD"] else 1)' "$hc" 2>/dev/null; then
+    mapfile -t hc_cmd < <(python3 -c 'import json, sys; print("\n".join(json.loads(sys.argv[1])["Test"][1:]))' "$hc")
+    if "$ENGINE" exec "$container" "${hc_cmd[@]}"; then
+      ok "image HEALTHCHECK command succeeds in the container"
+    else
+      bad "image HEALTHCHECK command succeeds in the container"
+    fi
+  else
+    bad "image has an exec-form HEALTHCHECK (got: $hc)"
+  fi
+
+  # One allocation: 10 N*mm about +x (elevation) at primary gaze.
+  reply=$(http POST "$base/v1/allocate" '{"torque": [10.0, 0.0, 0.0]}')
+  if [ "${reply%% *}" = 200 ] && python3 -c '
+import json, sys
+body = json.loads(sys.argv[1])
+forces = body.get("forces") or body.get("result", {}).get("forces")
+assert forces, "no forces in the reply"
+values = list(forces.values()) if isinstance(forces, dict) else list(forces)
+assert len(values) == 6 and all(v >= -1e-9 for v in values), values
+' "${reply#* }"; then
+    ok "POST /v1/allocate -> 200 with six non-negative forces"
+  else
+    bad "POST /v1/allocate -> 200 with six non-negative forces (got: ${reply:0:400})"
+  fi
+
+  reply=$(http POST "$base/v1/allocate" '{"torque": [1.0, 2.0]}')
+  if [ "${reply%% *}" = 422 ]; then
+    ok "POST /v1/allocate with a 2-component torque -> 422"
+  else
+    bad "POST /v1/allocate with a 2-component torque -> 422 (got: ${reply:0:300})"
+  fi
+
+  # The server process must be PID 1 (exec form, so it gets SIGTERM itself) and not root.
+  pid1=$("$ENGINE" exec "$container" python -c '
+import os
+status = dict(l.split(":", 1) for l in open("/proc/1/status"))
+cmd = open("/proc/1/cmdline").read().replace("\0", " ")
+print(status["Uid"].split()[0], cmd)' 2>&1)
+  uid=${pid1%% *}
+  if [ -n "$uid" ] && [ "$uid" != 0 ] && [ "$uid" -eq "$uid" ] 2>/dev/null; then
+    ok "PID 1 runs as non-root (uid $uid)"
+  else
+    bad "PID 1 runs as non-root (got: $pid1)"
+  fi
+  case "$pid1" in
+    *uvicorn*) ok "PID 1 is uvicorn: ${pid1#* }" ;;
+    *) bad "PID 1 is uvicorn (got: $pid1)" ;;
+  esac
+fi
+
+# --- graceful stop -----------------------------------------------------------------------------
+if [ "$("$ENGINE" inspect --format '{{.State.Running}}' "$container" 2>/dev/null)" = true ]; then
+  t0=$(date +%s.%N)
+  "$ENGINE" kill --signal TERM "$container" >/dev/null
+  code=$(timeout $((STOP_LIMIT_S + 5)) "$ENGINE" wait "$container" 2>/dev/null | tail -1)
+  elapsed=$(python3 -c "import sys; print(f'{float(sys.argv[2]) - float(sys.argv[1]):.1f}')" "$t0" "$(date +%s.%N)")
+  if [ "$code" = 0 ] && python3 -c "import sys; sys.exit(0 if float(sys.argv[1]) <= $STOP_LIMIT_S else 1)" "$elapsed"; then
+    ok "SIGTERM -> exit status 0 after $elapsed s (limit $STOP_LIMIT_S s)"
+  else
+    bad "SIGTERM -> exit status 0 within $STOP_LIMIT_S s (status '${code:-none}' after $elapsed s)"
+    "$ENGINE" logs --tail 20 "$container" 2>&1 | sed 's/^/  | /'
+  fi
+else
+  bad "container still running before the SIGTERM test"
+  "$ENGINE" logs --tail 40 "$container" 2>&1 | sed 's/^/  | /'
+fi
+
+log "image size: $((size / 1000000)) MB"
+summary
+[ "$failed" = 0 ]

@@ -1,0 +1,99 @@
+"""POST /v1/allocate/batch: N torques with one strategy, compact arrays back.
+
+The row limit is the server's BATCH_LIMIT (default 100 000), checked by the route so that the
+published schema does not depend on the configuration.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Literal
+
+from pydantic import Field, ValidationInfo, field_validator
+from pydantic_core import PydanticCustomError
+
+from .allocate import DEFAULT_STRATEGY, Status, TargetFields, strategy_union
+from .common import TORQUE_FRAME, Eye, Gaze, ResponseModel, Torque
+from .options import MinActivationOptions, NonnegativeQPOptions, PseudoInverseOptions
+
+__all__ = ["BatchRequest", "BatchResponse"]
+
+
+class _BatchBase(TargetFields):
+    torques: list[Torque] = Field(
+        min_length=1,
+        description=f"Requested torques [[x, y, z], …], {TORQUE_FRAME}; at most BATCH_LIMIT rows "
+        "(default 100 000).",
+    )
+    gaze: Gaze | None = Field(None, description="One gaze for every row (exclusive with gazes); absent: primary position.")
+    gazes: list[Gaze | None] | None = Field(
+        None, description="One gaze per row (same length as torques); null entries are primary position."
+    )
+
+    @field_validator("gazes")
+    @classmethod
+    def _one_per_row(cls, v: list[Any] | None, info: ValidationInfo) -> list[Any] | None:
+        if v is None:
+            return v
+        if info.data.get("gaze") is not None:
+            raise PydanticCustomError("gaze_conflict", "give either gaze (one for all rows) or gazes (one per row), not both")
+        n = len(info.data.get("torques") or ())
+        if n and len(v) != n:
+            raise PydanticCustomError(
+                "gaze_count", "has {got} entries for {n} torques; give one gaze per torque", {"got": len(v), "n": n}
+            )
+        return v
+
+
+class PseudoInverseBatch(_BatchBase):
+    """A batch through the pseudo-inverse."""
+
+    strategy: Literal["pseudo_inverse"]
+    options: PseudoInverseOptions = Field(default_factory=PseudoInverseOptions)
+
+
+class NonnegativeQPBatch(_BatchBase):
+    """A batch through the bounded minimum-effort QP (default)."""
+
+    strategy: Literal["nonnegative_qp"] = DEFAULT_STRATEGY
+    options: NonnegativeQPOptions = Field(default_factory=NonnegativeQPOptions)
+
+
+class MinActivationBatch(_BatchBase):
+    """A batch through the minimum-activation search."""
+
+    strategy: Literal["min_activation"]
+    options: MinActivationOptions = Field(default_factory=MinActivationOptions)
+
+
+BatchRequest = strategy_union(
+    {"pseudo_inverse": PseudoInverseBatch, "nonnegative_qp": NonnegativeQPBatch, "min_activation": MinActivationBatch},
+    DEFAULT_STRATEGY,
+)
+
+Rows = list[list[float]]
+
+
+class BatchResponse(ResponseModel):
+    """N results as arrays; the muscle axis of every per-muscle array follows ``muscles``."""
+
+    n: int = Field(description="Number of rows (torques), dimensionless count.")
+    muscles: list[str] = Field(description="Muscle names: the column order of forces and tensions.")
+    strategy: str = Field(description="Strategy used.")
+    options: dict[str, Any] = Field(description="Options as given in the request (defaults omitted).")
+    model: str = Field(description="Eye model name.")
+    eye: Eye = Field(description="Eye the model describes.")
+    wrap: str = Field(description="Wrap sphere of the model.")
+    forces: Rows = Field(description="Activation forces F, N (LR-equivalent), shape (N, muscles).")
+    tensions: Rows = Field(description="Tensions λᵢFᵢ, N, shape (N, muscles): the pulls on the globe.")
+    produced_torque: Rows = Field(description=f"Produced torques G F, shape (N, 3), {TORQUE_FRAME}.")
+    residual_torque: Rows = Field(description=f"Requested − produced torques, shape (N, 3), {TORQUE_FRAME}.")
+    residual_norm: list[float] = Field(description="Norm of each residual, N·mm, shape (N,).")
+    status: list[Status] = Field(description="Status of each row (see POST /v1/allocate).")
+    status_counts: dict[str, int] = Field(description="Number of rows per status (dimensionless counts).")
+    active_count: list[int] = Field(description="Number of muscles with F > tolerance per row (count).")
+    internal_load: list[float] = Field(description="Norm of the null-space part of F per row, N.")
+    co_contraction: list[float] = Field(description="Σᵢ|Fᵢ|‖gᵢ‖ − ‖G F‖ per row, N·mm.")
+    objective: list[float] = Field(description="Σᵢ wᵢFᵢ² per row, N².")
+    backend: list[str] = Field(description="Solver that answered each row.")
+    n_reference: int = Field(description="Rows the fast engine handed to the reference solver (count).")
+    solve_time_ms: float = Field(description="Time the strategy spent on the whole batch, ms.")

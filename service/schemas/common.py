@@ -1,0 +1,181 @@
+"""Shared request/response building blocks: finite numbers, torques, gazes, muscles, eyes, models.
+
+Frame of every vector (eye-geometry.md): head-fixed, origin at the globe centre, x temporal for the
+right eye, y anterior, z superior; torque components by the right-hand rule: +x elevation,
++y extorsion, +z adduction (right eye; for a left eye +y is intorsion and +z abduction, the axes are
+the same). Units: mm, N, N·mm, degrees.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Annotated, Any, Literal, Union
+
+from pydantic import BaseModel, ConfigDict, Discriminator, Field, Tag, field_validator
+from pydantic_core import PydanticCustomError
+
+from allocator import HUMAN_MUSCLES, bundled_models
+
+__all__ = [
+    "GAZE_LIMIT_DEG",
+    "TORQUE_LIMIT_NMM",
+    "DISCRIMINATOR_TAGS",
+    "RequestModel",
+    "ResponseModel",
+    "finite",
+    "Torque",
+    "Vector3",
+    "FickGaze",
+    "RotationVectorGaze",
+    "MatrixGaze",
+    "Gaze",
+    "MuscleName",
+    "Eye",
+    "ModelName",
+]
+
+#: Largest accepted magnitude of each torque component, N·mm. The six muscles of the bundled models
+#: produce at most about 85 N·mm (Σᵢ ‖gᵢ‖ × 1.471 N at primary position); a request ten times that
+#: is a unit mistake (N·m, or mN·mm) rather than a torque to allocate.
+TORQUE_LIMIT_NMM = 1000.0
+#: Physiological gaze range, degrees: each Fick angle, and the rotation angle of an explicit rotation.
+GAZE_LIMIT_DEG = 50.0
+
+FRAME = "head frame (x temporal for the right eye, y anterior, z superior)"
+TORQUE_FRAME = f"N·mm, {FRAME}; +x elevation, +y extorsion, +z adduction for a right eye"
+
+#: Tags of every callable discriminator in the schemas; error locations drop them (they name a
+#: union branch, not a field the client wrote).
+DISCRIMINATOR_TAGS: set[str] = set()
+
+
+class RequestModel(BaseModel):
+    """Base of request bodies: unknown fields are errors, numbers must be finite."""
+
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
+
+
+class ResponseModel(BaseModel):
+    """Base of response bodies (``extra="forbid"`` so that a field the schema lacks fails the tests)."""
+
+    model_config = ConfigDict(extra="forbid")
+
+
+def finite(*, ge: float | None = None, le: float | None = None, gt: float | None = None, **kw: Any) -> Any:
+    """A strict, finite JSON number (no strings, booleans, NaN or ±Infinity) with optional bounds."""
+    return Annotated[float, Field(strict=True, allow_inf_nan=False, ge=ge, le=le, gt=gt, **kw)]
+
+
+def tagged_union(name: str, tags: dict[str, Any], pick: Any, message: str) -> Any:
+    """A union whose branch is chosen by ``pick(value) -> tag | None`` (errors come from that branch
+    only); ``None`` gives the error type ``name`` with ``message``."""
+    DISCRIMINATOR_TAGS.update(tags)
+    members = tuple(Annotated[t, Tag(k)] for k, t in tags.items())
+    return Annotated[Union[members], Discriminator(pick, custom_error_type=name, custom_error_message=message)]
+
+
+TorqueComponent = finite(ge=-TORQUE_LIMIT_NMM, le=TORQUE_LIMIT_NMM)
+Torque = Annotated[
+    list[TorqueComponent],
+    Field(
+        min_length=3, max_length=3,
+        description=f"Requested torque [x, y, z], {TORQUE_FRAME}. Each component within "
+        f"±{TORQUE_LIMIT_NMM:g} N·mm.",
+        examples=[[1.0, 0.0, 0.0]],
+    ),
+]
+Vector3 = Annotated[list[float], Field(min_length=3, max_length=3)]
+
+MuscleName = Literal[HUMAN_MUSCLES]  # type: ignore[valid-type]
+Eye = Literal["right", "left"]
+ModelName = Literal[bundled_models()]  # type: ignore[valid-type]
+
+GazeAngle = finite(ge=-GAZE_LIMIT_DEG, le=GAZE_LIMIT_DEG)
+
+
+class FickGaze(RequestModel):
+    """Direction of the line of sight by Fick angles; torsion follows Listing's law."""
+
+    horizontal_deg: GazeAngle = Field(
+        description="Horizontal Fick angle, degrees, rotation about the head z axis applied first; "
+        "+ = adduction (towards the nose) for either eye. Within ±50°.",
+        examples=[10.0],
+    )
+    vertical_deg: GazeAngle = Field(
+        description="Vertical Fick angle, degrees, about the carried x axis; + = elevation. Within ±50°.",
+        examples=[5.0],
+    )
+
+
+class RotationVectorGaze(RequestModel):
+    """An explicit globe rotation from primary position, axis × angle."""
+
+    rotation_vector_deg: Annotated[list[GazeAngle], Field(min_length=3, max_length=3)] = Field(
+        description=f"Rotation vector [x, y, z], degrees (axis × angle), {FRAME}; "
+        "its length (the rotation angle) at most 50°.",
+        examples=[[0.0, 0.0, 10.0]],
+    )
+
+    @field_validator("rotation_vector_deg")
+    @classmethod
+    def _angle(cls, v: list[float]) -> list[float]:
+        angle = math.sqrt(sum(x * x for x in v))
+        if angle > GAZE_LIMIT_DEG:
+            raise PydanticCustomError(
+                "gaze_range", "the rotation angle is {angle:.4g}°; the service accepts at most {limit:g}°",
+                {"angle": angle, "limit": GAZE_LIMIT_DEG},
+            )
+        return v
+
+
+class MatrixGaze(RequestModel):
+    """An explicit globe rotation matrix."""
+
+    matrix: Annotated[
+        list[Annotated[list[finite(ge=-1.0, le=1.0)], Field(min_length=3, max_length=3)]],
+        Field(min_length=3, max_length=3),
+    ] = Field(
+        description=f"3×3 rotation matrix (rows), dimensionless, mapping globe coordinates in primary "
+        f"position to the {FRAME}; orthonormal to 1e-6, determinant +1, rotation angle at most 50°.",
+        examples=[[[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]],
+    )
+
+    @field_validator("matrix")
+    @classmethod
+    def _angle(cls, m: list[list[float]]) -> list[list[float]]:
+        # Rotation angle from the trace (cos θ = (tr R − 1)/2); orthonormality is checked by the library.
+        c = max(-1.0, min(1.0, (m[0][0] + m[1][1] + m[2][2] - 1.0) / 2.0))
+        angle = math.degrees(math.acos(c))
+        if angle > GAZE_LIMIT_DEG + 1e-9:
+            raise PydanticCustomError(
+                "gaze_range", "the rotation angle is {angle:.4g}°; the service accepts at most {limit:g}°",
+                {"angle": angle, "limit": GAZE_LIMIT_DEG},
+            )
+        return m
+
+
+def _gaze_form(v: Any) -> str | None:
+    if isinstance(v, dict):
+        if "matrix" in v:
+            return "gaze_matrix"
+        if "rotation_vector_deg" in v:
+            return "gaze_rotation_vector"
+        return "gaze_fick"
+    if isinstance(v, FickGaze):
+        return "gaze_fick"
+    if isinstance(v, RotationVectorGaze):
+        return "gaze_rotation_vector"
+    if isinstance(v, MatrixGaze):
+        return "gaze_matrix"
+    return None
+
+
+Gaze = Annotated[
+    tagged_union(
+        "gaze_form",
+        {"gaze_fick": FickGaze, "gaze_rotation_vector": RotationVectorGaze, "gaze_matrix": MatrixGaze},
+        _gaze_form,
+        "must be an object: {horizontal_deg, vertical_deg}, {rotation_vector_deg} or {matrix}",
+    ),
+    Field(description="Gaze (globe orientation): Fick angles with Listing's law, a rotation vector, or a matrix."),
+]
