@@ -5,7 +5,8 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed-stamp
 HOST ?= 127.0.0.1
 PORT ?= 8000
-export HOST PORT
+WORKERS ?= 1
+export HOST PORT WORKERS
 
 .PHONY: install test serve openapi bench fuzz load audit clean
 
@@ -21,7 +22,12 @@ test: $(STAMP)
 	$(BIN)/python -m pytest
 
 serve: $(STAMP)
-	$(BIN)/python -m uvicorn service.app:create_app --factory --host $(HOST) --port $(PORT)
+	$(BIN)/python -m uvicorn service.app:create_app --factory --host $(HOST) --port $(PORT) --workers $(WORKERS)
+
+# Response examples are re-run through the app first, so the spec's examples are real outputs.
+openapi: $(STAMP)
+	$(BIN)/python -m service.examples
+	$(BIN)/python -m service.openapi openapi/openapi.json
 
 clean:
 	rm -rf $(VENV) .pytest_cache .hypothesis build *.egg-info

@@ -22,14 +22,43 @@ from ._model import HUMAN_MUSCLES, WRAPS, EyeModel, bundled_models
 from ._problem import AllocationProblem, build_problem
 from ._result import STATUSES, AllocationResult, BatchResult
 from ._certify import kkt_violation
+from .compare import AttainableSet, Comparison, attainable_margins, attainable_set, compare
+from .dynamics import (
+    HillParameters,
+    LoadedAllocation,
+    SimulationResult,
+    TissueParameters,
+    Trajectory,
+    acceleration_profile,
+    allocate_with_physiology,
+    gaze_profile,
+    hold,
+    primitive_motion,
+    simulate,
+)
+from .dynamics.reproduce import reproduce
 
 __version__ = "0.1.0"
 
 __all__ = [
+    "HillParameters",
+    "LoadedAllocation",
+    "SimulationResult",
+    "TissueParameters",
+    "Trajectory",
+    "acceleration_profile",
+    "allocate_with_physiology",
+    "gaze_profile",
+    "hold",
+    "primitive_motion",
+    "simulate",
+    "reproduce",
     "AllocationProblem",
     "AllocationResult",
     "AllocatorError",
+    "AttainableSet",
     "BatchResult",
+    "Comparison",
     "EyeModel",
     "GROUPS",
     "GazeError",
@@ -46,9 +75,12 @@ __all__ = [
     "__version__",
     "allocate",
     "allocate_batch",
+    "attainable_margins",
+    "attainable_set",
     "backends",
     "build_problem",
     "bundled_models",
+    "compare",
     "gaze_rotations",
     "group_constraints",
     "group_off_muscles",

@@ -2,7 +2,7 @@
 
 For ``min ½ Σ wᵢFᵢ²  s.t.  G F = τ, l ≤ F ≤ u`` the KKT conditions are: primal feasibility; and a
 multiplier ν ∈ R³ with ``wᵢFᵢ = gᵢ·ν`` on free muscles, ``wᵢFᵢ − gᵢ·ν ≥ 0`` at a lower bound and
-``≤ 0`` at an upper bound. ν is recovered by least squares on the free muscles. For an unattainable
+``≤ 0`` at an upper bound (a muscle pinned by ``l = u`` has no sign condition). ν is recovered by least squares on the free muscles. For an unattainable
 torque (lexicographic problem) τ is the least-residual torque and phase 1 must also hold: with
 ``d = a ⊙ (G F − T)`` (``a`` the axis weights), ``gᵢ·d ≥ 0`` at a lower bound, ``≤ 0`` at an upper bound
 and ``= 0`` for free muscles.
@@ -37,9 +37,11 @@ def kkt_violation(
     bscale = 1.0 + float(np.max(np.abs(np.where(np.isfinite(u), u, 0.0))))
     viol = [float(max(np.max(l - F), np.max(F - u), 0.0)) / bscale]
     span = np.maximum(u - l, 0.0)
-    at_l = (F - l) <= tol * (1.0 + span)
-    at_u = ((u - F) <= tol * (1.0 + span)) & ~at_l
-    free = ~(at_l | at_u)
+    # A muscle pinned by lower == upper has a multiplier of either sign: it takes part in no sign test.
+    pinned = span <= tol * (1.0 + np.abs(u))
+    at_l = ((F - l) <= tol * (1.0 + span)) & ~pinned
+    at_u = ((u - F) <= tol * (1.0 + span)) & ~at_l & ~pinned
+    free = ~(at_l | at_u | pinned)
     produced = G @ F
     if attainable:
         viol.append(float(np.linalg.norm(produced - T)) / Tn)

@@ -27,13 +27,94 @@ class MusclePaths:
     force acts, mm: the tangent point when wrapping, else the insertion), ``direction`` (unit pull
     direction at that point), ``moment`` (moment of a unit pull, mm), ``wraps`` (bool), ``length``
     (origin → pulley → tangent point → arc → insertion, mm), ``arc`` (wrapped arc length, mm).
+
+    Computed on first access: G(gaze) needs only ``moment`` (and ``wraps``), which are evaluated
+    component-wise on (N, n) arrays (no length-3 trailing axes), the rest on demand.
     """
 
-    __slots__ = ("insertion", "tangent", "direction", "moment", "wraps", "length", "arc")
+    def __init__(self, rotations: np.ndarray, origin: np.ndarray, insertion: np.ndarray, pulley: np.ndarray,
+                 wrap_radius: np.ndarray):
+        self._R, self._O, self._I, self._P, self._r = rotations, origin, insertion, pulley, wrap_radius
+        self._cache: dict[str, np.ndarray] = {}
 
-    def __init__(self, **kw: np.ndarray):
-        for k, v in kw.items():
-            setattr(self, k, v)
+    # -- the moment core: components (3, N, n)
+    def _core(self) -> dict[str, np.ndarray]:
+        c = self._cache
+        if "ins3" not in c:
+            R, I, P, r = self._R, self._I, self._P, self._r
+            N = R.shape[0]
+            # R I₀ for every gaze and muscle as one matrix product: (N·3, 3) × (3, n) → (N, 3, n).
+            ins3 = (np.ascontiguousarray(R).reshape(N * 3, 3) @ I.T).reshape(N, 3, -1)
+            X, Y, Z = ins3[:, 0], ins3[:, 1], ins3[:, 2]
+            Px, Py, Pz = P[:, 0], P[:, 1], P[:, 2]
+            cross = np.empty_like(ins3)  # I × P
+            np.subtract(Y * Pz, Z * Py, out=cross[:, 0])
+            np.subtract(Z * Px, X * Pz, out=cross[:, 1])
+            np.subtract(X * Py, Y * Px, out=cross[:, 2])
+            ip = X * Px + Y * Py + Z * Pz
+            wraps = ip < r * r
+            cnorm = np.sqrt(np.einsum("Nan,Nan->Nn", cross, cross))
+            pi_len = np.sqrt((Px - X) ** 2 + (Py - Y) ** 2 + (Pz - Z) ** 2)
+            # Wrapping: lever arm r along (I × P)/|I × P|; otherwise (I × P)/|P − I|.
+            factor = np.where(wraps, r / np.where(cnorm > 0, cnorm, 1.0), 1.0 / np.where(pi_len > 0, pi_len, 1.0))
+            factor[cnorm <= 0] = 0.0
+            c.update(ins3=ins3, cross=cross, ip=ip, wraps=wraps, cnorm=cnorm, pi_len=pi_len,
+                     moment3=cross * factor[:, None, :])
+        return c
+
+    @property
+    def moment(self) -> np.ndarray:
+        return np.swapaxes(self._core()["moment3"], 1, 2)
+
+    @property
+    def wraps(self) -> np.ndarray:
+        return self._core()["wraps"]
+
+    @property
+    def insertion(self) -> np.ndarray:
+        return np.swapaxes(self._core()["ins3"], 1, 2)
+
+    def _rest(self) -> dict[str, np.ndarray]:
+        c = self._core()
+        if "tangent" not in c:
+            ins = self.insertion
+            P, r = self._P, self._r[None, :]
+            p = np.broadcast_to(P, ins.shape)
+            r2 = r * r
+            ip, wraps = c["ip"], c["wraps"]
+            pn2 = np.einsum("ni,ni->n", P, P)[None, :]
+            pn = np.sqrt(pn2)
+            # In-plane unit vector perpendicular to P, pointing towards I.
+            q = ins - (ip / pn2)[..., None] * p
+            qn = np.linalg.norm(q, axis=-1, keepdims=True)
+            qhat = q / np.where(qn > 0, qn, 1.0)
+            free_len = np.sqrt(np.maximum(pn2 - r2, 0.0))  # |P − T|
+            tan = (r2 / pn2)[..., None] * p + (r * free_len / pn)[..., None] * qhat
+            arc_angle = np.arctan2(np.linalg.norm(np.cross(tan, ins), axis=-1), np.einsum("Nni,Nni->Nn", tan, ins))
+            arc = np.where(wraps, r * arc_angle, 0.0)
+            point = np.where(wraps[..., None], tan, ins)
+            d = p - point
+            direction = d / np.linalg.norm(d, axis=-1, keepdims=True)
+            o_p = np.linalg.norm(P - self._O, axis=-1)[None, :]
+            length = o_p + np.where(wraps, free_len + arc, c["pi_len"])
+            c.update(tangent=point, direction=direction, length=length, arc=arc)
+        return c
+
+    @property
+    def tangent(self) -> np.ndarray:
+        return self._rest()["tangent"]
+
+    @property
+    def direction(self) -> np.ndarray:
+        return self._rest()["direction"]
+
+    @property
+    def length(self) -> np.ndarray:
+        return self._rest()["length"]
+
+    @property
+    def arc(self) -> np.ndarray:
+        return self._rest()["arc"]
 
 
 def muscle_paths(
@@ -43,44 +124,10 @@ def muscle_paths(
     pulley: np.ndarray,
     wrap_radius: np.ndarray,
 ) -> MusclePaths:
-    """Compute paths for rotations (N, 3, 3) and muscles given by (n, 3) points and (n,) radii.
+    """Paths for rotations (N, 3, 3) and muscles given by (n, 3) points and (n,) radii (computed lazily).
 
     ``insertion`` must already lie on its wrap sphere (``|insertion_i| = wrap_radius_i``).
     """
-    ins = np.einsum("Nij,nj->Nni", rotations, insertion)  # (N, n, 3)
-    p = np.broadcast_to(pulley, ins.shape)
-    r = wrap_radius[None, :]
-    r2 = r * r
-    ip = np.einsum("Nni,Nni->Nn", ins, p)
-    wraps = ip < r2
-    cross = np.cross(ins, p)
-    cnorm = np.linalg.norm(cross, axis=-1)
-    safe_c = np.where(cnorm > 0, cnorm, 1.0)
-    pi_vec = p - ins
-    pi_len = np.linalg.norm(pi_vec, axis=-1)
-
-    pn2 = np.einsum("ni,ni->n", pulley, pulley)[None, :]
-    pn = np.sqrt(pn2)
-    # In-plane unit vector perpendicular to P, pointing towards I.
-    q = ins - (ip / pn2)[..., None] * p
-    qn = np.linalg.norm(q, axis=-1, keepdims=True)
-    qhat = q / np.where(qn > 0, qn, 1.0)
-    free_len = np.sqrt(np.maximum(pn2 - r2, 0.0))  # |P − T|
-    tan = (r2 / pn2)[..., None] * p + (r * free_len / pn)[..., None] * qhat
-    arc_angle = np.arctan2(np.linalg.norm(np.cross(tan, ins), axis=-1), np.einsum("Nni,Nni->Nn", tan, ins))
-    arc = np.where(wraps, r * arc_angle, 0.0)
-
-    moment = np.where(
-        wraps[..., None],
-        r[..., None] * cross / safe_c[..., None],
-        cross / np.where(pi_len > 0, pi_len, 1.0)[..., None],
-    )
-    moment = np.where((cnorm > 0)[..., None], moment, 0.0)
-    point = np.where(wraps[..., None], tan, ins)
-    d = p - point
-    direction = d / np.linalg.norm(d, axis=-1, keepdims=True)
-    o_p = np.linalg.norm(pulley - origin, axis=-1)[None, :]
-    length = o_p + np.where(wraps, free_len + arc, pi_len)
-    return MusclePaths(
-        insertion=ins, tangent=point, direction=direction, moment=moment, wraps=wraps, length=length, arc=arc
-    )
+    return MusclePaths(np.asarray(rotations, dtype=float), np.asarray(origin, dtype=float),
+                       np.asarray(insertion, dtype=float), np.asarray(pulley, dtype=float),
+                       np.asarray(wrap_radius, dtype=float))

@@ -48,8 +48,8 @@ ENV PATH=/opt/venv/bin:$PATH \
     OPENBLAS_NUM_THREADS=1 \
     MKL_NUM_THREADS=1 \
     MPLCONFIGDIR=/tmp/matplotlib
-RUN groupadd --system --gid ${UID} app \
- && useradd --system --uid ${UID} --gid app --create-home --home-dir /home/app --shell /usr/sbin/nologin app
+RUN groupadd --gid ${UID} app \
+ && useradd --uid ${UID} --gid app --create-home --home-dir /home/app --shell /usr/sbin/nologin app
 COPY --from=build /opt/venv /opt/venv
 COPY docker/serve.py /app/serve.py
 WORKDIR /home/app

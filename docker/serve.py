@@ -13,8 +13,8 @@ the variable. This launcher uses three of them and adds one of its own:
 * ``PORT`` -- TCP port (the image sets ``8000``).
 * ``WORKERS`` -- worker processes. Unset or empty: the number of CPUs this container may use (CPU
   affinity and the cgroup CPU quota, rounded up), capped at 4 because each worker holds its own copy
-  of NumPy/SciPy/solvers (roughly 100-150 MB resident). The value chosen is exported, so every
-  worker's settings agree with it.
+  of NumPy, SciPy and the solvers (about 160 MB resident after a first solve). The value chosen is
+  exported, so every worker's settings agree with it.
 * ``SHUTDOWN_TIMEOUT_S`` -- image-only: seconds uvicorn waits for in-flight requests after SIGTERM,
   > 0 (default 8, below Docker's default 10 s stop grace period); rounded up to whole seconds.
 

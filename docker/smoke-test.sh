@@ -10,10 +10,12 @@
 #   PULL         podman only: --pull policy for the build (default: podman's own, "missing");
 #                CI without a registry sets PULL=never
 #   BUILD_ARGS   extra arguments for the build, e.g. "--build-arg BASE_IMAGE=python:3.11-slim"
+#   CACHE=1      podman only: keep the build's layer cache (faster rebuilds; default: keep nothing;
+#                docker's BuildKit cache is the daemon's and always stays)
 #   SKIP_BUILD=1 test an existing IMAGE instead of building it
 #   READY_S      seconds to wait for /healthz after start (default 90)
 #
-# Checks: /healthz, the image's HEALTHCHECK command, one POST /v1/allocate, one bad request (422),
+# Checks: /healthz, the image's HEALTHCHECK command, /readyz, one POST /v1/allocate, one bad request (422),
 # the server process (PID 1) runs as non-root and is uvicorn itself, and it exits 0 within 10 s of
 # SIGTERM. Prints build time and image size, removes the container (and the image it built), and
 # ends with "N passed, N failed"; the exit status is 1 when anything failed.
@@ -49,7 +51,9 @@ esac
 command -v python3 >/dev/null || { log "python3 is needed on the host for the HTTP checks"; bad "python3 on host"; summary; exit 1; }
 log "engine: $ENGINE ($("$ENGINE" --version 2>/dev/null | head -1))"
 
+errfile=$(mktemp)
 cleanup() {
+  rm -f "$errfile"
   "$ENGINE" rm -f "$container" >/dev/null 2>&1 || true
   if [ "$built" = 1 ] && [ "${KEEP_IMAGE:-0}" != 1 ]; then
     "$ENGINE" rmi -f "$IMAGE" >/dev/null 2>&1 || true
@@ -82,6 +86,8 @@ else
   if [ "$ENGINE" = podman ]; then
     # Docker format, because the OCI image format has no HEALTHCHECK or STOPSIGNAL field.
     build+=(--format docker)
+    # Without CACHE=1, keep no intermediate images, so nothing of the build outlives the test.
+    [ "${CACHE:-0}" = 1 ] || build+=(--layers=false)
     [ -n "${PULL:-}" ] && build+=("--pull=$PULL")
   fi
   # shellcheck disable=SC2206  # BUILD_ARGS is a word list on purpose
@@ -104,7 +110,10 @@ log "image size: $((size / 1000000)) MB ($size bytes)"
 port=$(python3 -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
 base="http://127.0.0.1:$port"
 log "run $IMAGE as $container on $base"
-if ! "$ENGINE" run -d --name "$container" -p "127.0.0.1:$port:8000" "$IMAGE" >/dev/null; then
+# stderr is kept aside: podman without systemd complains that it cannot schedule the HEALTHCHECK
+# timer (harmless here; the check itself is run below).
+if ! "$ENGINE" run -d --name "$container" -p "127.0.0.1:$port:8000" "$IMAGE" >/dev/null 2>"$errfile"; then
+  sed 's/^/  | /' "$errfile"
   bad "container starts"
   summary
   exit 1
@@ -138,19 +147,32 @@ if [ "$ready" = 1 ]; then
     bad "image has an exec-form HEALTHCHECK (got: $hc)"
   fi
 
-  # One allocation: 10 N*mm about +x (elevation) at primary gaze.
+  # Readiness: the model is loaded and every solver backend imports inside the image.
+  reply=$(http GET "$base/readyz")
+  if [ "${reply%% *}" = 200 ] && python3 -c '
+import json, sys
+body = json.loads(sys.argv[1])
+assert body.get("unavailable_backends") == [], body
+' "${reply#* }" 2>/dev/null; then
+    ok "GET /readyz -> 200, no backend unavailable"
+  else
+    bad "GET /readyz -> 200, no backend unavailable (got: ${reply:0:400})"
+  fi
+
+  # One allocation: 10 N*mm about +x (elevation) at primary gaze is attainable, so it must come back
+  # optimal with six non-negative forces keyed by muscle name and no residual torque.
   reply=$(http POST "$base/v1/allocate" '{"torque": [10.0, 0.0, 0.0]}')
   if [ "${reply%% *}" = 200 ] && python3 -c '
 import json, sys
 body = json.loads(sys.argv[1])
-forces = body.get("forces") or body.get("result", {}).get("forces")
-assert forces, "no forces in the reply"
-values = list(forces.values()) if isinstance(forces, dict) else list(forces)
-assert len(values) == 6 and all(v >= -1e-9 for v in values), values
+forces = body["forces"]
+assert sorted(forces) == sorted(["LR", "MR", "SR", "IR", "SO", "IO"]), forces
+assert all(v >= 0 for v in forces.values()), forces
+assert body["status"] == "optimal" and body["residual_norm"] < 1e-6, body
 ' "${reply#* }"; then
-    ok "POST /v1/allocate -> 200 with six non-negative forces"
+    ok "POST /v1/allocate -> 200, optimal, six non-negative forces by muscle"
   else
-    bad "POST /v1/allocate -> 200 with six non-negative forces (got: ${reply:0:400})"
+    bad "POST /v1/allocate -> 200, optimal, six non-negative forces by muscle (got: ${reply:0:400})"
   fi
 
   reply=$(http POST "$base/v1/allocate" '{"torque": [1.0, 2.0]}')

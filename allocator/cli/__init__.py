@@ -12,7 +12,7 @@ from .._errors import AllocatorError
 
 __all__ = ["main", "build_parser"]
 
-_SUBCOMMANDS = ("allocate",)
+_SUBCOMMANDS = ("allocate", "compare", "hold", "simulate", "reproduce")
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -1,0 +1,45 @@
+"""Batch comparison of allocation strategies (N·mm, N; head frame of eye-geometry.md).
+
+* :func:`compare` — requests × strategies → :class:`Comparison` (per-request rows, per-strategy summary);
+  one :func:`allocator.allocate_batch` call per strategy, or per strategy and partition on Dask.
+* :func:`attainable_set` / :func:`attainable_margins` — the zonotope {G F : l ≤ F ≤ u} at a gaze:
+  vertices, faces, volume, membership and signed margin.
+* Request suites (:func:`suite_requests`: ``primitives``, ``random``, ``gaze-grid``) and request files
+  (:func:`read_requests`: CSV, JSON Lines, Parquet); :func:`write_comparison` writes the run directory.
+"""
+
+from .attainable import ATTAINABLE_TOLERANCE, AttainableSet, attainable_margins, attainable_set, force_bounds
+from .comparison import Comparison
+from .io import INPUT_FORMATS, RequestFileError, read_requests, write_comparison
+from .requests import GAZE_COLUMNS, LABEL_COLUMN, REQUEST_COLUMNS, RequestSet, as_request_set
+from .runner import compare
+from .specs import DEFAULT_STRATEGIES, StrategySpec, format_strategy_spec, parse_strategies
+from .suites import SUITES, gaze_grid_requests, primitive_requests, random_requests, suite_requests
+
+__all__ = [
+    "ATTAINABLE_TOLERANCE",
+    "AttainableSet",
+    "Comparison",
+    "DEFAULT_STRATEGIES",
+    "GAZE_COLUMNS",
+    "INPUT_FORMATS",
+    "LABEL_COLUMN",
+    "REQUEST_COLUMNS",
+    "RequestFileError",
+    "RequestSet",
+    "SUITES",
+    "StrategySpec",
+    "as_request_set",
+    "attainable_margins",
+    "attainable_set",
+    "compare",
+    "force_bounds",
+    "format_strategy_spec",
+    "gaze_grid_requests",
+    "parse_strategies",
+    "primitive_requests",
+    "random_requests",
+    "read_requests",
+    "suite_requests",
+    "write_comparison",
+]

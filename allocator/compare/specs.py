@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -33,11 +34,21 @@ class StrategySpec:
         return {"label": self.label, "name": self.name, "options": self.options}
 
 
+_BARE = re.compile(r"^[A-Za-z_][A-Za-z0-9_.-]*$")
+
+
+def _value_text(v: Any) -> str:
+    # Plain words stay bare (group=depression); everything else is JSON, which the parser reads first.
+    if isinstance(v, str) and _BARE.match(v) and v.lower() not in ("true", "false", "null", "nan", "infinity"):
+        return v
+    return json.dumps(v, separators=(",", ":"))
+
+
 def format_strategy_spec(name: str, options: Mapping[str, Any]) -> str:
     """The spec text that :func:`allocator.parse_strategy_spec` parses back to ``(name, options)``."""
     if not options:
         return name
-    return name + ":" + ",".join(f"{k}={json.dumps(v, separators=(',', ':'))}" for k, v in options.items())
+    return name + ":" + ",".join(f"{k}={_value_text(v)}" for k, v in options.items())
 
 
 def _one(item: Any, field: str) -> StrategySpec:

@@ -14,8 +14,8 @@ import numpy as np
 
 from .._result import BatchResult
 
-__all__ = ["batch_columns", "row_schema", "SUMMARY_SCHEMA", "summarise", "summary_markdown", "TIMING_COLUMNS",
-           "RESIDUAL_TOLERANCE"]
+__all__ = ["batch_columns", "row_schema", "SUMMARY_SCHEMA", "summarise", "summary_markdown", "summary_cells",
+           "SUMMARY_HEADERS", "SUMMARY_NOTE", "TIMING_COLUMNS", "RESIDUAL_TOLERANCE"]
 
 #: A row "has a residual" when ‖residual‖ > 1e-9 · (1 + ‖T‖) N·mm (the core's torque tolerance).
 RESIDUAL_TOLERANCE = 1e-9
@@ -145,20 +145,23 @@ def _g(x: float, digits: int = 3) -> str:
     return f"{x:.{digits}g}"
 
 
-def summary_markdown(summary: dict[str, np.ndarray], *, title: str | None = None) -> str:
-    """A Markdown table of the summary (units in the headers)."""
-    head = ["strategy", "resid. mean (N·mm)", "resid. max (N·mm)", "with resid.", "unattain.", "neg. tension",
-            "effort ΣF² (N²)", "max λF (N)", "active", "internal (N)", "µs/req p50", "µs/req p99"]
-    lines = []
-    if title:
-        lines += [f"**{title}**", ""]
-    lines += ["| " + " | ".join(head) + " |", "|" + "|".join(["---"] + ["---:"] * (len(head) - 1)) + "|"]
-    pct = lambda v: f"{100 * v:.1f} %"  # noqa: E731
+SUMMARY_HEADERS = ("strategy", "resid. mean", "resid. max", "w/ resid.", "unattain.", "neg. F", "effort", "max λF",
+                   "active", "internal", "µs p50", "µs p99")
+SUMMARY_NOTE = ("Residual torque norm in N·mm (mean, max; w/ resid.: share above 1e-9·(1 + ‖T‖)); unattain.: status "
+                "unattainable; neg. F: share with a negative (pushing) force; effort: mean ΣF², N²; max λF: largest "
+                "tension, N; active: mean active muscles; internal: mean internal load ‖(I − G⁺G)F‖, N; µs per "
+                "request of the allocate_batch calls (p50/p99 over calls).")
+
+
+def summary_cells(summary: dict[str, np.ndarray]) -> list[list[str]]:
+    """The summary formatted for display, one list of cells (:data:`SUMMARY_HEADERS`) per strategy."""
+    pct = lambda v: f"{100 * v:.3g} %"  # noqa: E731
+    rows = []
     for i in range(len(summary["strategy"])):
-        cells = [
-            f"`{summary['strategy'][i]}`",
-            _g(summary["residual_mean"][i]),
-            _g(summary["residual_max"][i]),
+        rows.append([
+            str(summary["strategy"][i]),
+            _g(summary["residual_mean"][i], 2),
+            _g(summary["residual_max"][i], 2),
             pct(summary["frac_residual"][i]),
             pct(summary["frac_unattainable"][i]),
             pct(summary["frac_negative"][i]),
@@ -166,8 +169,18 @@ def summary_markdown(summary: dict[str, np.ndarray], *, title: str | None = None
             _g(summary["max_tension"][i]),
             f"{summary['active_mean'][i]:.2f}",
             _g(summary["internal_load_mean"][i]),
-            _g(summary["us_per_request_p50"][i]),
-            _g(summary["us_per_request_p99"][i]),
-        ]
-        lines.append("| " + " | ".join(cells) + " |")
+            f"{summary['us_per_request_p50'][i]:.0f}",
+            f"{summary['us_per_request_p99'][i]:.0f}",
+        ])
+    return rows
+
+
+def summary_markdown(summary: dict[str, np.ndarray], *, title: str | None = None) -> str:
+    """A Markdown table of the summary; units in the paragraph under it."""
+    lines = [f"**{title}**", ""] if title else []
+    lines += ["| " + " | ".join(SUMMARY_HEADERS) + " |",
+              "|" + "|".join(["---"] + ["---:"] * (len(SUMMARY_HEADERS) - 1)) + "|"]
+    for cells in summary_cells(summary):
+        lines.append("| " + " | ".join([f"`{cells[0]}`"] + cells[1:]) + " |")
+    lines += ["", SUMMARY_NOTE]
     return "\n".join(lines) + "\n"

@@ -44,15 +44,19 @@ class Kinematics:
     state: Any = None  # MuscleState with a leading axis of 1, or None
 
 
-def kinematics(model: EyeModel, rotation: np.ndarray, physiology: HillParameters | None) -> Kinematics:
-    """G recomputed from :meth:`EyeModel.moment_matrix_at` at ``rotation`` (3, 3) and the muscle lengths."""
+def kinematics(
+    model: EyeModel, rotation: np.ndarray, physiology: HillParameters | None, rest: np.ndarray | None = None
+) -> Kinematics:
+    """G recomputed from :meth:`EyeModel.moment_matrix_at` at ``rotation`` (3, 3) and the muscle lengths
+    (``rest`` (n,) mm: the rest lengths, computed from the model when not given)."""
     R = np.asarray(rotation, dtype=float)[None]
+    rest = rest_lengths(model) if rest is None else rest
     if physiology is not None:
-        st = muscle_state(model, R, physiology)
+        st = muscle_state(model, R, physiology, rest)
         return Kinematics(st.G[0], st.length[0], st.length_change[0], st)
     G = model.moment_matrix_at(R)[0]
     length = model.paths_at(R).length[0]
-    return Kinematics(G, length, length - rest_lengths(model), None)
+    return Kinematics(G, length, length - rest, None)
 
 
 @dataclass(frozen=True, eq=False)

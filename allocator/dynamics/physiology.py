@@ -167,8 +167,12 @@ def _require(model: EyeModel) -> tuple[np.ndarray, np.ndarray]:
     return np.asarray(model.optimal_fiber_length, dtype=float), np.asarray(lts, dtype=float)
 
 
-def muscle_state(model: EyeModel, rotations: np.ndarray, params: HillParameters | None = None) -> MuscleState:
+def muscle_state(
+    model: EyeModel, rotations: np.ndarray, params: HillParameters | None = None, rest: np.ndarray | None = None
+) -> MuscleState:
     """Evaluate the physiology at rotation matrices (N, 3, 3) (globe → head, primary = identity).
+
+    ``rest`` (n,) mm overrides :func:`rest_lengths` (callers evaluating many orientations pass it once).
 
     With ``params`` ``None`` the multipliers are those of Thelen 2003 defaults but nothing is switched
     off; callers decide what to use (see :class:`HillParameters` ``active``/``passive``).
@@ -178,7 +182,7 @@ def muscle_state(model: EyeModel, rotations: np.ndarray, params: HillParameters 
     rot = np.asarray(rotations, dtype=float)
     G = model.moment_matrix_at(rot)
     length = model.paths_at(rot).length
-    rest = rest_lengths(model)
+    rest = rest_lengths(model) if rest is None else np.asarray(rest, dtype=float)
     dl = length - rest[None, :]
     l_norm = 1.0 + dl / lopt[None, :]
     fa = active_force_length(l_norm, p.active_width)

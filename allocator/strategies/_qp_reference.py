@@ -5,7 +5,8 @@ Phase 1 — least torque error: ``min Σ aₖ (G F − T)ₖ²  s.t. l ≤ F ≤
 squares (scipy's BVLS, an exact active-set method). Its produced torque τ* = G F is unique.
 Phase 2 — least effort among phase-1 solutions: ``min ½ Σ wᵢFᵢ²  s.t. G F = τ*, l ≤ F ≤ u``. The
 phase-1 gradient gᵢ·d (d = a ⊙ (τ* − T)) fixes every muscle with gᵢ·d ≠ 0 at the bound it points to, for
-every phase-1 solution; the remaining muscles R solve ``G_R F_R = τ* − G_fix F_fix``: uniquely when
+every phase-1 solution (muscles strictly inside their box in the BVLS solution are never fixed: their
+gᵢ·d is zero); the remaining muscles R solve ``G_R F_R = τ* − G_fix F_fix``: uniquely when
 G_R has full column rank, otherwise by the dual active-set QP ``daqp`` on the equations projected onto
 range(G_R) (full row rank, so no redundant equality reaches the solver).
 """
@@ -23,7 +24,8 @@ def _daqp(P: np.ndarray, A: np.ndarray, b: np.ndarray, l: np.ndarray, u: np.ndar
     from qpsolvers import Problem, solve_problem
 
     prob = Problem(P=P, q=np.zeros(P.shape[0]), A=A, b=b, lb=l, ub=u)
-    sol = solve_problem(prob, solver="daqp")
+    # daqp's default primal tolerance (1e-6) lets bounds be violated by that much; the reference must be exact.
+    sol = solve_problem(prob, solver="daqp", primal_tol=1e-12)
     if sol.found and sol.x is not None and np.all(np.isfinite(sol.x)):
         return np.asarray(sol.x, dtype=float)
     prob = Problem(P=P, q=np.zeros(P.shape[0]), A=A, b=b, lb=l, ub=u)
@@ -57,7 +59,11 @@ def lexicographic_row(
         d = a * (tau - T)
         g = G.T @ d
         gscale = np.linalg.norm(G, axis=0) * np.linalg.norm(d)
-        undetermined = var & (np.abs(g) <= 1e-9 * np.maximum(gscale, 1e-300))
+        # Muscles BVLS left strictly inside their box have gᵢ·d = 0 exactly (its optimality); the
+        # rounding of d can make that look nonzero when T is barely outside, so they count as
+        # undetermined whatever the threshold says.
+        inside = (F > l + 1e-12 * (1 + u - l)) & (F < u - 1e-12 * (1 + u - l))
+        undetermined = var & ((np.abs(g) <= 1e-9 * np.maximum(gscale, 1e-300)) | inside)
         F[var & (g > 0) & ~undetermined] = l[var & (g > 0) & ~undetermined]
         F[var & (g < 0) & ~undetermined] = u[var & (g < 0) & ~undetermined]
     R = np.flatnonzero(undetermined)

@@ -8,8 +8,10 @@ maximum force. A torque outside the attainable set is not an error: the solution
 first the least weighted torque error Σ aₖ (G F − T)ₖ² (``axis_weights`` a over x, y, z), then the least
 effort among those — with status ``unattainable`` and a nonzero residual.
 
-Backends: ``active_set`` (default; the project's vectorised exact engine, see ``_qp_dual``; rows it
-does not certify are re-solved by the reference in ``_qp_reference`` and counted), or a third-party
+Backends: ``active_set`` (default; the project's vectorised exact engine, see ``_qp_engine``: dual
+semi-smooth Newton for attainable torques, facet enumeration of the attainable zonotope for the
+others, every row certified; rows it does not certify are re-solved by the reference in
+``_qp_reference`` and counted in ``n_reference``), or a third-party
 solver per row: ``clarabel``, ``osqp``, ``daqp``, ``quadprog`` (through qpsolvers) and ``cvxpy`` (with
 Clarabel). A third-party answer that fails certification falls back to the reference; the result's
 ``backend`` says which one answered each row.
@@ -28,7 +30,7 @@ from .._problem import AllocationProblem
 from .._certify import kkt_violation
 from ._base import TOLERANCE_SPEC, RawSolution, Strategy, torque_scale
 from ._qp_backends import ALL_BACKENDS, available_backends, solve_row_with
-from ._qp_dual import dual_newton
+from ._qp_engine import solve_exact
 from ._qp_reference import lexicographic_row
 
 __all__ = ["NonnegativeQP", "bounds_options", "resolve_bounds"]
@@ -93,6 +95,13 @@ class NonnegativeQP(Strategy):
         return solve_qp_rows(problem.G, problem.torques, resolved, self.tolerance())
 
 
+def filled(N: int, value: str) -> np.ndarray:
+    """(N,) object array of one string (``np.full`` with dtype=object is ~50× slower than fill)."""
+    out = np.empty(N, dtype=object)
+    out.fill(value)
+    return out
+
+
 def solve_qp_rows(G: np.ndarray, T: np.ndarray, resolved: dict[str, Any], tol: float) -> RawSolution:
     """Solve every row of the lexicographic bounded QP with the resolved options (shared with
     ``min_activation``). G (N|1, 3, n), T (N, 3)."""
@@ -102,14 +111,14 @@ def solve_qp_rows(G: np.ndarray, T: np.ndarray, resolved: dict[str, Any], tol: f
     scale = torque_scale(T)
     tol_abs = tol * scale
     F = np.zeros((N, n))
-    status = np.full(N, "optimal", dtype=object)
-    labels = np.full(N, backend, dtype=object)
+    status = filled(N, "optimal")
+    labels = filled(N, backend)
     cert = np.full(N, np.nan)
     todo = np.ones(N, dtype=bool)
     if backend == "active_set":
-        F, resn, conv = dual_newton(G, T, w, l, u, tol_abs)
-        cert[conv] = resn[conv] / scale[conv]
-        todo = ~conv
+        eng = solve_exact(G, T, w, l, u, a, tol_abs, tol=tol)
+        F, cert, todo = eng.forces, eng.certificate, ~eng.solved
+        status[~eng.attainable] = "unattainable"
     else:
         row = solve_row_with(backend)
         for i in range(N):

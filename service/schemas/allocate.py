@@ -79,7 +79,7 @@ def strategy_union(members: dict[str, Any], default: str | None) -> Any:
 
     def pick(v: Any) -> str | None:
         s = v.get("strategy", default) if isinstance(v, dict) else getattr(v, "strategy", None)
-        return s if s in members else None
+        return s if isinstance(s, str) and s in members else None
 
     return tagged_union("unknown_strategy", members, pick, STRATEGY_MESSAGE)
 

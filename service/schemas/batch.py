@@ -6,13 +6,13 @@ published schema does not depend on the configuration.
 
 from __future__ import annotations
 
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
 from pydantic import Field, ValidationInfo, field_validator
 from pydantic_core import PydanticCustomError
 
 from .allocate import DEFAULT_STRATEGY, Status, TargetFields, strategy_union
-from .common import TORQUE_FRAME, Eye, Gaze, ResponseModel, Torque
+from .common import TORQUE_FRAME, Eye, Gaze, GazeAngle, ResponseModel, Torque
 from .options import MinActivationOptions, NonnegativeQPOptions, PseudoInverseOptions
 
 __all__ = ["BatchRequest", "BatchResponse"]
@@ -26,16 +26,27 @@ class _BatchBase(TargetFields):
     )
     gaze: Gaze | None = Field(None, description="One gaze for every row (exclusive with gazes); absent: primary position.")
     gazes: list[Gaze | None] | None = Field(
-        None, description="One gaze per row (same length as torques); null entries are primary position."
+        None, description="One gaze per row (same length as torques), any form; null entries are primary position."
+    )
+    gazes_deg: list[Annotated[list[GazeAngle], Field(min_length=2, max_length=2)]] | None = Field(
+        None,
+        description="One Fick gaze per row as [horizontal_deg, vertical_deg], degrees (+ adduction, + elevation; "
+        "Listing's law), each within ±50°; same length as torques. The compact form: for large batches it is "
+        "several times cheaper to send and to validate than gazes.",
+        examples=[[[0.0, 0.0], [15.0, -5.0]]],
     )
 
-    @field_validator("gazes")
+    @field_validator("gazes", "gazes_deg")
     @classmethod
     def _one_per_row(cls, v: list[Any] | None, info: ValidationInfo) -> list[Any] | None:
         if v is None:
             return v
-        if info.data.get("gaze") is not None:
-            raise PydanticCustomError("gaze_conflict", "give either gaze (one for all rows) or gazes (one per row), not both")
+        given = [k for k in ("gaze", "gazes") if k != info.field_name and info.data.get(k) is not None]
+        if given:
+            raise PydanticCustomError(
+                "gaze_conflict", "give only one of gaze (one for all rows), gazes or gazes_deg (one per row); "
+                "got {fields}", {"fields": ", ".join(given + [info.field_name])},
+            )
         n = len(info.data.get("torques") or ())
         if n and len(v) != n:
             raise PydanticCustomError(

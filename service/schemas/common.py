@@ -29,6 +29,7 @@ __all__ = [
     "RotationVectorGaze",
     "MatrixGaze",
     "Gaze",
+    "GazeAngle",
     "MuscleName",
     "Eye",
     "ModelName",
@@ -93,6 +94,12 @@ ModelName = Literal[bundled_models()]  # type: ignore[valid-type]
 GazeAngle = finite(ge=-GAZE_LIMIT_DEG, le=GAZE_LIMIT_DEG)
 
 
+def _angle_error(angle: float) -> PydanticCustomError:
+    return PydanticCustomError(
+        "gaze_range", f"the rotation angle is {angle:.4g}°; the service accepts at most {GAZE_LIMIT_DEG:g}°"
+    )
+
+
 class FickGaze(RequestModel):
     """Direction of the line of sight by Fick angles; torsion follows Listing's law."""
 
@@ -121,10 +128,7 @@ class RotationVectorGaze(RequestModel):
     def _angle(cls, v: list[float]) -> list[float]:
         angle = math.sqrt(sum(x * x for x in v))
         if angle > GAZE_LIMIT_DEG:
-            raise PydanticCustomError(
-                "gaze_range", "the rotation angle is {angle:.4g}°; the service accepts at most {limit:g}°",
-                {"angle": angle, "limit": GAZE_LIMIT_DEG},
-            )
+            raise _angle_error(angle)
         return v
 
 
@@ -147,10 +151,7 @@ class MatrixGaze(RequestModel):
         c = max(-1.0, min(1.0, (m[0][0] + m[1][1] + m[2][2] - 1.0) / 2.0))
         angle = math.degrees(math.acos(c))
         if angle > GAZE_LIMIT_DEG + 1e-9:
-            raise PydanticCustomError(
-                "gaze_range", "the rotation angle is {angle:.4g}°; the service accepts at most {limit:g}°",
-                {"angle": angle, "limit": GAZE_LIMIT_DEG},
-            )
+            raise _angle_error(angle)
         return m
 
 

@@ -165,7 +165,7 @@ class PseudoInverseOptions(RequestModel):
         description="Muscles constrained to zero force (rows eᵢᵀ of A, α = 0).",
     )
     A: Annotated[list[ARow], Field(min_length=1, max_length=6)] | None = Field(
-        _default("pseudo_inverse", "A"), description="Extra constraint rows of A F = α (paper Eq. 7), by muscle name."
+        _default("pseudo_inverse", "A"), description="Extra constraint rows of A F = α (paper Eq. 7), by muscle name; coefficients dimensionless."
     )
     alpha: Annotated[list[finite(ge=-FORCE_LIMIT_N, le=FORCE_LIMIT_N)], Field(min_length=1, max_length=6)] | None = Field(
         _default("pseudo_inverse", "alpha"),

@@ -1,0 +1,188 @@
+"""``eye-alloc compare``: strategies × requests → per-request results, summary, plots, manifest."""
+
+from __future__ import annotations
+
+import argparse
+import threading
+import time
+from pathlib import Path
+from typing import Any
+
+from rich import box
+from rich.console import Console
+from rich.table import Table
+
+from .._errors import OptionError
+from ..compare import (
+    DEFAULT_STRATEGIES,
+    INPUT_FORMATS,
+    SUITES,
+    compare,
+    parse_strategies,
+    read_requests,
+    suite_requests,
+    write_comparison,
+)
+from ..compare.table import SUMMARY_HEADERS, SUMMARY_NOTE, summary_cells
+from ._common import load_model
+
+__all__ = ["register"]
+
+_EPILOG = """\
+input file columns: torque_x, torque_y, torque_z (N·mm, head frame: +x elevation, +y extorsion,
++z adduction for a right eye); optional gaze_horizontal_deg, gaze_vertical_deg (Fick degrees, both or
+neither) and label. Formats by extension: .csv, .jsonl/.ndjson, .parquet/.pq.
+
+output in --out DIR: results.parquet, results.csv, summary.csv, summary.md, tensions.png (≤ 12
+requests), residuals.png, active_count.png, attainable_set.png, manifest.json.
+
+examples:
+  eye-alloc compare --suite primitives --out runs/prim
+  eye-alloc compare --suite random --n 2000 --seed 1 --strategies nonnegative_qp \\
+      nonnegative_qp:backend=osqp min_activation --out runs/rand --dask local:2
+  eye-alloc compare --input requests.csv --strategies pseudo_inverse:group=depression --out runs/file
+"""
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "compare", help="compare strategies over many torque requests",
+        description="Run several allocation strategies over a request file or a built-in suite and write "
+                    "per-request results, a summary table, plots and a manifest.",
+        epilog=_EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    src = p.add_mutually_exclusive_group(required=True)
+    src.add_argument("--input", metavar="FILE", help="request file (CSV, JSON Lines or Parquet)")
+    src.add_argument("--suite", choices=SUITES, help="built-in request suite")
+    p.add_argument("--input-format", choices=INPUT_FORMATS, default=None, help="override the format from the extension")
+    p.add_argument("--strategies", nargs="+", metavar="SPEC", default=list(DEFAULT_STRATEGIES),
+                   help="strategy specs 'name' or 'name:key=value,...' (default: %(default)s)")
+    p.add_argument("--out", required=True, metavar="DIR", help="output directory (created; files in it are replaced)")
+    g = p.add_argument_group("suites")
+    g.add_argument("--magnitude", type=float, default=1.0, help="primitives: torque magnitude, N·mm (default 1)")
+    g.add_argument("--n", type=int, default=1000, help="random: number of torques (default 1000)")
+    g.add_argument("--seed", type=int, default=0, help="random: seed (default 0)")
+    g.add_argument("--outside-fraction", type=float, default=0.1,
+                   help="random: fraction strictly outside the attainable set (default 0.1)")
+    g.add_argument("--gaze", nargs=2, type=float, metavar=("H", "V"), default=None,
+                   help="primitives/random: Fick gaze in degrees, + adduction / + elevation (default primary)")
+    g.add_argument("--grid-limit", type=float, default=30.0, help="gaze-grid: ± limit in degrees (default 30)")
+    g.add_argument("--grid-step", type=float, default=5.0, help="gaze-grid: step in degrees (default 5)")
+    g.add_argument("--stiffness", type=float, default=2.225,
+                   help="gaze-grid: orbital stiffness K, N·mm/rad, holding torque K·θ (default 2.225, UPAT model)")
+    b = p.add_argument_group("attainable set")
+    b.add_argument("--upper", type=float, default=None, help="upper force bound of the set, N (default 1.471)")
+    x = p.add_argument_group("execution")
+    x.add_argument("--dask", metavar="CLUSTER", default=None,
+                   help="run on Dask: local, local:WORKERS or tcp://HOST:PORT (default: in-process)")
+    x.add_argument("--partitions", type=int, default=1,
+                   help="split the requests into this many blocks: one allocate_batch call per strategy and block, "
+                        "in-process or as Dask tasks (default 1). The numbers depend on this plan only, not on "
+                        "where it runs")
+    x.add_argument("--timing-repeats", type=int, default=3,
+                   help="time each allocate_batch call this many times for the µs percentiles (default 3)")
+    x.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    x.add_argument("--quiet", "-q", action="store_true", help="no progress bar and no table (for pipelines)")
+    from ._common import add_model_arguments
+
+    add_model_arguments(p)
+    p.set_defaults(func=run)
+
+
+class _Progress:
+    """A rich progress bar on stderr that appears only when the run lasts longer than a second."""
+
+    def __init__(self, enabled: bool, delay_s: float = 1.0):
+        self._bar = None
+        self._task = None
+        self._timer = None
+        console = Console(stderr=True)
+        if not enabled or not console.is_terminal:  # nothing on a pipe or in a log file
+            return
+        from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+        self._bar = Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
+                             console=console, transient=True)
+        self._task = self._bar.add_task("allocating", total=None)
+        self._timer = threading.Timer(delay_s, self._bar.start)
+        self._timer.daemon = True
+        self._timer.start()
+
+    def __call__(self, done: int, total: int, what: str) -> None:
+        if self._bar is not None:
+            self._bar.update(self._task, completed=done, total=total, description=f"allocating · finished {what}")
+
+    def close(self) -> None:
+        if self._timer is not None:
+            self._timer.cancel()
+            self._timer.join()  # a start already under way finishes before the stop below
+        if self._bar is not None:
+            self._bar.stop()
+
+
+def _summary_table(result: Any, console: Console) -> Table:
+    """The rows of ``summary.md`` as a rich table. Numbers are never cut: when the terminal is too
+    narrow for one row per strategy, the table is transposed (one column per strategy, numbered)."""
+    rows = summary_cells(result.summary)
+    widths = [max([len(r[k]) for r in rows] + [len(w) for w in h.split()]) for k, h in enumerate(SUMMARY_HEADERS)]
+    # Fixed widths (rich's own shrinking can crop no-wrap columns): the spec column gets what is left
+    # after the numbers (cell padding 1 + 1, one separator between columns, box edges 1 + 1),
+    # folding long specs, down to 16 characters.
+    widths[0] = min(widths[0], console.width - 2 - sum(w + 3 for w in widths[1:]) - 2)
+    if widths[0] >= min(16, max(len(r[0]) for r in rows)):
+        t = Table(title=result.title(), box=box.SIMPLE_HEAD, padding=(0, 1))
+        t.add_column(SUMMARY_HEADERS[0], overflow="fold", width=widths[0])
+        for k, h in enumerate(SUMMARY_HEADERS[1:], start=1):
+            t.add_column(h.replace(" ", "\n"), justify="right", no_wrap=True, width=widths[k])
+        for cells in rows:
+            t.add_row(*cells)
+        return t
+    t = Table(title=result.title(), box=box.SIMPLE_HEAD, padding=(0, 1),
+              caption="\n".join(f"#{i + 1} = {r[0]}" for i, r in enumerate(rows)), caption_justify="left")
+    t.add_column("metric", no_wrap=True)
+    for i in range(len(rows)):
+        t.add_column(f"#{i + 1}", justify="right", no_wrap=True)
+    for k, h in enumerate(SUMMARY_HEADERS[1:], start=1):
+        t.add_row(h, *[r[k] for r in rows])
+    return t
+
+
+def _requests(args: argparse.Namespace, model: Any):
+    if args.input is not None:
+        return read_requests(args.input, args.input_format)
+    gaze = None if args.gaze is None else tuple(args.gaze)
+    if args.suite == "primitives":
+        return suite_requests("primitives", model=model, magnitude=args.magnitude, gaze=gaze)
+    if args.suite == "random":
+        return suite_requests("random", model=model, n=args.n, seed=args.seed, outside_fraction=args.outside_fraction,
+                              gaze=gaze, upper=args.upper)
+    if gaze is not None:
+        raise OptionError("--gaze", "does not apply to the gaze-grid suite (it sets the gazes)")
+    return suite_requests("gaze-grid", model=model, limit_deg=args.grid_limit, step_deg=args.grid_step,
+                          stiffness=args.stiffness)
+
+
+def run(args: argparse.Namespace) -> int:
+    t0 = time.perf_counter()
+    model = load_model(args.model, args.eye)
+    # Everything is validated and computed before the output directory is touched.
+    requests = _requests(args, model)
+    specs = parse_strategies(args.strategies, model)
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        raise OptionError("--out", f"{out} exists and is not a directory")
+    progress = _Progress(enabled=not args.quiet)
+    try:
+        result = compare(requests, specs, model=model, upper=args.upper, partitions=args.partitions,
+                         timing_repeats=args.timing_repeats, dask=args.dask, progress=progress)
+    finally:
+        progress.close()
+    arguments = {k: v for k, v in vars(args).items() if k != "func"}
+    written = write_comparison(result, out, plots=not args.no_plots,
+                               manifest_extra={"cli_arguments": arguments, "cli_wall_time_s": time.perf_counter() - t0})
+    if not args.quiet:
+        console = Console()
+        console.print(_summary_table(result, console))
+        console.print(SUMMARY_NOTE, style="dim")
+        console.print(f"wrote {len(written)} files to {out}/ ({', '.join(p.name for p in written)})")
+    return 0

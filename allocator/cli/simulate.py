@@ -1,0 +1,59 @@
+"""``eye-alloc simulate``: integrate I θ̈ = T along a trajectory; write the per-step table and a PNG."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from ..dynamics.plots import plot_simulation
+from ..dynamics.simulate import FORMATS, simulate
+from ..dynamics.trajectories import MOTIONS, load_profile, primitive_motion
+from ._common import add_model_arguments, load_model, parse_options
+from ._dynamics_args import add_load_arguments, parse_switch
+
+__all__ = ["register"]
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("simulate", help="simulate the globe driven by the allocated muscle forces",
+                       description="Constant angular acceleration about a primitive axis (the paper's trajectory), "
+                                   "or a gaze/acceleration profile from a file; G is recomputed at every step. "
+                                   "Writes one row per time step (Parquet or CSV) and a PNG plot.")
+    src = p.add_mutually_exclusive_group(required=True)
+    src.add_argument("--motion", choices=MOTIONS, help="primitive motion (paper section IV-B)")
+    src.add_argument("--profile", metavar="FILE", help="CSV/Parquet with t_s and horizontal_deg, vertical_deg "
+                                                       "(gaze) or alpha_x/y/z_rad_s2 (acceleration)")
+    p.add_argument("--angle-deg", type=float, default=10.0, help="rotation reached at the end (deg; default 10)")
+    p.add_argument("--acceleration", type=float, default=None, metavar="RAD_S2",
+                   help="angular acceleration (rad/s²), instead of --angle-deg")
+    p.add_argument("--duration", type=float, default=0.1, help="duration (s; default 0.1, the paper's)")
+    p.add_argument("--dt", type=float, default=1e-3, help="time step (s; default 0.001)")
+    p.add_argument("--strategy", default="nonnegative_qp", help="pseudo_inverse | nonnegative_qp | min_activation")
+    p.add_argument("--option", "-o", action="append", metavar="KEY=VALUE", help="strategy option (repeatable)")
+    add_load_arguments(p, physiology_default="off", tissue_default="off")
+    add_model_arguments(p)
+    p.add_argument("--out", required=True, metavar="FILE", help="output table, .parquet or .csv")
+    p.add_argument("--format", choices=FORMATS, default=None, help="table format (default: from the suffix)")
+    p.add_argument("--plot", default=None, metavar="PNG", help="plot file (default: --out with .png)")
+    p.add_argument("--no-plot", action="store_true", help="write no plot")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    model = load_model(args.model, args.eye)
+    if args.motion:
+        traj = primitive_motion(args.motion, angle_deg=args.angle_deg, acceleration_rad_s2=args.acceleration,
+                                duration_s=args.duration, dt_s=args.dt, eye=model.eye)
+    else:
+        traj = load_profile(args.profile, dt_s=args.dt, eye=model.eye)
+    r = simulate(traj, strategy=args.strategy, model=model, physiology=parse_switch(args.physiology, "--physiology"),
+                 tissue=parse_switch(args.tissue, "--tissue"), **parse_options(args.option))
+    out = r.write(args.out, args.format)
+    summary = r.summary()
+    summary["table"] = str(out)
+    if not args.no_plot:
+        png = Path(args.plot) if args.plot else Path(args.out).with_suffix(".png")
+        summary["plot"] = str(plot_simulation(r, png))
+    print(json.dumps(summary, indent=2))
+    return 0

@@ -1,0 +1,317 @@
+"""Request files in (CSV, JSON Lines, Parquet) and comparison files out (Parquet, CSV, Markdown, manifest).
+
+Request file schema (every format): columns ``torque_x, torque_y, torque_z`` (N·mm, head frame: +x
+elevation, +y extorsion, +z adduction for a right eye), optionally ``gaze_horizontal_deg,
+gaze_vertical_deg`` (Fick degrees, + adduction / + elevation, Listing torsion; both or neither; within
+±80°) and ``label`` (text). No other columns. Numbers must be finite. Rows are numbered from 1 in error
+messages (CSV: the header is line 1, so row r is on line r + 1).
+
+A malformed file raises :class:`RequestFileError` naming the row and column, before anything is written.
+"""
+
+from __future__ import annotations
+
+import csv
+import hashlib
+import json
+import math
+import platform
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .._errors import AllocatorError
+from .._gaze import MAX_FICK_DEG
+from .comparison import Comparison
+from .requests import GAZE_COLUMNS, LABEL_COLUMN, REQUEST_COLUMNS, RequestSet
+
+__all__ = ["RequestFileError", "read_requests", "write_comparison", "INPUT_FORMATS", "file_sha256"]
+
+INPUT_FORMATS = ("csv", "jsonl", "parquet")
+_EXTENSIONS = {".csv": "csv", ".jsonl": "jsonl", ".ndjson": "jsonl", ".parquet": "parquet", ".pq": "parquet"}
+_KNOWN = REQUEST_COLUMNS + GAZE_COLUMNS + (LABEL_COLUMN,)
+
+
+class RequestFileError(AllocatorError):
+    """A request file is unreadable or does not follow the schema; ``row`` (1-based) and ``column``
+    say where (either may be ``None`` for whole-file problems)."""
+
+    def __init__(self, path: Path, message: str, *, row: int | None = None, column: str | None = None,
+                 line: int | None = None, choices: Any = None):
+        self.row, self.column, self.path = row, column, path
+        where = path.name
+        if row is not None:
+            where += f": row {row}" + (f" (line {line})" if line is not None else "")
+        if column is not None:
+            where += f"{',' if row is not None else ':'} column {column}"
+        super().__init__(where, message, choices=choices)
+
+
+def file_sha256(path: str | Path) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for chunk in iter(lambda: f.read(1 << 20), b""):
+            h.update(chunk)
+    return h.hexdigest()
+
+
+def _format_of(path: Path, fmt: str | None) -> str:
+    if fmt is not None:
+        if fmt not in INPUT_FORMATS:
+            raise RequestFileError(path, f"unknown input format {fmt!r}", choices=INPUT_FORMATS)
+        return fmt
+    f = _EXTENSIONS.get(path.suffix.lower())
+    if f is None:
+        raise RequestFileError(path, f"cannot tell the format from the extension {path.suffix!r}; use one of "
+                                     f"{', '.join(sorted(_EXTENSIONS))} or give the format", choices=INPUT_FORMATS)
+    return f
+
+
+def _check_header(path: Path, columns: list[str]) -> None:
+    for c in columns:
+        if c not in _KNOWN:
+            raise RequestFileError(path, "unknown column", column=repr(c), choices=_KNOWN)
+    for c in REQUEST_COLUMNS:
+        if c not in columns:
+            raise RequestFileError(path, "is required but missing", column=c, choices=_KNOWN)
+    have = [c in columns for c in GAZE_COLUMNS]
+    if any(have) and not all(have):
+        raise RequestFileError(path, "give both gaze columns or neither", column=GAZE_COLUMNS[have.index(False)])
+
+
+def _number(path: Path, value: Any, row: int, column: str, line: int | None, *, text: bool) -> float:
+    unit = "degrees" if column in GAZE_COLUMNS else "N·mm"
+    if value is None or (text and isinstance(value, str) and not value.strip()):
+        raise RequestFileError(path, f"is empty; expected a number ({unit})", row=row, column=column, line=line)
+    if text and isinstance(value, str):
+        try:
+            x = float(value.strip())
+        except ValueError:
+            raise RequestFileError(path, f"{value!r} is not a number ({unit})", row=row, column=column, line=line) from None
+    elif isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise RequestFileError(path, f"{value!r} is not a number ({unit})", row=row, column=column, line=line)
+    else:
+        x = float(value)
+    if not math.isfinite(x):
+        raise RequestFileError(path, f"must be finite, got {value!r}", row=row, column=column, line=line)
+    if column in GAZE_COLUMNS and abs(x) > MAX_FICK_DEG:
+        raise RequestFileError(path, f"{x:g}° is outside ±{MAX_FICK_DEG:g}°", row=row, column=column, line=line)
+    return x
+
+
+def _records_to_set(path: Path, columns: list[str], records: list[tuple[int, int | None, dict[str, Any]]],
+                    fmt: str, *, text: bool) -> RequestSet:
+    if not records:
+        raise RequestFileError(path, "has no request rows")
+    N = len(records)
+    T = np.empty((N, 3))
+    gz = np.empty((N, 2)) if GAZE_COLUMNS[0] in columns else None
+    labels = [] if LABEL_COLUMN in columns else None
+    for i, (row, line, rec) in enumerate(records):
+        for j, c in enumerate(REQUEST_COLUMNS):
+            T[i, j] = _number(path, rec.get(c), row, c, line, text=text)
+        if gz is not None:
+            for j, c in enumerate(GAZE_COLUMNS):
+                gz[i, j] = _number(path, rec.get(c), row, c, line, text=text)
+        if labels is not None:
+            v = rec.get(LABEL_COLUMN)
+            labels.append("" if v is None else str(v))
+    source = {"kind": "file", "path": str(path), "format": fmt, "sha256": file_sha256(path)}
+    return RequestSet(T, gz, None if labels is None else tuple(labels), source)
+
+
+def read_requests(path: str | Path, format: str | None = None) -> RequestSet:
+    """Read a request file (format from the extension unless ``format`` ∈ :data:`INPUT_FORMATS`)."""
+    p = Path(path)
+    fmt = _format_of(p, format)
+    if not p.is_file():
+        raise RequestFileError(p, "no such file")
+    if fmt == "csv":
+        return _read_csv(p)
+    if fmt == "jsonl":
+        return _read_jsonl(p)
+    return _read_parquet(p)
+
+
+def _read_csv(p: Path) -> RequestSet:
+    try:
+        with open(p, newline="", encoding="utf-8") as f:
+            rows = list(csv.reader(f))
+    except UnicodeDecodeError as exc:
+        raise RequestFileError(p, f"is not UTF-8 text ({exc.reason})") from None
+    except csv.Error as exc:
+        raise RequestFileError(p, f"is not valid CSV ({exc})") from None
+    if not rows:
+        raise RequestFileError(p, "is empty (expected a header line with torque_x, torque_y, torque_z)")
+    header = [h.strip() for h in rows[0]]
+    if len(set(header)) != len(header):
+        dup = next(h for h in header if header.count(h) > 1)
+        raise RequestFileError(p, "appears twice in the header", column=dup)
+    _check_header(p, header)
+    records = []
+    r = 0
+    for k, cells in enumerate(rows[1:], start=2):
+        if not cells or all(not c.strip() for c in cells):
+            continue  # blank line
+        r += 1
+        if len(cells) != len(header):
+            raise RequestFileError(p, f"has {len(cells)} fields; the header has {len(header)}", row=r, line=k)
+        records.append((r, k, dict(zip(header, cells))))
+    return _records_to_set(p, header, records, "csv", text=True)
+
+
+def _read_jsonl(p: Path) -> RequestSet:
+    try:
+        lines = p.read_text(encoding="utf-8").splitlines()
+    except UnicodeDecodeError as exc:
+        raise RequestFileError(p, f"is not UTF-8 text ({exc.reason})") from None
+    records, columns = [], None
+    r = 0
+    for k, text in enumerate(lines, start=1):
+        if not text.strip():
+            continue
+        r += 1
+        try:
+            obj = json.loads(text)
+        except json.JSONDecodeError as exc:
+            raise RequestFileError(p, f"is not valid JSON ({exc.msg} at character {exc.pos + 1})", row=r, line=k) from None
+        if not isinstance(obj, dict):
+            raise RequestFileError(p, f"must be a JSON object, got {type(obj).__name__}", row=r, line=k)
+        keys = list(obj)
+        if columns is None:
+            columns = keys
+            _check_header(p, columns)
+        else:
+            for c in keys:
+                if c not in _KNOWN:
+                    raise RequestFileError(p, "unknown column", row=r, column=repr(c), line=k, choices=_KNOWN)
+            for c in columns:
+                if c not in obj:
+                    raise RequestFileError(p, "is missing (the first row has it)", row=r, column=c, line=k)
+            extra = [c for c in keys if c not in columns]
+            if extra:
+                raise RequestFileError(p, "is not in the first row; every row needs the same columns", row=r, column=extra[0], line=k)
+        if LABEL_COLUMN in obj and obj[LABEL_COLUMN] is not None and not isinstance(obj[LABEL_COLUMN], str):
+            raise RequestFileError(p, "must be a string", row=r, column=LABEL_COLUMN, line=k)
+        records.append((r, k, obj))
+    return _records_to_set(p, columns or [], records, "jsonl", text=False)
+
+
+def _read_parquet(p: Path) -> RequestSet:
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    try:
+        table = pq.read_table(p)
+    except (pa.ArrowInvalid, OSError) as exc:
+        raise RequestFileError(p, f"is not a readable Parquet file ({exc})") from None
+    columns = table.column_names
+    if len(set(columns)) != len(columns):
+        dup = next(c for c in columns if columns.count(c) > 1)
+        raise RequestFileError(p, "appears twice", column=dup)
+    _check_header(p, columns)
+    for c in columns:
+        t = table.schema.field(c).type
+        numeric = pa.types.is_integer(t) or pa.types.is_floating(t)
+        if c != LABEL_COLUMN and not numeric:
+            # Name the first offending row: a value that is not a number or is null.
+            values = table.column(c).to_pylist()
+            bad = next((i for i, v in enumerate(values) if not isinstance(v, (int, float)) or isinstance(v, bool)), 0)
+            raise RequestFileError(p, f"has type {t}, expected numbers; first bad value {values[bad]!r}" if values else
+                                   f"has type {t}, expected numbers", row=bad + 1 if values else None, column=c)
+        if c == LABEL_COLUMN and not (pa.types.is_string(t) or pa.types.is_large_string(t) or pa.types.is_null(t)):
+            raise RequestFileError(p, f"has type {t}, expected text", column=c)
+    data = table.to_pydict()
+    records = [(i + 1, None, {c: data[c][i] for c in columns}) for i in range(table.num_rows)]
+    return _records_to_set(p, columns, records, "parquet", text=False)
+
+
+# ---------------------------------------------------------------------------------------------- output
+def _csv_value(v: Any) -> str:
+    if isinstance(v, (bool, np.bool_)):
+        return "true" if v else "false"
+    if isinstance(v, (float, np.floating)):
+        return repr(float(v))  # shortest round-trip text: the CSV holds the Parquet numbers exactly
+    return str(v)
+
+
+def _write_csv(path: Path, columns: dict[str, np.ndarray], names: list[str]) -> None:
+    n = len(columns[names[0]])
+    lists = [columns[c].tolist() for c in names]
+    with open(path, "w", newline="", encoding="utf-8") as f:
+        w = csv.writer(f)
+        w.writerow(names)
+        for i in range(n):
+            w.writerow([_csv_value(col[i]) for col in lists])
+
+
+def _library_versions() -> dict[str, str]:
+    from importlib.metadata import PackageNotFoundError, version
+
+    out = {}
+    for name in ("numpy", "scipy", "pyarrow", "matplotlib", "dask", "distributed", "qpsolvers", "clarabel", "osqp",
+                 "daqp", "quadprog", "cvxpy", "highspy", "rich"):
+        try:
+            out[name] = version(name)
+        except PackageNotFoundError:
+            pass
+    return out
+
+
+def manifest(comparison: Comparison, files: list[str], extra: dict[str, Any] | None = None) -> dict[str, Any]:
+    """What is needed to repeat the run: versions, model hash, strategies, request source, execution, timings."""
+    from .. import __version__
+    import datetime
+
+    m = comparison.model
+    d: dict[str, Any] = {
+        "schema": "eye-muscle-allocator/compare-manifest/1",
+        "package": "eye-muscle-allocator",
+        "version": __version__,
+        "created_utc": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+        "python": platform.python_version(),
+        "platform": platform.platform(),
+        "libraries": _library_versions(),
+        "model": {"name": m.name, "title": m.title, "eye": m.eye, "wrap": m.wrap, "content_hash": m.content_hash},
+        "requests": {"count": len(comparison.requests), **comparison.requests.source},
+        "strategies": [s.to_dict() for s in comparison.strategies],
+        "attainable_set": {"lower_N": comparison.lower.tolist(), "upper_N": comparison.upper.tolist(),
+                           "outside": int((~comparison.attainable).sum())},
+        "execution": comparison.execution,
+        "timings": comparison.timings,
+        "files": files,
+        "columns": {name: {"unit": unit, "description": doc} for name, unit, doc in comparison.row_schema()},
+    }
+    if extra:
+        d.update(extra)
+    return d
+
+
+def write_comparison(comparison: Comparison, out_dir: str | Path, *, plots: bool = True,
+                     manifest_extra: dict[str, Any] | None = None) -> list[Path]:
+    """Write ``results.parquet``, ``results.csv``, ``summary.csv``, ``summary.md``, the PNG plots and
+    ``manifest.json`` into ``out_dir`` (created if needed). Returns the paths written."""
+    import pyarrow.parquet as pq
+
+    from .table import SUMMARY_SCHEMA
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    written: list[Path] = []
+    pq.write_table(comparison.to_arrow(), out / "results.parquet")
+    written.append(out / "results.parquet")
+    _write_csv(out / "results.csv", comparison.rows, [c for c, _, _ in comparison.row_schema()])
+    written.append(out / "results.csv")
+    _write_csv(out / "summary.csv", comparison.summary, [c for c, _, _ in SUMMARY_SCHEMA])
+    written.append(out / "summary.csv")
+    (out / "summary.md").write_text(comparison.summary_markdown(), encoding="utf-8")
+    written.append(out / "summary.md")
+    if plots:
+        from .plots import write_plots
+
+        written += write_plots(comparison, out)
+    files = [p.name for p in written] + ["manifest.json"]
+    (out / "manifest.json").write_text(json.dumps(manifest(comparison, files, manifest_extra), indent=2), encoding="utf-8")
+    written.append(out / "manifest.json")
+    return written

@@ -1,0 +1,333 @@
+"""Exact vectorised treatment of torques outside the attainable set (the lexicographic problem).
+
+The attainable set of ``l ≤ F ≤ u`` is the zonotope Z = {G F} = b₀ + Σₖ hₖ [0, 1] with base
+b₀ = G l and generators hₖ = gₖ (uₖ − lₖ) (N·mm; muscles pinned by lₖ = uₖ only shift b₀). For a
+full-dimensional Z in R³ every facet is spanned by at least two non-parallel generators, so its
+outward normal is ±cᵢⱼ with cᵢⱼ = gᵢ × gⱼ, and
+
+    T ∈ Z  ⇔  max over pairs and signs of  (e·(T − b₀) − Σₖ max(0, e·hₖ)) / ‖e‖ ≤ 0,   e = ±cᵢⱼ.
+
+That maximum (the *margin*, N·mm) is ≤ the Euclidean distance from T to Z, so a margin above the
+torque tolerance proves a torque unattainable (rows below it go to the Newton engine).
+
+Phase 1 (least torque error Σ aₖ (G F − T)ₖ², A = diag(a)) is the A-metric projection τ* of T onto Z.
+When the geometry is in *general position* (rank 3, no two columns parallel, no three coplanar)
+every facet is a parallelogram: for the pair (i, j) and sign s, the muscles k ≠ i, j sit at uₖ where
+s cᵢⱼ·gₖ > 0 and at lₖ otherwise (the facet's base point b_f), and Fᵢ, Fⱼ range over their boxes.
+The boundary of Z is the union of these closed facets, so τ* is the closest of the per-facet
+projections, each an exact 2-variable box-constrained least-squares problem (the unconstrained
+solution when it lies in the box, else the best of its four clamped edges). All 2·C(k, 2) facets are
+evaluated at once as (facets, rows) arrays; with a shared G the facet data are matrices and the
+per-row work is a few BLAS products.
+
+Phase 2 (least effort among phase-1 solutions): in general position at most two muscles have
+gᵢ·d = 0 for the phase-1 gradient d = A(τ* − T) ≠ 0, and their columns are independent, so the
+forces producing τ* with the phase-1 bound pattern are unique — the facet parameters already are
+the lexicographic solution. :func:`certify_unattainable` checks exactly those conditions; rows
+whose geometry is not in general position, or that fail the check, are left to the reference.
+"""
+
+from __future__ import annotations
+
+from itertools import combinations
+
+import numpy as np
+
+__all__ = ["Zonotope", "certify_unattainable", "GENERAL_POSITION_TOL"]
+
+#: Relative size below which a cross product (parallel pair) or a triple product (coplanar triple) of
+#: moment columns counts as degenerate; such geometries are left to the reference solver.
+GENERAL_POSITION_TOL = 1e-9
+
+
+class Zonotope:
+    """Attainable set of G (3, n) shared, or G (3, n, m) one per row; ``l``, ``u`` (n,) N; ``a`` (3,)
+    axis weights of the torque error (1/(N·mm)²).
+
+    ``full_rank`` ((m,) or scalar-like (1,)): the varying columns span R³ (the margin is exact);
+    ``general``: general position (the facet projection is exact).
+    """
+
+    def __init__(self, G: np.ndarray, l: np.ndarray, u: np.ndarray, a: np.ndarray):
+        self.shared = G.ndim == 2
+        G3 = G[:, :, None] if self.shared else G
+        self.l, self.u, self.a = l, u, a
+        self.n = G3.shape[1]
+        self.var = np.flatnonzero(u - l > 0)
+        self.span = (u - l)[self.var]
+        k = self.k = self.var.size
+        self.G = G3
+        self.b0 = np.einsum("anm,n->am", G3, l)  # (3, m)
+        Gv = self.Gv = G3[:, self.var]  # (3, k, m)
+        self.h = Gv * self.span[None, :, None]  # (3, k, m)
+        idx = _indices(k)
+        self.pairs, triples, self._tidx, self._tsign = idx
+        pi, pj = self.pairs[:, 0], self.pairs[:, 1]
+        gi, gj = Gv[:, pi], Gv[:, pj]  # (3, p, m)
+        self.c = np.stack([gi[1] * gj[2] - gi[2] * gj[1], gi[2] * gj[0] - gi[0] * gj[2], gi[0] * gj[1] - gi[1] * gj[0]])
+        self.cn = np.sqrt(self.c[0] ** 2 + self.c[1] ** 2 + self.c[2] ** 2)  # (p, m)
+        # Triple products D = det(gᵢ, gⱼ, g_q) (i < j < q): c·h_q = ± span_q D for every pair and q.
+        ct, gq = self.c[:, triples[:, 3]], Gv[:, triples[:, 2]]
+        self.D = ct[0] * gq[0] + ct[1] * gq[1] + ct[2] * gq[2]  # (t, m)
+        gn = np.sqrt(Gv[0] ** 2 + Gv[1] ** 2 + Gv[2] ** 2)  # (k, m)
+        self.gn = gn
+        tnorm = gn[triples[:, 0]] * gn[triples[:, 1]] * gn[triples[:, 2]]
+        self._Drel = np.abs(self.D) / np.where(tnorm > 0, tnorm, 1.0)
+        self.full_rank = np.any(self._Drel > 1e-12, axis=0) if triples.shape[0] else np.zeros(G3.shape[2], bool)
+        # Support of the facet normals: Σ_q max(0, ±c·h_q) = ½ (Σ_q |c·h_q| ± c·Σ_q h_q).
+        if self.pairs.shape[0]:
+            absD = np.abs(self.D)[self._tidx.ravel()].reshape(self._tidx.shape + (-1,))  # (p, k−2, m)
+            A = np.einsum("pqm,pq->pm", absD, self.span[self._tq])
+            hs = self.h.sum(axis=1)
+            S = self.c[0] * hs[0] + self.c[1] * hs[1] + self.c[2] * hs[2]
+            self.sup_pos, self.sup_neg = 0.5 * (A + S), 0.5 * (A - S)
+        else:
+            self.sup_pos = self.sup_neg = np.zeros((0, G3.shape[2]))
+        self._facets = None
+        self._general = None
+        if self.shared and self.pairs.shape[0]:
+            # Margin as one matrix product: unit normals ±c/‖c‖ (2p, 3) and offsets (2p, 1).
+            cn = self.cn[:, 0]
+            keep = cn > 0
+            Cu = (self.c[:, keep, 0] / cn[keep]).T
+            off = np.concatenate([self.sup_pos[keep, 0], self.sup_neg[keep, 0]]) / np.concatenate([cn[keep]] * 2)
+            self._Cm = np.vstack([Cu, -Cu])
+            self._off = (off + self._Cm @ self.b0[:, 0])[:, None]
+
+    @property
+    def _tq(self) -> np.ndarray:
+        """(p, k−2) the generator q of each (pair, other generator) entry."""
+        k = self.k
+        return np.array([[q for q in range(k) if q not in (i, j)] for i, j in self.pairs], dtype=np.intp).reshape(-1, max(k - 2, 0))
+
+    def _ch(self) -> np.ndarray:
+        """c_p·h_q for every pair p and generator q: (p, k, m) (zero for q in the pair)."""
+        p, k, m = self.pairs.shape[0], self.k, self.G.shape[2]
+        out = np.zeros((p, k, m))
+        if p and k > 2:
+            vals = self.D[self._tidx.ravel()].reshape(self._tidx.shape + (m,)) * self._tsign[:, :, None]
+            tq = self._tq
+            out[np.arange(p)[:, None], tq] = vals * self.span[tq][:, :, None]
+        return out
+
+    # ------------------------------------------------------------------ margin (all rows)
+    def margin(self, T: np.ndarray) -> np.ndarray:
+        """Largest signed distance (N·mm) of T (3, m) beyond a facet plane; > 0 only outside Z.
+
+        Exact as a membership test only where ``full_rank`` (a flat Z has no facets across its plane)."""
+        if self.pairs.shape[0] == 0:
+            return np.full(T.shape[1], np.inf)
+        if self.shared:
+            if self._Cm.shape[0] == 0:
+                return np.full(T.shape[1], np.inf)
+            s = self._Cm @ T
+            s -= self._off
+            return s.max(axis=0)
+        v = T - self.b0
+        cv = self.c[0] * v[0] + self.c[1] * v[1] + self.c[2] * v[2]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            s = np.maximum(cv - self.sup_pos, -cv - self.sup_neg) / self.cn
+        s = np.where(self.cn > 0, s, -np.inf)
+        return s.max(axis=0)
+
+    # ------------------------------------------------------------------ general position
+    @property
+    def general(self) -> np.ndarray:
+        if self._general is None:
+            self._general = self._general_position()
+        return self._general
+
+    def _general_position(self) -> np.ndarray:
+        m = self.G.shape[2]
+        if self.k < 3:
+            return np.zeros(m, dtype=bool)
+        pi, pj = self.pairs[:, 0], self.pairs[:, 1]
+        ok = np.all(self.cn > GENERAL_POSITION_TOL * self.gn[pi] * self.gn[pj], axis=0) & self.full_rank
+        return ok & np.all(self._Drel > GENERAL_POSITION_TOL, axis=0)
+
+    def take(self, cols: np.ndarray) -> Zonotope:
+        """The zonotopes of rows ``cols`` (per-row geometry); a shared zonotope is returned as is."""
+        if self.shared:
+            return self
+        out = object.__new__(Zonotope)
+        out.__dict__.update(self.__dict__)
+        for name in ("G", "Gv", "b0", "h", "c", "D", "_Drel", "gn", "cn", "sup_pos", "sup_neg", "full_rank"):
+            setattr(out, name, np.take(getattr(self, name), cols, axis=-1))
+        out._general = None if self._general is None else self._general[cols]
+        out._facets = None
+        return out
+
+    # ------------------------------------------------------------------ projection
+    def _facet_data(self):
+        """Per facet f = (pair, sign): generators hᵢ, hⱼ (3, f, m), base point b_f (3, f, m), the
+        bound pattern θ (f, k, m) of the other muscles (1 = upper) and the 2×2 Gram entries (f, m)."""
+        if self._facets is None:
+            p = self.pairs.shape[0]
+            pi = np.concatenate([self.pairs[:, 0]] * 2)
+            pj = np.concatenate([self.pairs[:, 1]] * 2)
+            ch = self._ch()
+            ch = np.concatenate([ch, -ch], axis=0)  # (2p, k, m): facet normal e = ±c
+            theta = ch > 0
+            f = np.arange(2 * p)
+            theta[f, pi] = False
+            theta[f, pj] = False
+            hi, hj = self.h[:, pi], self.h[:, pj]  # (3, 2p, m)
+            base = self.b0[:, None, :] + np.einsum("akm,fkm->afm", self.h, theta.astype(float))
+            a = self.a[:, None, None]
+            H11 = np.sum(a * hi * hi, axis=0)
+            H12 = np.sum(a * hi * hj, axis=0)
+            H22 = np.sum(a * hj * hj, axis=0)
+            self._facets = (pi, pj, theta, hi, hj, base, H11, H12, H22)
+        return self._facets
+
+    def project(self, T: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Phases 1 + 2 by facet enumeration for T (3, m) outside Z (general position assumed).
+
+        Returns F (n, m) N and the A-weighted squared torque error Σ aₖ (G F − T)ₖ² (m,) (N·mm)².
+        """
+        pi, pj, theta, hi, hj, base, H11, H12, H22 = self._facet_data()
+        a = self.a
+        m = T.shape[1]
+        if self.shared:
+            # bₓ = (A hₓ)·(T − b_f) and vv = ‖T − b_f‖²_A as matrix products with T.
+            B = base[:, :, 0].T  # (f, 3)
+            Ahi, Ahj, Ab = (a * hi[:, :, 0].T), (a * hj[:, :, 0].T), a * B  # (f, 3)
+            b1 = Ahi @ T - np.sum(Ahi * B, axis=1)[:, None]
+            b2 = Ahj @ T - np.sum(Ahj * B, axis=1)[:, None]
+            vv = np.sum(a[:, None] * T * T, axis=0)[None, :] - 2.0 * (Ab @ T) + np.sum(Ab * B, axis=1)[:, None]
+        else:
+            v = T[:, None, :] - base  # (3, f, m)
+            av = a[:, None, None] * v
+            b1 = np.sum(av * hi, axis=0)
+            b2 = np.sum(av * hj, axis=0)
+            vv = np.sum(av * v, axis=0)
+        q, al, be = _box_lsq2(H11, H12, H22, b1, b2, vv)
+        best = np.argmin(q, axis=0)  # (m,)
+        cols = np.arange(m)
+        qb, ab, bb = q[best, cols], al[best, cols], be[best, cols]
+        th = theta[best, :, 0].T if self.shared else theta[best, :, cols].T  # (k, m)
+        frac = th.astype(float)
+        frac[pi[best], cols] = ab
+        frac[pj[best], cols] = bb
+        F = np.broadcast_to(self.l[:, None], (self.n, m)).copy()
+        F[self.var] = self.l[self.var][:, None] + frac * (self.u - self.l)[self.var][:, None]
+        return F, np.maximum(qb, 0.0)
+
+
+_INDEX_CACHE: dict[int, tuple] = {}
+
+
+def _indices(k: int):
+    """Pairs (p, 2), triples (t, 4: i, j, q, pair index of (i, j)), and for each pair and each other
+    generator q the triple index (p, k−2) and the sign of det(gᵢ, gⱼ, g_q) relative to it."""
+    if k not in _INDEX_CACHE:
+        pairs = list(combinations(range(k), 2))
+        pidx = {pr: n for n, pr in enumerate(pairs)}
+        triples = [(i, j, q, pidx[(i, j)]) for i, j, q in combinations(range(k), 3)]
+        tpos = {t[:3]: n for n, t in enumerate(triples)}
+        tidx = np.zeros((len(pairs), max(k - 2, 0)), dtype=np.intp)
+        tsign = np.zeros((len(pairs), max(k - 2, 0)))
+        for n, (i, j) in enumerate(pairs):
+            for c, q in enumerate([q for q in range(k) if q not in (i, j)]):
+                key = tuple(sorted((i, j, q)))
+                tidx[n, c] = tpos[key]
+                # det(gᵢ, gⱼ, g_q) = sign · det of the sorted triple (sign of the permutation).
+                perm = [key.index(x) for x in (i, j, q)]
+                inv = sum(1 for x in range(3) for y in range(x + 1, 3) if perm[x] > perm[y])
+                tsign[n, c] = -1.0 if inv % 2 else 1.0
+        _INDEX_CACHE[k] = (np.array(pairs, dtype=np.intp).reshape(-1, 2), np.array(triples, dtype=np.intp).reshape(-1, 4), tidx, tsign)
+    return _INDEX_CACHE[k]
+
+
+def _box_lsq2(H11, H12, H22, b1, b2, vv):
+    """min over α, β ∈ [0, 1] of q = H11α² + 2H12αβ + H22β² − 2b1α − 2b2β + vv (convex; exact).
+
+    The minimiser is the unconstrained one when it lies in the box, else on one of the four edges
+    (each a clamped 1-D minimisation). Arrays broadcast; returns (q, α, β)."""
+    D = H11 * H22 - H12 * H12
+    shape = np.broadcast_shapes(np.shape(H11), np.shape(b1))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        iD = np.where(D > 0, 1.0 / D, 0.0)
+        a0 = (H22 * b1 - H12 * b2) * iD
+        b0 = (H11 * b2 - H12 * b1) * iD
+        iH11 = np.where(H11 > 0, 1.0 / H11, 0.0)
+        iH22 = np.where(H22 > 0, 1.0 / H22, 0.0)
+    inside = (D > 0) & (a0 >= 0) & (a0 <= 1) & (b0 >= 0) & (b0 <= 1)
+
+    def q_of(al, be):
+        return (H11 * al - 2.0 * b1) * al + (H22 * be - 2.0 * b2) * be + 2.0 * H12 * al * be + vv
+
+    al_best = np.where(inside, a0, 0.0)
+    be_best = np.where(inside, b0, 0.0)
+    q_best = np.where(inside, q_of(al_best, be_best), np.inf)
+    for fixed in (0.0, 1.0):
+        for along_beta in (True, False):
+            if along_beta:  # α fixed, β clamped
+                al = np.full(shape, fixed)
+                be = np.clip((b2 - H12 * fixed) * iH22, 0.0, 1.0)
+            else:
+                be = np.full(shape, fixed)
+                al = np.clip((b1 - H12 * fixed) * iH11, 0.0, 1.0)
+            q = q_of(al, be)
+            better = (q < q_best) & ~inside
+            q_best = np.where(better, q, q_best)
+            al_best = np.where(better, al, al_best)
+            be_best = np.where(better, be, be_best)
+    return q_best, al_best, be_best
+
+
+def certify_unattainable(
+    G: np.ndarray, T: np.ndarray, F: np.ndarray, l: np.ndarray, u: np.ndarray, a: np.ndarray, tol: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Vectorised optimality check of lexicographic solutions, G (3, n) or (3, n, m), T (3, m), F (n, m).
+
+    Phase 1 (d = a ⊙ (G F − T), gradient gₖ·d): gₖ·d = 0 for free muscles, ≥ 0 at a lower bound,
+    ≤ 0 at an upper bound (pinned muscles, lₖ = uₖ, are exempt); violations relative to
+    1 + maxₖ‖gₖ‖·‖d‖. Phase 2: the muscles phase 1 leaves undetermined (free, or |gₖ·d| ≤ 1e-9 ‖gₖ‖‖d‖)
+    must have independent columns — then the forces producing G F with the other muscles at
+    their bounds are unique, hence of least effort. Box violations count relative to 1 + max|u|.
+    Returns (violation (m,), phase-2 unique (m,) bool).
+    """
+    shared = G.ndim == 2
+    if shared:
+        produced = G @ F
+        d = a[:, None] * (produced - T)
+        grad = G.T @ d
+        gn = np.sqrt(np.sum(G * G, axis=0))[:, None]  # (n, 1)
+    else:
+        produced = np.einsum("anm,nm->am", G, F)
+        d = a[:, None] * (produced - T)
+        grad = np.einsum("anm,am->nm", G, d)
+        gn = np.sqrt(np.einsum("anm,anm->nm", G, G))
+    gscale = 1.0 + gn.max(axis=0) * np.sqrt(np.sum(d * d, axis=0))
+    lc, uc = l[:, None], u[:, None]
+    span = np.maximum(u - l, 0.0)[:, None]
+    pinned = span <= 0
+    at_l = ((F - lc) <= tol * (1.0 + span)) & ~pinned
+    at_u = ((uc - F) <= tol * (1.0 + span)) & ~at_l & ~pinned
+    free = ~(at_l | at_u | pinned)
+    viol = np.maximum(np.max(np.maximum(lc - F, F - uc), axis=0), 0.0) / (1.0 + float(np.max(np.abs(u))))
+    g = np.where(free, np.abs(grad), np.where(at_l, -grad, np.where(at_u, grad, 0.0)))
+    viol = np.maximum(viol, np.max(np.maximum(g, 0.0), axis=0) / gscale)
+    # Undetermined by phase 1: free muscles, and bound ones with gₖ·d = 0 to rounding (relative).
+    dn = np.sqrt(np.sum(d * d, axis=0))
+    undetermined = (free | (np.abs(grad) <= 1e-9 * gn * dn)) & ~pinned
+    cnt = undetermined.sum(axis=0)
+    unique = cnt <= 1
+    two = np.flatnonzero(cnt == 2)
+    if two.size:
+        # Two undetermined muscles: independent iff their columns are not parallel.
+        sub = undetermined[:, two]
+        first = np.argmax(sub, axis=0)
+        second = sub.shape[0] - 1 - np.argmax(sub[::-1], axis=0)
+        cols = np.arange(two.size)
+        if shared:
+            gi, gj = G[:, first], G[:, second]
+            ni, nj = gn[first, 0], gn[second, 0]
+        else:
+            Gc = G[:, :, two]
+            gi, gj = Gc[:, first, cols], Gc[:, second, cols]
+            ni, nj = gn[first, two], gn[second, two]
+        cr = np.sqrt(np.sum(np.cross(gi, gj, axis=0) ** 2, axis=0))
+        unique[two] = cr > GENERAL_POSITION_TOL * ni * nj
+    return viol, unique

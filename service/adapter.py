@@ -1,0 +1,246 @@
+"""The only place where the service touches arrays: validated schemas → ``allocator`` calls → plain
+JSON-ready values. Routes call these functions (in a worker thread) and do no maths themselves.
+"""
+
+from __future__ import annotations
+
+from functools import lru_cache
+from typing import Any
+
+import numpy as np
+from pydantic import BaseModel
+from pydantic_core import to_json
+
+import allocator
+from allocator import AllocatorError, EyeModel
+
+from .schemas.common import FRAME, FickGaze
+
+__all__ = [
+    "model_for",
+    "allocate_one",
+    "allocate_many_json",
+    "compare",
+    "describe_model",
+    "describe_strategies",
+    "readiness",
+]
+
+
+@lru_cache(maxsize=16)
+def _cached_model(name: str, eye: str | None) -> EyeModel:
+    # EyeModel is immutable and a pure function of (name, eye): caching it keeps the app stateless.
+    return allocator.resolve_model(name, eye)
+
+
+def model_for(name: str | None, eye: str | None, default: str) -> EyeModel:
+    """The bundled model ``name`` (or ``default``) for ``eye`` (``None``: the model's own)."""
+    return _cached_model(name or default, eye)
+
+
+def _options(options: BaseModel) -> dict[str, Any]:
+    # Only what the client set: the library applies its defaults, and the response echoes the request.
+    return options.model_dump(exclude_unset=True)
+
+
+def _gaze(gaze: BaseModel | None) -> dict[str, Any] | None:
+    return None if gaze is None else gaze.model_dump()
+
+
+def _allocation(r: allocator.AllocationResult) -> dict[str, Any]:
+    d = r.to_dict()
+    d["solve_time_ms"] = d.pop("solve_time_s") * 1e3
+    d.setdefault("minimal_sets", None)
+    return d
+
+
+def allocate_one(req: Any, default_model: str) -> dict[str, Any]:
+    """POST /v1/allocate: one torque → :class:`~service.schemas.allocate.AllocationResponse` fields."""
+    r = allocator.allocate(
+        req.torque,
+        strategy=req.strategy,
+        model=model_for(req.model, req.eye, default_model),
+        gaze=_gaze(req.gaze),
+        **_options(req.options),
+    )
+    return _allocation(r)
+
+
+def _batch_gazes(gaze: BaseModel | None, gazes: list[BaseModel | None] | None,
+                 gazes_deg: list[list[float]] | None) -> Any:
+    """One gaze for all rows, or per-row gazes. Per-row Fick gazes become an (N, 2) array of
+    [horizontal_deg, vertical_deg] so the library takes its vectorised Listing path (None → [0, 0],
+    which is primary position under Listing's law)."""
+    if gazes_deg is not None:
+        return np.asarray(gazes_deg, dtype=float)
+    if gazes is None:
+        return _gaze(gaze)
+    if all(g is None or isinstance(g, FickGaze) for g in gazes):
+        return np.array([[0.0, 0.0] if g is None else [g.horizontal_deg, g.vertical_deg] for g in gazes])
+    return [_gaze(g) for g in gazes]
+
+
+def _renamed(exc: AllocatorError, old: str, new: str) -> AllocatorError:
+    """The same library error with its field renamed to the request's (``gazes`` → ``gaze``)."""
+    if not exc.field.startswith(old):
+        return exc
+    field = new + exc.field[len(old):]
+    text = exc.message[len(exc.field) + 2:]
+    if exc.choices is not None:
+        text = text.rsplit(" (valid choices:", 1)[0]
+    return type(exc)(field, text, exc.choices)
+
+
+def _batch(torques: list[list[float]], strategy: str, options: BaseModel, model: EyeModel,
+           gaze: BaseModel | None, gazes: list[BaseModel | None] | None = None,
+           gazes_deg: list[list[float]] | None = None) -> allocator.BatchResult:
+    try:
+        return allocator.allocate_batch(
+            np.asarray(torques, dtype=float), strategy=strategy, model=model,
+            gazes=_batch_gazes(gaze, gazes, gazes_deg), **_options(options),
+        )
+    except AllocatorError as exc:
+        # The library calls the batch gaze argument 'gazes'; the request's field may be another.
+        if gazes_deg is not None:
+            raise _renamed(exc, "gazes", "gazes_deg") from None
+        raise (_renamed(exc, "gazes", "gaze") if gazes is None else exc) from None
+
+
+def allocate_many_json(req: Any, default_model: str) -> bytes:
+    """POST /v1/allocate/batch: one ``allocate_batch`` call → JSON bytes of
+    :class:`~service.schemas.batch.BatchResponse` (serialised here, off the event loop)."""
+    b = _batch(req.torques, req.strategy, req.options, model_for(req.model, req.eye, default_model),
+               req.gaze, req.gazes, req.gazes_deg)
+    # Arrays straight to lists (not BatchResult.to_dict(), which also converts the echoed torques).
+    out = {
+        "n": len(b),
+        "muscles": list(b.muscles),
+        "strategy": b.strategy,
+        "options": _options(req.options),
+        "model": b.model,
+        "eye": b.eye,
+        "wrap": b.wrap,
+        "forces": b.forces.tolist(),
+        "tensions": b.tensions.tolist(),
+        "produced_torque": b.produced_torque.tolist(),
+        "residual_torque": b.residual.tolist(),
+        "residual_norm": b.residual_norm.tolist(),
+        "status": b.status.tolist(),
+        "status_counts": b.status_counts(),
+        "active_count": b.active.sum(axis=1).tolist(),
+        "internal_load": b.internal_load.tolist(),
+        "co_contraction": b.co_contraction.tolist(),
+        "objective": b.objective.tolist(),
+        "backend": b.backend.tolist(),
+        "n_reference": int(b.n_reference),
+        "solve_time_ms": b.solve_time_s * 1e3,
+    }
+    return to_json(out)
+
+
+def compare(req: Any, default_model: str) -> dict[str, Any]:
+    """POST /v1/compare: every strategy entry runs the torques as one batch."""
+    model = model_for(req.model, req.eye, default_model)
+    counts: dict[str, int] = {}
+    for e in req.strategies:
+        counts[e.strategy] = counts.get(e.strategy, 0) + 1
+    seen: dict[str, int] = {}
+    taken = {e.label for e in req.strategies if e.label is not None}
+    results = []
+    for e in req.strategies:
+        seen[e.strategy] = seen.get(e.strategy, 0) + 1
+        label = e.label
+        if label is None:
+            label = e.strategy if counts[e.strategy] == 1 else f"{e.strategy}#{seen[e.strategy]}"
+            while label in taken:
+                label += "'"
+            taken.add(label)
+        b = _batch(req.torques, e.strategy, e.options, model, req.gaze)
+        results.append({
+            "label": label,
+            "strategy": e.strategy,
+            "options": _options(e.options),
+            "allocations": [_allocation(b.row(i)) for i in range(len(b))],
+        })
+    return {
+        "muscles": list(model.muscles),
+        "model": model.name,
+        "eye": model.eye,
+        "torques": [list(t) for t in req.torques],
+        "results": results,
+    }
+
+
+def describe_model(q: Any, default_model: str) -> dict[str, Any]:
+    """GET /v1/model: the geometry and G, path lengths at the query's Fick gaze."""
+    m = model_for(q.model, q.eye, default_model)
+    gaze = None
+    if q.horizontal_deg is not None or q.vertical_deg is not None:
+        gaze = {"horizontal_deg": q.horizontal_deg or 0.0, "vertical_deg": q.vertical_deg or 0.0}
+    G = m.moment_matrix(gaze)
+    lengths = m.path_lengths(gaze)
+    d = m.to_dict()
+    by_muscle = {}
+    for i, mu in enumerate(d["muscles"]):
+        by_muscle[mu["name"]] = {
+            "long_name": mu["long_name"],
+            "origin_mm": mu["origin_mm"],
+            "insertion_mm": mu["insertion_mm"],
+            "pulley_mm": mu["pulley_mm"],
+            "lambda": mu["lambda"],
+            "max_force_N": mu["max_force_N"],
+            "optimal_fiber_length_mm": mu.get("optimal_fiber_length_mm"),
+            "tendon_slack_length_mm": mu.get("tendon_slack_length_mm"),
+            "moment_column_mm": G[:, i].tolist(),
+            "path_length_mm": float(lengths[i]),
+        }
+    return {
+        "name": m.name,
+        "title": m.title,
+        "eye": m.eye,
+        "wrap": m.wrap,
+        "muscle_set": m.muscle_set,
+        "content_hash": m.content_hash,
+        "sources": {str(k): str(v) for k, v in m.sources.items()},
+        "frame": f"{FRAME}, origin at the globe centre, mm",
+        "muscles": list(m.muscles),
+        "globe": {"mass_g": m.globe_mass_g, "radius_mm": m.globe_radius_mm, "inertia_kg_mm2": m.inertia_kg_mm2},
+        "gaze": gaze,
+        "moment_matrix": G.tolist(),
+        "by_muscle": by_muscle,
+        "available_models": list(allocator.bundled_models()),
+    }
+
+
+def describe_strategies() -> dict[str, Any]:
+    """GET /v1/strategies."""
+    return {
+        "strategies": allocator.strategies(),
+        "backends": list(allocator.backends()),
+        "groups": [{"name": g, "muscles_off": list(allocator.group_off_muscles(g))} for g in allocator.GROUPS],
+    }
+
+
+def readiness(default_model: str) -> dict[str, Any]:
+    """GET /readyz: the default model loads, the default strategy solves a small torque, backends import."""
+    from allocator.strategies._qp_backends import ALL_BACKENDS
+
+    problems: list[str] = []
+    name = content_hash = None
+    try:
+        m = model_for(None, None, default_model)
+        name, content_hash = m.name, m.content_hash
+        r = allocator.allocate([1.0, 0.0, 0.0], model=m)
+        if r.status != "optimal":
+            problems.append(f"test solve of [1, 0, 0] N·mm returned status {r.status!r}")
+    except Exception as exc:  # noqa: BLE001 - readiness reports any failure as a problem, in words
+        problems.append(f"default model {default_model!r} or test solve failed: {type(exc).__name__}: {exc}")
+    available = list(allocator.backends())
+    return {
+        "status": "ready" if not problems else "not_ready",
+        "model": name,
+        "content_hash": content_hash,
+        "backends": available,
+        "unavailable_backends": [b for b in ALL_BACKENDS if b not in available],
+        "problems": problems,
+    }

@@ -1,0 +1,81 @@
+"""The app factory: ``uvicorn service.app:create_app --factory`` (what ``make serve`` runs).
+
+To serve a new router, add its module's ``router`` to :data:`V1_ROUTERS` (behind the optional bearer
+token) or :data:`PUBLIC_ROUTERS` (open, like the health checks). The app keeps no state between
+requests beyond its settings, so several uvicorn workers can serve it side by side.
+"""
+
+from __future__ import annotations
+
+from fastapi import APIRouter, Depends, FastAPI
+from fastapi.middleware.cors import CORSMiddleware
+
+import allocator
+
+from .dependencies import require_token
+from .errors import install_error_handlers
+from .middleware import BodyLimitMiddleware
+from .routers import allocate, batch, compare, health, hold, model, strategies
+from .settings import Settings
+
+__all__ = ["create_app", "V1_ROUTERS", "PUBLIC_ROUTERS"]
+
+#: Routers under /v1; each request needs ``Authorization: Bearer <API_TOKEN>`` when API_TOKEN is set.
+V1_ROUTERS: tuple[APIRouter, ...] = (
+    allocate.router,
+    batch.router,
+    compare.router,
+    strategies.router,
+    model.router,
+    hold.router,
+)
+#: Routers served without the token.
+PUBLIC_ROUTERS: tuple[APIRouter, ...] = (health.router,)
+
+DESCRIPTION = """\
+Force allocation for the six extraocular muscles (LR, MR, SR, IR, SO, IO) after Kim, Imran & Yi,
+IEEE Access 2020: a torque **T = G F** with one-way muscle forces **F ≥ 0**.
+
+**Units**: mm, N, N·mm, degrees, ms. **Frame**: head-fixed, origin at the globe centre, x temporal
+(right eye), y anterior, z superior; torque components by the right-hand rule: +x elevation,
++y extorsion, +z adduction for a right eye (a left eye uses the same axes: +y is then intorsion and +z
+abduction). Per-muscle quantities are objects keyed by muscle name; torques are `[x, y, z]`.
+
+**Limits**: each torque component within ±1000 N·mm; gaze within ±50° (each Fick angle, or the
+rotation angle of an explicit rotation); batches of at most BATCH_LIMIT rows; bodies of at most
+BODY_LIMIT_BYTES. Errors share one JSON body (`error`, `message`, `detail[]` with field paths).
+"""
+
+TAGS = [
+    {"name": "allocation", "description": "Torques → muscle tensions."},
+    {"name": "reference", "description": "Strategies, options and the eye model."},
+    {"name": "health", "description": "Liveness and readiness (no token needed)."},
+]
+
+
+def create_app(settings: Settings | None = None) -> FastAPI:
+    """Build the service. ``settings`` default: read from the environment (see :class:`Settings`)."""
+    settings = settings if settings is not None else Settings()
+    app = FastAPI(
+        title="Eye-muscle force allocator",
+        version=allocator.__version__,
+        description=DESCRIPTION,
+        openapi_tags=TAGS,
+        separate_input_output_schemas=False,
+    )
+    app.state.settings = settings
+    for router in PUBLIC_ROUTERS:
+        app.include_router(router)
+    for router in V1_ROUTERS:
+        app.include_router(router, dependencies=[Depends(require_token)])
+    install_error_handlers(app)
+    app.add_middleware(BodyLimitMiddleware, limit=settings.body_limit_bytes)
+    if settings.cors_origins:
+        # Added last, so outermost: even a 413 from the body limit carries the CORS headers.
+        app.add_middleware(
+            CORSMiddleware,
+            allow_origins=settings.cors_origins,
+            allow_methods=["GET", "POST"],
+            allow_headers=["Authorization", "Content-Type"],
+        )
+    return app

@@ -1,0 +1,1 @@
+"""One APIRouter per module; ``service.app`` lists them in its registration tuples."""

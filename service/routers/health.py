@@ -1,0 +1,39 @@
+"""GET /healthz (liveness) and GET /readyz (readiness); never behind the bearer token."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from fastapi import APIRouter
+from fastapi.responses import JSONResponse
+
+from .. import adapter
+from ..dependencies import SettingsDep
+from ..schemas.health import HealthResponse, ReadyResponse
+from ._responses import errors
+
+__all__ = ["router"]
+
+router = APIRouter(tags=["health"])
+
+
+@router.get("/healthz", operation_id="healthz", summary="Liveness", response_model=HealthResponse,
+            responses=errors(500))
+async def healthz() -> Any:
+    """The process answers (no solve, no model load)."""
+    return {"status": "ok"}
+
+
+@router.get(
+    "/readyz",
+    operation_id="readyz",
+    summary="Readiness",
+    response_model=ReadyResponse,
+    responses={503: {"model": ReadyResponse, "description": "Not ready: `problems` says why."}, **errors(500)},
+)
+def readyz(settings: SettingsDep) -> Any:
+    """Ready when the default model loads and the default strategy solves a small torque."""
+    body = adapter.readiness(settings.default_model)
+    if body["status"] != "ready":
+        return JSONResponse(body, status_code=503)
+    return body

@@ -1,0 +1,111 @@
+"""Fixtures for the service tests: an in-process app (TestClient) and a real uvicorn on 127.0.0.1."""
+
+from __future__ import annotations
+
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+import warnings
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import httpx
+import pytest
+
+with warnings.catch_warnings():
+    # Starlette asks for httpx2 in TestClient; httpx works and is what the project pins.
+    warnings.simplefilter("ignore")
+    from fastapi.testclient import TestClient
+
+from service.app import create_app
+from service.settings import Settings
+
+ROOT = Path(__file__).resolve().parents[2]
+TOKEN = "test-token-7f3a"
+
+
+def make_client(**settings: Any) -> TestClient:
+    """A TestClient over an app built with these settings (others default; API_TOKEN unset)."""
+    settings.setdefault("api_token", None)
+    # Server errors must come back as 500 responses, as a client would see them.
+    return TestClient(create_app(Settings(**settings)), raise_server_exceptions=False)
+
+
+@pytest.fixture(scope="module")
+def client() -> TestClient:
+    return make_client()
+
+
+def free_port() -> int:
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@dataclass
+class LiveServer:
+    url: str
+    token: str
+    process: subprocess.Popen
+    log_path: Path
+
+    @property
+    def headers(self) -> dict[str, str]:
+        return {"Authorization": f"Bearer {self.token}"}
+
+    def stop(self, timeout: float = 20.0) -> int:
+        """SIGINT (what Ctrl-C and `docker stop`'s SIGTERM both trigger in uvicorn) and wait."""
+        if self.process.poll() is None:
+            self.process.send_signal(signal.SIGINT)
+            try:
+                self.process.wait(timeout=timeout)
+            except subprocess.TimeoutExpired:
+                self.process.kill()
+                self.process.wait()
+        return self.process.returncode
+
+    def log(self) -> str:
+        return self.log_path.read_text(errors="replace")
+
+
+def start_live_server(tmp_path: Path, **env: str) -> LiveServer:
+    """Start `python -m uvicorn service.app:create_app --factory` (as `make serve` does) on a free
+    127.0.0.1 port with a bearer token, and wait until /healthz answers."""
+    port = free_port()
+    log_path = tmp_path / f"uvicorn-{port}.log"
+    full_env = {**os.environ, "API_TOKEN": TOKEN, "PYTHONUNBUFFERED": "1", **env}
+    for name in ("HOST", "PORT", "WORKERS", "BATCH_LIMIT", "BODY_LIMIT_BYTES", "DEFAULT_MODEL", "CORS_ORIGINS",
+                 "SOLVE_TIMEOUT_S"):
+        if name not in env:
+            full_env.pop(name, None)
+    log = log_path.open("wb")
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "uvicorn", "service.app:create_app", "--factory",
+         "--host", "127.0.0.1", "--port", str(port)],
+        cwd=ROOT, env=full_env, stdout=log, stderr=subprocess.STDOUT,
+    )
+    url = f"http://127.0.0.1:{port}"
+    server = LiveServer(url=url, token=TOKEN, process=proc, log_path=log_path)
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline:
+        if proc.poll() is not None:
+            raise RuntimeError(f"uvicorn exited with {proc.returncode}:\n{server.log()}")
+        try:
+            if httpx.get(f"{url}/healthz", timeout=1.0).status_code == 200:
+                return server
+        except httpx.HTTPError:
+            pass
+        time.sleep(0.1)
+    server.stop()
+    raise RuntimeError(f"uvicorn did not answer /healthz within 60 s:\n{server.log()}")
+
+
+@pytest.fixture(scope="module")
+def live_server(tmp_path_factory: pytest.TempPathFactory):
+    server = start_live_server(tmp_path_factory.mktemp("live"))
+    yield server
+    server.stop()

@@ -1,0 +1,81 @@
+"""POST /v1/hold: gaze holding over HTTP (in-process TestClient)."""
+
+import numpy as np
+import pytest
+
+from allocator.dynamics import hold
+
+
+GAZE = {"horizontal_deg": 20.0, "vertical_deg": 10.0}
+
+
+def test_hold_matches_the_library(client):
+    r = client.post("/v1/hold", json={"gaze": GAZE})
+    assert r.status_code == 200, r.text
+    d = r.json()
+    lib = hold(GAZE)
+    assert d["status"] == lib.status == "optimal"
+    assert np.allclose([d["tensions"][m] for m in d["muscles"]], lib.tensions)
+    assert np.allclose(d["torque"], lib.torque)
+    assert d["physiology"]["family"] == "thelen2003" and d["tissue"]["elastic_n_mm_per_rad"] == 2.225
+    assert d["allocation"]["strategy"] == "nonnegative_qp"
+
+
+def test_switches_and_strategies(client):
+    body = {"gaze": GAZE, "physiology": False, "tissue": "collins1981", "strategy": "pseudo_inverse",
+            "options": {"group": "adduction"}}
+    d = client.post("/v1/hold", json=body).json()
+    assert d["physiology"] is None and d["fiber_length_norm"]["LR"] is None
+    assert d["tissue"]["elastic_n_mm_per_rad"] == pytest.approx(9.80665e-3 * 11.99 * 180 / np.pi)
+    assert d["allocation"]["options"] == {"group": "adduction"}
+    assert d["status"] in ("optimal", "negative_tension", "unattainable")
+    d = client.post("/v1/hold", json={"gaze": GAZE, "physiology": {"passive": False}, "tissue": {"elastic_n_mm_per_rad": 0}}).json()
+    assert all(v == 0 for v in d["tensions"].values())
+
+
+@pytest.mark.parametrize(("body", "field"), [
+    ({"gaze": GAZE, "physiology": {"gamma": 1}}, "physiology.gamma"),
+    ({"gaze": GAZE, "physiology": {"passive_shape": 50}}, "physiology.passive_shape"),
+    ({"gaze": GAZE, "tissue": "jelly"}, "tissue"),
+    ({"gaze": GAZE, "tissue": {"viscous_n_mm_s_per_rad": 1}}, "tissue.viscous_n_mm_s_per_rad"),
+    ({"gaze": {"horizontal_deg": 70, "vertical_deg": 0}}, "gaze.horizontal_deg"),
+    ({"physiology": True}, "gaze"),
+    ({"gaze": GAZE, "strategy": "magic"}, "strategy"),
+])
+def test_bad_input_is_422_naming_the_field(client, body, field):
+    r = client.post("/v1/hold", json=body)
+    assert r.status_code == 422
+    assert any(e["field"] == field for e in r.json()["detail"]), r.json()
+
+
+def test_unholdable_gaze_is_a_result(client):
+    r = client.post("/v1/hold", json={"gaze": GAZE, "tissue": {"elastic_n_mm_per_rad": 100}, "options": {"upper": 0.01}})
+    assert r.status_code == 200
+    assert r.json()["status"] == "unattainable" and r.json()["residual_norm"] > 1
+
+
+def _close(a, b, path="$"):
+    if isinstance(a, dict):
+        assert set(a) == set(b), path
+        for k in a:
+            _close(a[k], b[k], f"{path}.{k}")
+    elif isinstance(a, list):
+        assert len(a) == len(b), path
+        for i, (x, y) in enumerate(zip(a, b)):
+            _close(x, y, f"{path}[{i}]")
+    elif isinstance(a, float) and not isinstance(b, bool):
+        assert b == pytest.approx(a, rel=1e-5, abs=1e-9), path
+    else:
+        assert a == b, path
+
+
+def test_response_examples_are_real_outputs(client):
+    from service.routers.hold import EXAMPLES
+    from service.routers.hold_examples import RESPONSES
+
+    assert set(RESPONSES) == set(EXAMPLES)
+    for key, ex in EXAMPLES.items():
+        got = client.post("/v1/hold", json=ex["value"]).json()
+        want = dict(RESPONSES[key])
+        got["allocation"]["solve_time_ms"] = want["allocation"]["solve_time_ms"]
+        _close(want, got, key)
