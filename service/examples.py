@@ -95,13 +95,14 @@ MODEL_QUERY: dict[str, Any] = {"horizontal_deg": 10.0, "vertical_deg": 0.0}
 
 def response_examples(name: str) -> dict[str, dict[str, Any]]:
     """The 200 examples of endpoint ``name`` (``allocate``, ``batch``, ``compare``, ``model``,
-    ``strategies``) as OpenAPI Example Objects."""
+    ``strategies``, ``health``, ``ready``) as OpenAPI Example Objects."""
     from .example_responses import RESPONSES
 
     requests = {"allocate": ALLOCATE, "batch": BATCH, "compare": COMPARE}.get(name)
+    paths = {"model": "/v1/model", "strategies": "/v1/strategies", "health": "/healthz", "ready": "/readyz"}
     out = {}
     for key, value in RESPONSES[name].items():
-        summary = requests[key]["summary"] if requests else f"GET /v1/{name}"
+        summary = requests[key]["summary"] if requests else f"GET {paths[name]}"
         out[key] = {"summary": summary, "value": value}
     return out
 
@@ -149,6 +150,8 @@ def generate() -> dict[str, dict[str, Any]]:
     r = client.get("/v1/strategies")
     r.raise_for_status()
     out["strategies"] = {"strategies": r.json()}
+    out["health"] = {"ok": client.get("/healthz").json()}
+    out["ready"] = {"ready": client.get("/readyz").json()}
     return out
 
 

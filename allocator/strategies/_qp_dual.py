@@ -288,10 +288,13 @@ def _direction_from_J(J6: np.ndarray, r: np.ndarray, scale) -> tuple[np.ndarray,
             lam = np.maximum(tr[j[low]], 1e-300)
             J1 = Jj[:, low]
             Jr_ = _sym_apply(J1, rj[:, low])
-            rank1 = lam > 1e-12 * np.maximum(np.abs(tr).max(), 1e-300)
-            dj[:, low] = -np.where(rank1, Jr_ / lam**2, 0.0)
-            # P_null r = r − J r / λ (rank 1) or r (rank 0)
-            dn[:, low] = -(rj[:, low] - np.where(rank1, Jr_ / lam, 0.0)) * (sc[low] if np.ndim(sc) else sc)
+            scl = sc[low] if np.ndim(sc) else sc
+            # rank 1 unless J is negligible next to the full G W⁻¹ Gᵀ (trace 3 / scale)
+            rank1 = lam > 1e-12 * 3.0 / scl
+            with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+                dj[:, low] = -np.where(rank1, Jr_ / lam**2, 0.0)
+                # P_null r = r − J r / λ (rank 1) or r (rank 0)
+                dn[:, low] = -(rj[:, low] - np.where(rank1, Jr_ / lam, 0.0)) * scl
         big = _dot(dn, dn) > 1e-12 * _dot(dj, dj)
         dj[:, big] = dn[:, big]
         d[:, j] = dj
@@ -313,6 +316,18 @@ def _outer6(e: np.ndarray) -> np.ndarray:
 def _dual(nu: np.ndarray, T: np.ndarray, z: np.ndarray, F: np.ndarray, wc: np.ndarray) -> np.ndarray:
     """d(ν) = ν·T − Σ wᵢ (zᵢ − ½Fᵢ) Fᵢ per column."""
     return _dot(nu, T) - _dot(wc * (z - 0.5 * F), F)
+
+
+def _first_breakpoint(z: np.ndarray, zd: np.ndarray, free: np.ndarray, l: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """Smallest t > 0 at which a muscle outside its box (zᵢ ≤ lᵢ or zᵢ ≥ uᵢ) reaches it moving along
+    zd (n, m); a little past it, so that muscle is free at the next iterate. No such muscle (the
+    dual is unbounded along the ray: T outside the attainable set) → t = 1."""
+    lc, uc = l[:, None], u[:, None]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = np.where((z <= lc) & (zd > 0), (lc - z) / zd, np.where((z >= uc) & (zd < 0), (uc - z) / zd, np.inf))
+    t = np.where(free | ~(uc > lc), np.inf, t)
+    t1 = t.min(axis=0)
+    return np.where(np.isfinite(t1), t1 * (1.0 + 1e-9) + 1e-300, 1.0)
 
 
 def exact_step(z: np.ndarray, zd: np.ndarray, T: np.ndarray, d: np.ndarray, w: np.ndarray, l: np.ndarray,
@@ -375,17 +390,24 @@ def newton_rows(
     tol: np.ndarray,
     max_iter: int = 40,
     accept: np.ndarray | None = None,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    detect_outside: bool = False,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Semi-smooth Newton on one chunk: T (3, m) N·mm for the chunk's geometry, target torque
     residual ``tol`` (m,) N·mm. Rows still above it after ``max_iter`` iterations count as converged
     if their residual is within ``accept`` (m,) (default: ``tol``).
-    Returns F (n, m) N, ‖r‖ (m,) N·mm, converged (m,) bool."""
+
+    ``detect_outside``: also stop rows whose current multiplier proves T unattainable — with
+    h(ν) = Σᵢ max(lᵢ gᵢ·ν, uᵢ gᵢ·ν) the support of the attainable set, ν·T − h(ν) > accept·‖ν‖ means
+    T lies farther than ``accept`` beyond the plane ν̂·x = h(ν̂) (for T outside, the dual ascent
+    drives ν towards such a separating direction).
+    Returns F (n, m) N, ‖r‖ (m,) N·mm, converged (m,) bool, proven unattainable (m,) bool."""
     n, m = geo.n, T.shape[1]
     w = geo.w
     lc, uc, wc = l[:, None], u[:, None], w[:, None]
     F = np.empty((n, m))
     res = np.empty(m)
     conv = np.zeros(m, dtype=bool)
+    outside = np.zeros(m, dtype=bool)
     idx = np.arange(m)
     nu = geo.start(T)
     z = geo.z(nu)
@@ -394,18 +416,32 @@ def newton_rows(
     r -= T
     rn2 = _dot(r, r)
     Ti, tol2 = T, tol * tol
+    acc = tol if accept is None else accept
     it = 0
     while True:
         ok = rn2 <= tol2
-        if it >= max_iter or ok.all():
+        if detect_outside:
+            # wᵢzᵢ = gᵢ·ν, so h(ν) = Σ wᵢ max(lᵢzᵢ, uᵢzᵢ)
+            sep = _dot(nu, Ti) - np.sum(wc * np.maximum(lc * z, uc * z), axis=0)
+            out = ~ok & (sep > acc[idx] * np.sqrt(_dot(nu, nu)))
+            leave = ok | out
+        else:
+            out, leave = None, ok
+        if it >= max_iter or leave.all():
             F[:, idx], res[idx] = Fi, np.sqrt(rn2)
             conv[idx] = ok if accept is None else res[idx] <= accept[idx]
-            return F, res, conv
-        if ok.any():
-            # Converged rows leave; the rest are compacted (np.take: the fastest gather on axis 1).
-            done = idx[ok]
-            F[:, done], res[done], conv[done] = Fi[:, ok], np.sqrt(rn2[ok]), True
-            k = np.flatnonzero(~ok)
+            if out is not None:
+                outside[idx] = out & ~conv[idx]
+            return F, res, conv, outside
+        if leave.any():
+            # Finished rows leave; the rest are compacted (np.take: the fastest gather on axis 1).
+            kd = np.flatnonzero(leave)
+            done = idx[kd]
+            F[:, done], res[done] = np.take(Fi, kd, axis=1), np.sqrt(rn2[kd])
+            conv[done] = ok[kd]
+            if out is not None:
+                outside[done] = out[kd]
+            k = np.flatnonzero(~leave)
             idx, tol2, rn2 = idx[k], tol2[k], rn2[k]
             nu, z, Fi, r, Ti = (np.take(a, k, axis=1) for a in (nu, z, Fi, r, Ti))
             geo = geo.take(k)
@@ -418,8 +454,18 @@ def newton_rows(
         r1 = geo.torque(F1)
         r1 -= Ti
         rn21 = _dot(r1, r1)
+        if sing.any():
+            # Null-space steps: the dual rises linearly along Δ until the first bound muscle reaches
+            # its box (free muscles do not move: gᵢ·Δ = 0); go exactly there (an ascent step).
+            j = np.flatnonzero(sing)
+            t = _first_breakpoint(np.take(z, j, axis=1), geo.z(d[:, j], j), free[:, j], l, u)
+            nj = nu[:, j] + t * d[:, j]
+            zj = geo.z(nj, j)
+            Fj = np.clip(zj, lc, uc)
+            rj = geo.torque_cols(Fj, j) - Ti[:, j]
+            nu1[:, j], z1[:, j], F1[:, j], r1[:, j], rn21[j] = nj, zj, Fj, rj, _dot(rj, rj)
         # A step that lands on the solution is taken as is; the others must increase the dual enough.
-        check = (rn21 > tol2) | sing
+        check = (rn21 > tol2) & ~sing
         if check.any():
             b = np.flatnonzero(check)
             nb, Tb = np.take(nu, b, axis=1), np.take(Ti, b, axis=1)
@@ -427,7 +473,7 @@ def newton_rows(
             d0 = _dual(nb, Tb, zb, Fb, wc)
             d1 = _dual(nu1[:, b], Tb, z1[:, b], F1[:, b], wc)
             slope = -_dot(np.take(r, b, axis=1), db)  # ∇d·Δ with ∇d = −r
-            bad = (d1 < d0 + _ARMIJO * slope - 1e-13 * (np.abs(d0) + 1.0)) | sing[b]
+            bad = d1 < d0 + _ARMIJO * slope - 1e-13 * (np.abs(d0) + 1.0)
             if bad.any():
                 j = b[bad]
                 dj, nj = db[:, bad], nb[:, bad]
@@ -460,6 +506,6 @@ def dual_newton(
     for s in range(0, N, CHUNK):
         e = min(s + CHUNK, N)
         geo = chunk_geometry(G, w, s, e, shared)
-        f, rr, cc = newton_rows(geo, np.ascontiguousarray(T[s:e].T), l, u, tol[s:e], max_iter)
+        f, rr, cc, _ = newton_rows(geo, np.ascontiguousarray(T[s:e].T), l, u, tol[s:e], max_iter)
         F[s:e], res[s:e], conv[s:e] = f.T, rr, cc
     return F, res, conv

@@ -19,6 +19,8 @@ unsolved, for the caller to re-solve with the reference and count.
 from __future__ import annotations
 
 import os
+import threading
+from collections import OrderedDict
 from concurrent.futures import ThreadPoolExecutor
 from contextlib import nullcontext
 from dataclasses import dataclass
@@ -34,6 +36,8 @@ __all__ = ["EngineResult", "solve_exact", "worker_count", "CERTIFY_TOL"]
 CERTIFY_TOL = 1e-7
 #: Smallest chunk worth a thread of its own.
 MIN_CHUNK = 4096
+#: Newton iterations before open per-row rows get the facet margin test.
+_FIRST_ITER = 8
 
 
 @dataclass
@@ -62,8 +66,7 @@ def solve_exact(
     also the at-bound threshold of the unattainable-row certificate."""
     N, n = T.shape[0], G.shape[2]
     shared = G.shape[0] == 1
-    geo_s = SharedGeometry(G[0], w) if shared else None
-    zon_s = Zonotope(G[0], l, u, a) if shared else None
+    geo_s, zon_s = shared_setup(G[0], w, l, u, a) if shared else (None, None)
     out = EngineResult(np.empty((N, n)), np.full(N, np.nan), np.ones(N, dtype=bool), np.zeros(N, dtype=bool))
 
     def run(bounds: tuple[int, int]) -> None:
@@ -74,12 +77,15 @@ def solve_exact(
         else:
             Gc = np.ascontiguousarray(np.transpose(G[s:e], (1, 2, 0)))  # (3, n, m)
             geo = RowGeometry(Gc, w, layout="anm")
-            zon = Zonotope(Gc, l, u, a)
+            zon = None  # built below for the rows that need it only
         Fc, cert, att, ok = _chunk(geo, zon, Gc, Tc, w, l, u, a, tol_abs[s:e], tol, max_iter)
         out.forces[s:e] = Fc.T
         out.certificate[s:e], out.attainable[s:e], out.solved[s:e] = cert, att, ok
 
     chunks = _chunks(N)
+    if len(chunks) == 1:
+        run(chunks[0])
+        return out
     workers = min(worker_count(), len(chunks))
     with _single_threaded_blas(N):
         if workers > 1:
@@ -110,6 +116,27 @@ def _single_threaded_blas(N: int):
     return _BLAS.limit(limits=1, user_api="blas")
 
 
+_SETUP_CACHE: OrderedDict[bytes, tuple[SharedGeometry, Zonotope]] = OrderedDict()
+_SETUP_LOCK = threading.Lock()
+
+
+def shared_setup(G: np.ndarray, w, l, u, a) -> tuple[SharedGeometry, Zonotope]:
+    """Newton tables and zonotope facets of one G (3, n) with its options, cached: a stream of small
+    batches at the same gaze (or single requests) reuses them (building them costs ≈ 0.5 ms)."""
+    key = b"|".join(np.ascontiguousarray(x, dtype=float).tobytes() for x in (G, w, l, u, a)) + bytes(str(G.shape), "ascii")
+    with _SETUP_LOCK:
+        hit = _SETUP_CACHE.get(key)
+        if hit is not None:
+            _SETUP_CACHE.move_to_end(key)
+            return hit
+    made = (SharedGeometry(G, w), Zonotope(G, l, u, a))
+    with _SETUP_LOCK:
+        _SETUP_CACHE[key] = made
+        while len(_SETUP_CACHE) > 64:
+            _SETUP_CACHE.popitem(last=False)
+    return made
+
+
 def worker_count() -> int:
     """Threads for the chunks: ``ALLOCATOR_THREADS`` if set, else the CPUs this process may use."""
     env = os.environ.get("ALLOCATOR_THREADS")
@@ -126,23 +153,33 @@ def worker_count() -> int:
 
 def _chunks(N: int) -> list[tuple[int, int]]:
     """Equal chunks of at most CHUNK rows; at least one per worker when there are enough rows."""
+    if N < 2 * MIN_CHUNK:
+        return [(0, N)]
     k = -(-N // CHUNK)
     k = max(k, min(worker_count(), N // MIN_CHUNK))
     edges = np.linspace(0, N, max(k, 1) + 1).round().astype(int)
     return [(int(a), int(b)) for a, b in zip(edges[:-1], edges[1:]) if b > a]
 
 
-def _chunk(geo, zon: Zonotope, Gc, Tc, w, l, u, a, tol_abs, tol, max_iter):
+def _chunk(geo, zon: Zonotope | None, Gc, Tc, w, l, u, a, tol_abs, tol, max_iter):
+    """One chunk: T (3, m); Gc (3, n) shared with its zonotope ``zon``, or (3, n, m) per row with
+    ``zon`` None. Returns F (n, m), certificate (m,), attainable (m,), certified (m,)."""
     n, m = Gc.shape[1], Tc.shape[1]
     scale = 1.0 + np.sqrt(np.einsum("am,am->m", Tc, Tc))
     F = np.empty((n, m))
     cert = np.full(m, np.nan)
     att = np.ones(m, dtype=bool)
     ok = np.zeros(m, dtype=bool)
-    margin = zon.margin(Tc)
-    full = np.broadcast_to(zon.full_rank, (m,))
-    outside = full & (margin > tol_abs)  # a fresh array (written to below)
-    inside = np.flatnonzero(~outside)
+    if zon is not None:
+        # Shared G: the facet margin costs one small matrix product per row; rows proven outside
+        # skip Newton altogether.
+        outside = (zon.margin(Tc) > tol_abs) & zon.full_rank
+        inside = np.flatnonzero(~outside)
+    else:
+        # Per-row G: building every row's facets would cost more than Newton; Newton itself proves
+        # the unattainable rows (a separating multiplier), and only those get facets.
+        outside = np.zeros(m, dtype=bool)
+        inside = np.arange(m)
     if inside.size:
         allin = inside.size == m
         g = geo if allin else geo.take(inside)
@@ -150,35 +187,57 @@ def _chunk(geo, zon: Zonotope, Gc, Tc, w, l, u, a, tol_abs, tol, max_iter):
         # Newton aims at tol·‖T‖ (scale-free, so tiny torques are solved as accurately as large
         # ones; plus the rounding of G l when lower bounds are nonzero) and accepts the documented
         # tol·(1 + ‖T‖) only if the iteration limit is reached.
-        gl = np.abs(l) @ np.sqrt(np.sum(Gc * Gc, axis=0))  # Σ ‖gₖ‖ |lₖ|: scalar, or (m,) per row
-        target = tol * (scale - 1.0) + 100 * np.finfo(float).eps * gl
-        f, res, conv = newton_rows(g, Ti, l, u, np.broadcast_to(target, (m,))[inside], max_iter, tol_abs[inside])
+        target = tol * (scale - 1.0)
+        if np.any(l):
+            gl = np.abs(l) @ np.sqrt(np.sum(Gc * Gc, axis=0))  # Σ ‖gₖ‖ |lₖ|: scalar, or (m,) per row
+            target = target + 100 * np.finfo(float).eps * gl
+        tgt, acc = (target, tol_abs) if allin else (target[inside], tol_abs[inside])
+        if zon is None:
+            # Per row: a few iterations first; rows still open then get the facet margin test
+            # (cheap for that subset) and only those not proven outside iterate on.
+            f, res, conv, out = newton_rows(g, Ti, l, u, tgt, min(_FIRST_ITER, max_iter), acc, detect_outside=True)
+            again = np.flatnonzero(~conv & ~out)
+            if again.size:
+                rows = inside[again]
+                zr = Zonotope(np.take(Gc, rows, axis=2), l, u, a)
+                far = (zr.margin(np.take(Tc, rows, axis=1)) > tol_abs[rows]) & zr.full_rank
+                out[again[far]] = True
+                rest = again[~far]
+                if rest.size:
+                    f2, res2, conv2, out2 = newton_rows(g.take(rest), np.take(Ti, rest, axis=1), l, u, tgt[rest],
+                                                        max_iter, acc[rest], detect_outside=True)
+                    f[:, rest], res[rest], conv[rest], out[rest] = f2, res2, conv2, out2
+        else:
+            f, res, conv, out = newton_rows(g, Ti, l, u, tgt, max_iter, acc)
         F[:, inside] = f
         cert[inside] = np.where(conv, res / scale[inside], np.nan)
         ok[inside] = conv
-        # Newton rows that did not converge may still be (barely) unattainable.
-        nc = inside[~conv]
-        outside[nc] = full[nc]
+        # Rows proven unattainable, or on which Newton did not converge (they may be barely outside).
+        outside[inside[~conv]] = True
     cand = np.flatnonzero(outside)
-    if cand.size:
-        z = zon.take(cand)
-        gen = np.broadcast_to(z.general, (cand.size,))
-        proj = cand[gen]
-        if not gen.all():
-            z = z.take(np.flatnonzero(gen))
+    if cand.size == 0:
+        return F, cert, att, ok
+    if zon is None:
+        z = Zonotope(np.take(Gc, cand, axis=2), l, u, a)
     else:
-        proj = cand
-    if proj.size:
-        Tp = np.take(Tc, proj, axis=1)
-        Fp, _ = z.project(Tp)
-        Gp = Gc if Gc.ndim == 2 else np.take(Gc, proj, axis=2)
-        viol, unique = certify_unattainable(Gp, Tp, Fp, l, u, a, max(tol, 1e-9))
-        produced = Gp @ Fp if Gp.ndim == 2 else np.einsum("anm,nm->am", Gp, Fp)
-        resid = np.sqrt(np.sum((produced - Tp) ** 2, axis=0))
-        good = unique & (viol <= CERTIFY_TOL) & (resid > tol_abs[proj])
-        sel = proj[good]
-        F[:, sel] = Fp[:, good]
-        cert[sel] = viol[good]
-        att[sel] = False
-        ok[sel] = True
+        z = zon
+    usable = np.broadcast_to(z.general & z.full_rank, (cand.size,))
+    proj = cand[usable]
+    if proj.size == 0:
+        return F, cert, att, ok
+    if not usable.all():
+        z = z.take(np.flatnonzero(usable))
+    Tp = np.take(Tc, proj, axis=1)
+    Fp, _ = z.project(Tp)
+    Gp = Gc if Gc.ndim == 2 else np.take(Gc, proj, axis=2)
+    viol, unique = certify_unattainable(Gp, Tp, Fp, l, u, a, max(tol, 1e-9))
+    produced = Gp @ Fp if Gp.ndim == 2 else np.einsum("anm,nm->am", Gp, Fp)
+    resid = np.sqrt(np.sum((produced - Tp) ** 2, axis=0))
+    # Accepted: certified, and truly beyond the torque tolerance (else attainable: the reference).
+    good = unique & (viol <= CERTIFY_TOL) & (resid > tol_abs[proj])
+    sel = proj[good]
+    F[:, sel] = Fp[:, good]
+    cert[sel] = viol[good]
+    att[sel] = False
+    ok[sel] = True
     return F, cert, att, ok

@@ -76,8 +76,11 @@ class Zonotope:
         self.full_rank = np.any(self._Drel > 1e-12, axis=0) if triples.shape[0] else np.zeros(G3.shape[2], bool)
         # Support of the facet normals: Σ_q max(0, ±c·h_q) = ½ (Σ_q |c·h_q| ± c·Σ_q h_q).
         if self.pairs.shape[0]:
-            absD = np.abs(self.D)[self._tidx.ravel()].reshape(self._tidx.shape + (-1,))  # (p, k−2, m)
-            A = np.einsum("pqm,pq->pm", absD, self.span[self._tq])
+            if k > 2:
+                absD = np.abs(self.D)[self._tidx.ravel()].reshape(self._tidx.shape + (-1,))  # (p, k−2, m)
+                A = np.einsum("pqm,pq->pm", absD, self.span[self._tq])
+            else:
+                A = np.zeros(self.cn.shape)
             hs = self.h.sum(axis=1)
             S = self.c[0] * hs[0] + self.c[1] * hs[1] + self.c[2] * hs[2]
             self.sup_pos, self.sup_neg = 0.5 * (A + S), 0.5 * (A - S)

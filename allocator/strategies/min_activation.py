@@ -27,7 +27,7 @@ from .._model import EyeModel
 from .._options import OptionSpec, parse_bool, parse_choice
 from .._problem import AllocationProblem
 from ._base import TOLERANCE_SPEC, RawSolution, Strategy, torque_scale
-from ._qp_dual import dual_newton
+from ._qp_engine import solve_exact
 from ._qp_reference import lexicographic_row
 from .nonnegative_qp import bounds_options, resolve_bounds, solve_qp_rows
 
@@ -90,6 +90,38 @@ def _restricted(resolved: dict[str, Any], S: tuple[int, ...], n: int) -> tuple[n
     return l, u
 
 
+def _small_support(Gs: np.ndarray, rhs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Least-squares forces on a support of k ≤ 3 muscles, closed form and vectorised.
+
+    Gs (N|1, 3, k) columns, rhs (N, 3) N·mm. x = (G_SᵀG_S)⁻¹ G_Sᵀ rhs (the unique solution of
+    G_S x = rhs when rhs is in the span); ``unique`` (N|1,) when the columns are independent
+    (smallest/largest singular value above 1e-10, tested through the Gram determinant)."""
+    k = Gs.shape[2]
+    gram = np.einsum("Nai,Naj->Nij", Gs, Gs)  # (N|1, k, k)
+    b = np.einsum("Nai,Na->Ni", np.broadcast_to(Gs, (rhs.shape[0],) + Gs.shape[1:]), rhs)  # (N, k)
+    diag = np.einsum("Nii->Ni", gram)
+    if k == 1:
+        unique = diag[:, 0] > 0
+        return b / np.where(unique, diag[:, 0], 1.0)[:, None], unique
+    if k == 2:
+        g00, g01, g11 = gram[:, 0, 0], gram[:, 0, 1], gram[:, 1, 1]
+        det = g00 * g11 - g01 * g01
+        # σ_min/σ_max > 1e-10 ⇔ det / (trace²) ≳ 1e-20
+        unique = det > 1e-20 * (g00 + g11) ** 2
+        inv = 1.0 / np.where(unique, det, 1.0)
+        x = np.stack([g11 * b[:, 0] - g01 * b[:, 1], g00 * b[:, 1] - g01 * b[:, 0]], axis=1)
+        return x * inv[:, None], unique
+    # k == 3: G_S is square; Cramer's rule through cross products.
+    c0, c1, c2 = Gs[:, :, 0], Gs[:, :, 1], Gs[:, :, 2]
+    x12, x20, x01 = np.cross(c1, c2), np.cross(c2, c0), np.cross(c0, c1)
+    det = np.sum(c0 * x12, axis=1)
+    scale = np.linalg.norm(c0, axis=1) * np.linalg.norm(c1, axis=1) * np.linalg.norm(c2, axis=1)
+    unique = np.abs(det) > 1e-10 * scale  # |det| / Π‖cᵢ‖: a product of sines
+    inv = 1.0 / np.where(unique, det, 1.0)
+    x = np.stack([np.sum(x12 * rhs, axis=1), np.sum(x20 * rhs, axis=1), np.sum(x01 * rhs, axis=1)], axis=1)
+    return x * inv[:, None], unique
+
+
 def _enumerate(G, target, resolved, tol, model: EyeModel):
     N, n = target.shape[0], G.shape[2]
     w = resolved["weights"]
@@ -121,10 +153,8 @@ def _enumerate(G, target, resolved, tol, model: EyeModel):
                 ok = res <= tol_abs[rows]
             elif len(S) <= 3:
                 Gs = (G if G.shape[0] == 1 else G[rows])[..., Sl]
-                sv = np.linalg.svd(Gs, compute_uv=False)
-                unique = np.broadcast_to(sv[:, -1] > 1e-10 * sv[:, 0], (rows.size,)).copy()
-                x = np.einsum("Nki,Ni->Nk", np.broadcast_to(np.linalg.pinv(Gs), (rows.size, len(S), 3)),
-                              target[rows] - off_torque)
+                x, uq = _small_support(Gs, target[rows] - off_torque)
+                unique = np.broadcast_to(uq, (rows.size,)).copy()
                 F[:, Sl] = x
                 res = np.linalg.norm(np.einsum("Nik,Nk->Ni", Gb[rows], F) - target[rows], axis=1)
                 ok = unique & (res <= tol_abs[rows]) & np.all(F >= l - tol, axis=1) & np.all(F <= u + tol, axis=1)
@@ -133,8 +163,11 @@ def _enumerate(G, target, resolved, tol, model: EyeModel):
             if general.size:
                 sub = rows[general]
                 Gr = G if G.shape[0] == 1 else G[sub]
-                Fg, _, okg = dual_newton(Gr, target[sub], w, l, u, tol_abs[sub])
-                for j in np.flatnonzero(~okg):
+                # The batched exact engine on the restricted problem: it certifies attainable rows
+                # and proves the others unattainable; only rows it cannot certify go to the reference.
+                eng = solve_exact(Gr, target[sub], w, l, u, resolved["axis_weights"], tol_abs[sub], tol=tol)
+                Fg, okg = eng.forces, eng.solved & eng.attainable
+                for j in np.flatnonzero(~eng.solved):
                     i = sub[j]
                     x, att, _ = lexicographic_row(Gb[i], target[i], w, l, u, resolved["axis_weights"], tol_abs[i])
                     n_ref += 1
@@ -195,6 +228,6 @@ def _milp(G, target, resolved, tol, model: EyeModel):
                 if obj < best_obj:
                     best_obj, best_F[i] = obj, x
             cut = np.zeros(2 * n)
-            cut[n + np.array(S)] = 1.0
+            cut[n + np.array(S, dtype=int)] = 1.0
             cons.append(LinearConstraint(cut[None], -np.inf, len(S) - 1))
     return best_F, sets, n_ref

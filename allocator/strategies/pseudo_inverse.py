@@ -150,34 +150,82 @@ def _augmented_solve(
     the projector onto null(G) ∩ null(A)); when it has none, the constraints (the muscle group) hold
     and the torque is matched in least squares, where B⁺ would trade the two against each other.
     Switched-off muscles get exactly zero: their columns are zeroed and the minimum norm keeps them 0.
+
+    With one G for all rows the matrices depend only on the switched-off pattern, so they are
+    computed once per distinct pattern (at most 2ⁿ, usually one or a few) and gathered.
     """
     N, n = off.shape
+    if G.shape[0] == 1 and off.any():
+        codes = np.packbits(off, axis=1, bitorder="little")
+        uniq, first, inv = np.unique(codes, axis=0, return_index=True, return_inverse=True)
+        inv = inv.reshape(-1)
+        if uniq.shape[0] < N:
+            parts = _augmented_matrices(G, A, alpha, eps, off[first])
+            return _apply(G, T, off, *(None if p is None else p[inv] for p in parts))
+    return _apply(G, T, off, *_augmented_matrices(G, A, alpha, eps, off))
+
+
+def _augmented_matrices(G, A, alpha, eps, off):
+    """(F0 (M, n), (G P_A)⁺ (M, n, 3), null-space term (M, n) or None) for M = len(off) patterns,
+    or M = 1 when nothing is switched off (G (N|1, 3, n) with N = M or 1)."""
+    M, n = off.shape
     h = A.shape[0]
     on = ~off
     if off.any():
-        Gm = np.broadcast_to(G, (N, 3, n)) * on[:, None, :]
+        Gm = np.broadcast_to(G, (M, 3, n)) * on[:, None, :]
         Am = A[None] * on[:, None, :]
     else:
         Gm, Am = G, np.broadcast_to(A, (1, h, n))
-    M = Gm.shape[0]
+    K = Gm.shape[0]
     eye = np.eye(n)[None]
     if h:
-        Ap = np.linalg.pinv(Am)  # (M, n, h)
+        Ap = np.linalg.pinv(Am)  # (K, n, h)
         PA = eye - Ap @ Am
         F0 = np.einsum("Mkh,h->Mk", Ap, alpha)
     else:
-        PA = np.broadcast_to(eye, (M, n, n))
-        F0 = np.zeros((M, n))
-    GP = Gm @ PA
-    GPp = np.linalg.pinv(GP)  # (M, n, 3)
-    F0 = np.broadcast_to(F0, (N, n))
-    rhs = T - np.einsum("Nik,Nk->Ni", np.broadcast_to(Gm, (N, 3, n)), F0)
-    F = F0 + np.einsum("Nki,Ni->Nk", np.broadcast_to(GPp, (N, n, 3)), rhs)
+        PA = None
+        F0 = np.zeros((K, n))
+    GP = Gm if PA is None else Gm @ PA
+    GPp = _pinv_rows(GP)  # (K, n, 3)
+    Gm_F0 = np.einsum("Mik,Mk->Mi", np.broadcast_to(Gm, (K, 3, n)), F0)
+    null = None
     if np.any(eps):
-        P = PA - GPp @ GP
-        F = F + np.einsum("Nkj,Nj->Nk", np.broadcast_to(P, (N, n, n)), eps[None, :] * on)
+        P = (np.broadcast_to(eye, (K, n, n)) if PA is None else PA) - GPp @ GP
+        null = np.einsum("Nkj,Nj->Nk", P, np.broadcast_to(eps[None, :] * on, (K, n)))
+    return F0, GPp, Gm_F0, null
+
+
+def _apply(G, T, off, F0, GPp, Gm_F0, null):
+    N, n = off.shape
+    rhs = T - np.broadcast_to(Gm_F0, (N, 3))
+    F = np.broadcast_to(F0, (N, n)) + np.einsum("Nki,Ni->Nk", np.broadcast_to(GPp, (N, n, 3)), rhs)
+    if null is not None:
+        F = F + null
     # The SVD inside pinv leaves ~1e-16 on zeroed columns; a switched-off muscle is exactly zero.
     return np.where(off, 0.0, F)
+
+
+def _pinv_rows(X: np.ndarray) -> np.ndarray:
+    """Pseudo-inverses of (K, 3, n) matrices. For many rows the well-conditioned ones (cond(XXᵀ)
+    ≲ 3e3, so the normal equations lose at most ~1e-13 relative) use X⁺ = Xᵀ(XXᵀ)⁻¹ with a
+    closed-form 3×3 inverse; the rest (rank-deficient, ill-conditioned) use the SVD (``np.linalg.pinv``)."""
+    K = X.shape[0]
+    if K < 64:
+        return np.linalg.pinv(X)
+    S = np.einsum("Kik,Kjk->Kij", X, X)
+    a, b, c, d, e, f = S[:, 0, 0], S[:, 0, 1], S[:, 0, 2], S[:, 1, 1], S[:, 1, 2], S[:, 2, 2]
+    c00, c01, c02 = d * f - e * e, c * e - b * f, b * e - c * d
+    c11, c12, c22 = a * f - c * c, b * c - a * e, a * d - b * b
+    det = a * c00 + b * c01 + c * c02
+    tr = a + d + f
+    good = det > 1e-3 * np.maximum(tr / 3.0, 1e-300) ** 3
+    inv = np.stack([np.stack([c00, c01, c02], -1), np.stack([c01, c11, c12], -1), np.stack([c02, c12, c22], -1)], -2)
+    inv /= np.where(good, det, 1.0)[:, None, None]
+    out = np.einsum("Kik,Kij->Kkj", X, inv)
+    if not good.all():
+        bad = np.flatnonzero(~good)
+        out[bad] = np.linalg.pinv(X[bad])
+    return out
 
 
 def _parse_A(value: Any, model: EyeModel) -> np.ndarray:

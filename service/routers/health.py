@@ -7,10 +7,10 @@ from typing import Any
 from fastapi import APIRouter
 from fastapi.responses import JSONResponse
 
-from .. import adapter
+from .. import adapter, examples
 from ..dependencies import SettingsDep
 from ..schemas.health import HealthResponse, ReadyResponse
-from ._responses import errors
+from ._responses import errors, ok_examples
 
 __all__ = ["router"]
 
@@ -18,7 +18,7 @@ router = APIRouter(tags=["health"])
 
 
 @router.get("/healthz", operation_id="healthz", summary="Liveness", response_model=HealthResponse,
-            responses=errors(500))
+            responses={**errors(500), **ok_examples(examples.response_examples("health"))})
 async def healthz() -> Any:
     """The process answers (no solve, no model load)."""
     return {"status": "ok"}
@@ -29,7 +29,11 @@ async def healthz() -> Any:
     operation_id="readyz",
     summary="Readiness",
     response_model=ReadyResponse,
-    responses={503: {"model": ReadyResponse, "description": "Not ready: `problems` says why."}, **errors(500)},
+    responses={
+        503: {"model": ReadyResponse, "description": "Not ready: `problems` says why."},
+        **errors(500),
+        **ok_examples(examples.response_examples("ready")),
+    },
 )
 def readyz(settings: SettingsDep) -> Any:
     """Ready when the default model loads and the default strategy solves a small torque."""

@@ -6,7 +6,7 @@ against the chosen strategy's own fields.
 
 from __future__ import annotations
 
-from typing import Annotated, Any, Literal
+from typing import Any, Literal
 
 from pydantic import Field
 

@@ -6,7 +6,7 @@ from typing import Annotated
 
 from pydantic import ConfigDict, Field
 
-from .common import FRAME, GAZE_LIMIT_DEG, Eye, ModelName, RequestModel, ResponseModel, Vector3, finite
+from .common import FRAME, GAZE_LIMIT_DEG, Eye, ModelName, RequestModel, ResponseModel, Vector3
 
 __all__ = ["ModelQuery", "ModelResponse", "MuscleInfo", "GlobeInfo"]
 

@@ -109,3 +109,13 @@ def test_unattainable_torque_is_200_with_residual(client):
     assert body["residual_norm"] > 400.0
     assert np.allclose(np.add(body["produced_torque"], body["residual_torque"]), [500.0, 0.0, 0.0])
     assert max(body["forces"].values()) <= 1.471 + 1e-9  # bounds hold: the residual carries the rest
+
+
+@pytest.mark.parametrize("method", ["enumerate", "milp"])
+def test_zero_torque_needs_no_muscle(client, method):
+    # Found by schemathesis: the MILP search used to fail (IndexError, a 500) when the minimal
+    # muscle set is empty.
+    body = post(client, {"torque": [0.0, 0.0, 0.0], "strategy": "min_activation",
+                         "options": {"method": method, "all_sets": True}})
+    assert body["status"] == "optimal" and body["active"] == []
+    assert body["minimal_sets"] == [[]]

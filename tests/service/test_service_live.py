@@ -3,14 +3,13 @@ schemathesis run against the spec it serves, then a clean shutdown. Tests run in
 
 from __future__ import annotations
 
+import httpx
 import pytest
 import schemathesis
 from schemathesis.config import SchemathesisConfig
 
 from service.schemas.batch import BatchResponse
 from service.schemas.compare import CompareResponse
-
-import httpx
 
 
 @pytest.fixture(scope="module")

@@ -50,8 +50,8 @@ def test_operation_ids_are_stable_and_every_endpoint_has_examples(client):
     for (method, path), op in ((k, doc["paths"][k[1]][k[0]]) for k in found):
         if method == "post":
             assert op["requestBody"]["content"]["application/json"]["examples"], path
+        assert op["responses"]["200"]["content"]["application/json"]["examples"], path
         if path.startswith("/v1/"):
-            assert op["responses"]["200"]["content"]["application/json"]["examples"], path
             for code in ("401", "422", "500"):
                 assert op["responses"][code]["content"]["application/json"]["schema"]["$ref"].endswith("ErrorResponse")
 
@@ -130,3 +130,5 @@ def test_model_and_strategies_examples_are_what_the_app_returns(client):
     got["sources"] = {k: got["sources"][k] for k in ex["sources"]}  # the example keeps two sources
     _close(ex, got, "model")
     _close(examples.response_examples("strategies")["strategies"]["value"], client.get("/v1/strategies").json())
+    _close(examples.response_examples("health")["ok"]["value"], client.get("/healthz").json())
+    _close(examples.response_examples("ready")["ready"]["value"], client.get("/readyz").json())

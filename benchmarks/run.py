@@ -1,0 +1,182 @@
+"""``python -m benchmarks [--quick] [--no-http] [--out DIR]`` — the side-by-side benchmark.
+
+One run, one set of seeded requests (:mod:`benchmarks.workload`) for every method:
+
+* the project's batched engine (``nonnegative_qp``, backend ``active_set``) at batch sizes 1, 1e3,
+  1e5, 1e6: ``allocate_batch`` end to end (validation, G, solve, every diagnostic of the result) and
+  the engine alone (the strategy's solve on a prepared problem: forces, statuses, certificates);
+* per-call baselines on the first requests of the same sets: daqp through its own API, quadprog,
+  clarabel and osqp through qpsolvers, cvxpy + Clarabel with a parametrised problem;
+* the floor: the bare matrix product F = P·T with a precomputed 6×3 matrix P = G⁺;
+* peak memory of a 1e6-row call (subprocess), G(gaze) throughput, and the HTTP path.
+
+Writes ``results.json`` (every number) and ``results.md`` (the tables) to ``--out`` (default: this
+directory) and prints the Markdown.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import subprocess
+import sys
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+from .baselines import backend_rows, daqp_rows
+from .report import markdown
+from .timing import best_of
+from .workload import UPPER, workloads
+
+HERE = Path(__file__).resolve().parent
+SIZES = (1, 1_000, 100_000, 1_000_000)
+CASES = ("feasible", "unattainable10", "gazes")
+#: Per-call baselines: requests timed per case (a prefix of the seeded set).
+SUBSAMPLE = {"daqp": 2000, "quadprog": 2000, "clarabel": 500, "osqp": 500, "cvxpy": 300}
+
+
+def _engine_timings(model, W, sizes, log) -> dict:
+    from allocator import allocate_batch
+    from allocator._problem import build_problem
+    from allocator.strategies import make_strategy
+
+    strat = make_strategy("nonnegative_qp", {})
+    resolved = strat.resolve(model)
+    P = np.linalg.pinv(model.moment_matrix())  # (6, 3): the floor's precomputed matrix
+    out: dict = {}
+    for case in CASES:
+        wl = W[case]
+        out[case] = {}
+        for N in sizes:
+            T = np.ascontiguousarray(wl.torques[:N])
+            gz = None if wl.gazes is None else np.ascontiguousarray(wl.gazes[:N])
+            reps = dict(min_reps=3 if N < 10**6 else 2, max_reps=300, budget_s=1.0 if N < 10**6 else 0.1)
+            # The model object is passed in, as a stream or the service would do (building the
+            # default model from its file on every call would add ≈ 1 ms per call).
+            api = best_of(lambda: allocate_batch(T, gazes=gz, model=model), N, **reps)
+            problem = build_problem(model, T, gz)
+            eng = best_of(lambda: strat.solve(problem, resolved), N, **reps)
+            floor = best_of(lambda: T @ P.T, N, **reps)
+            raw = strat.solve(problem, resolved)
+            statuses = {s: int((raw.status == s).sum()) for s in sorted(set(raw.status))}
+            out[case][str(N)] = {
+                "allocate_batch": api.to_dict(), "engine": eng.to_dict(), "floor": floor.to_dict(),
+                "n_reference": int(raw.n_reference), "status_counts": statuses,
+                "max_certificate": float(np.nanmax(raw.certificate)),
+            }
+            log(f"  {case:15s} N={N:>8d}: allocate_batch {api.us_per_request:9.3f} µs/req, "
+                f"engine {eng.us_per_request:9.3f}, floor {floor.us_per_request:8.4f}, n_reference {raw.n_reference}")
+    return out
+
+
+def _baselines(model, W, log, scale: float) -> dict:
+    from allocator import allocate_batch
+
+    n = model.n_muscles
+    w, l, u, a = np.ones(n), np.zeros(n), np.full(n, UPPER), np.ones(3)
+    out: dict = {}
+    for case in CASES:
+        wl = W[case]
+        K = max(SUBSAMPLE.values())
+        T = wl.torques[:K]
+        G = model.moment_matrix() if wl.gazes is None else model.moment_matrix(wl.gazes[:K])
+        engine_F = allocate_batch(T, gazes=None if wl.gazes is None else wl.gazes[:K], model=model).forces
+        res: dict = {}
+        t0 = time.perf_counter()
+        k = max(1, int(SUBSAMPLE["daqp"] * scale))
+        F_daqp = daqp_rows(G if G.ndim == 2 else G[:k], T[:k], w, l, u, a)
+        res["daqp"] = {"requests": k, "us_per_request": (time.perf_counter() - t0) / k * 1e6, "max_dev_from_daqp": 0.0}
+        res["engine_vs_daqp"] = {"requests": k, "max_dev_from_daqp": float(np.abs(engine_F[:k] - F_daqp).max())}
+        for backend in ("quadprog", "clarabel", "osqp", "cvxpy"):
+            kb = max(1, int(SUBSAMPLE[backend] * scale))
+            Gb = G if G.ndim == 2 else G[:kb]
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                backend_rows(backend, Gb, T[:2], w, l, u, a)  # warm-up (cvxpy compiles its problem once)
+                t0 = time.perf_counter()
+                F = backend_rows(backend, Gb, T[:kb], w, l, u, a)
+                dt = time.perf_counter() - t0
+            ok = ~np.isnan(F).any(axis=1)
+            res[backend] = {"requests": kb, "us_per_request": dt / kb * 1e6, "failed": int((~ok).sum()),
+                            "max_dev_from_daqp": float(np.abs(F[ok] - F_daqp[:kb][ok]).max()) if ok.any() else None}
+        out[case] = res
+        log(f"  {case:15s}: " + ", ".join(f"{b} {r['us_per_request']:.1f} µs" for b, r in res.items() if "us_per_request" in r))
+    return out
+
+
+def _g_throughput(model, gazes, sizes) -> dict:
+    out = {}
+    for N in sizes:
+        gz = np.ascontiguousarray(gazes[:N])
+        t = best_of(lambda: model.moment_matrix(gz), N, min_reps=3, budget_s=0.5)
+        out[str(N)] = {"gazes_per_s": t.requests_per_s, "us_per_gaze": t.us_per_request}
+    return out
+
+
+def _memory(N: int) -> dict:
+    p = subprocess.run([sys.executable, "-m", "benchmarks.memory", str(N)], capture_output=True, text=True,
+                       cwd=HERE.parent, timeout=600)
+    if p.returncode != 0:
+        return {"error": p.stderr[-2000:]}
+    return json.loads(p.stdout.strip().splitlines()[-1])
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m benchmarks", description=__doc__.split("\n\n")[0])
+    ap.add_argument("--quick", action="store_true", help="sizes up to 1e5 and small subsamples (a smoke run)")
+    ap.add_argument("--no-http", action="store_true", help="skip the HTTP measurements")
+    ap.add_argument("--out", type=Path, default=HERE, help="directory for results.json and results.md")
+    args = ap.parse_args(argv)
+
+    from allocator import EyeModel, __version__
+    from allocator.strategies._qp_engine import worker_count
+
+    def log(msg: str) -> None:
+        print(msg, file=sys.stderr, flush=True)
+
+    t_start = time.perf_counter()
+    sizes = SIZES[:3] if args.quick else SIZES
+    scale = 0.1 if args.quick else 1.0
+    model = EyeModel.default()
+    log(f"workloads: {max(sizes)} seeded requests per case")
+    W = workloads(model, max(max(sizes), 100_000))
+    results: dict = {
+        "meta": {
+            "date_utc": time.strftime("%Y-%m-%d %H:%M:%S", time.gmtime()),
+            "python": platform.python_version(), "numpy": np.__version__, "allocator": __version__,
+            "machine": platform.machine(), "cpus": os.cpu_count(), "engine_threads": worker_count(),
+            "load_average": os.getloadavg() if hasattr(os, "getloadavg") else None,
+            "model": model.name, "quick": args.quick, "sizes": list(sizes),
+        }
+    }
+    log("engine (allocate_batch and the strategy's solve) and the floor:")
+    results["engine"] = _engine_timings(model, W, sizes, log)
+    log("per-call baselines:")
+    results["baselines"] = _baselines(model, W, log, scale)
+    log("G(gaze) throughput:")
+    results["g_throughput"] = _g_throughput(model, W["gazes"].gazes, [s for s in sizes if s >= 1000])
+    if not args.quick:
+        log("peak memory of a 1e6-row allocate_batch (subprocess):")
+        results["memory"] = _memory(1_000_000)
+    if not args.no_http:
+        log("HTTP (loopback):")
+        from .httpbench import run as http_run
+
+        try:
+            results["http"] = http_run(W["feasible"].torques, n_single=100 if args.quick else 400,
+                                       batch_rows=100_000, batch_reps=1 if args.quick else 3)
+        except Exception as exc:  # noqa: BLE001 - report, do not lose the other figures
+            results["http"] = {"error": f"{type(exc).__name__}: {exc}"}
+    results["meta"]["load_average_end"] = os.getloadavg() if hasattr(os, "getloadavg") else None
+    results["meta"]["wall_s"] = time.perf_counter() - t_start
+    md = markdown(results)
+    args.out.mkdir(parents=True, exist_ok=True)
+    (args.out / "results.json").write_text(json.dumps(results, indent=1, default=float) + "\n")
+    (args.out / "results.md").write_text(md)
+    print(md)
+    return 0
