@@ -29,5 +29,10 @@ openapi: $(STAMP)
 	$(BIN)/python -m service.examples
 	$(BIN)/python -m service.openapi openapi/openapi.json
 
+# Side-by-side benchmark (a few minutes; loopback HTTP only): writes benchmarks/results.md and .json.
+# BENCH_ARGS=--quick for a smoke run, --no-http to skip the service.
+bench: $(STAMP)
+	$(BIN)/python -m benchmarks $(BENCH_ARGS)
+
 clean:
 	rm -rf $(VENV) .pytest_cache .hypothesis build *.egg-info

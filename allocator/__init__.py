@@ -22,7 +22,7 @@ from ._model import HUMAN_MUSCLES, WRAPS, EyeModel, bundled_models
 from ._problem import AllocationProblem, build_problem
 from ._result import STATUSES, AllocationResult, BatchResult
 from ._certify import kkt_violation
-from .compare import AttainableSet, Comparison, attainable_margins, attainable_set, compare
+from .comparison import AttainableSet, Comparison, attainable_margins, attainable_set, compare
 from .dynamics import (
     HillParameters,
     LoadedAllocation,

@@ -13,7 +13,7 @@ from rich.console import Console
 from rich.table import Table
 
 from .._errors import OptionError
-from ..compare import (
+from ..comparison import (
     DEFAULT_STRATEGIES,
     INPUT_FORMATS,
     SUITES,
@@ -23,7 +23,7 @@ from ..compare import (
     suite_requests,
     write_comparison,
 )
-from ..compare.table import SUMMARY_HEADERS, SUMMARY_NOTE, summary_cells
+from ..comparison.table import SUMMARY_HEADERS, SUMMARY_NOTE, summary_cells
 from ._common import load_model
 
 __all__ = ["register"]

@@ -8,7 +8,7 @@ import pytest
 from scipy.optimize import linprog
 
 from allocator import EyeModel, OptionError, UnknownMuscleError, allocate_batch
-from allocator.compare import attainable_margins, attainable_set
+from allocator.comparison import attainable_margins, attainable_set
 
 UPPER = 1.471
 

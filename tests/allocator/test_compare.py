@@ -10,7 +10,7 @@ from scipy.spatial.transform import Rotation
 
 import allocator
 from allocator import OptionError, UnknownStrategyError, allocate, gaze_rotations
-from allocator.compare import (
+from allocator.comparison import (
     Comparison,
     RequestSet,
     gaze_grid_requests,
@@ -18,8 +18,8 @@ from allocator.compare import (
     primitive_requests,
     random_requests,
 )
-from allocator.compare.dask_runner import parse_dask_spec
-from allocator.compare.table import TIMING_COLUMNS
+from allocator.comparison.dask_runner import parse_dask_spec
+from allocator.comparison.table import TIMING_COLUMNS
 
 SPECS = ["pseudo_inverse", "pseudo_inverse:group=depression", "pseudo_inverse:redistribute=true",
          "nonnegative_qp", "nonnegative_qp:backend=osqp", "min_activation"]
@@ -182,6 +182,6 @@ def test_dask_local_cluster_equals_in_process_run(model):
                                      {"weights": {"SO": 2.0}, "upper": 1.2}, {"backend": "osqp", "tolerance": 1e-8}])
 def test_formatted_specs_parse_back(options):
     from allocator import parse_strategy_spec
-    from allocator.compare import format_strategy_spec
+    from allocator.comparison import format_strategy_spec
 
     assert parse_strategy_spec(format_strategy_spec("x", options)) == ("x", options)

@@ -9,8 +9,8 @@ import pyarrow.parquet as pq
 import pytest
 
 import allocator
-from allocator.compare import RequestFileError, primitive_requests, read_requests, write_comparison
-from allocator.compare.io import file_sha256
+from allocator.comparison import RequestFileError, primitive_requests, read_requests, write_comparison
+from allocator.comparison.io import file_sha256
 
 TORQUES = [[1.0, 0.0, -2.5], [0.0, 3.0, 0.0], [-4.0, 1.0, 2.0]]
 GAZES = [[0.0, 0.0], [15.0, -5.0], [-20.0, 10.0]]

@@ -8,7 +8,7 @@ import pyarrow.parquet as pq
 import pytest
 
 from allocator.cli import main
-from allocator.compare.table import TIMING_COLUMNS
+from allocator.comparison.table import TIMING_COLUMNS
 
 
 def run(*argv):

@@ -1,7 +1,7 @@
 """Run comparison partitions on a Dask distributed cluster (``local[:WORKERS]`` or ``tcp://HOST:PORT``).
 
 Each task is one :func:`allocator.allocate_batch` call (one strategy × one contiguous partition of the
-requests) executed by :func:`allocator.compare.runner.run_partition`, the same function the in-process
+requests) executed by :func:`allocator.comparison.runner.run_partition`, the same function the in-process
 run uses, so both produce the same numbers. The model travels as its JSON dictionary and the worker
 checks that it rebuilt the same content hash with the same package version.
 """

@@ -19,9 +19,9 @@ __all__ = ["Comparison"]
 class Comparison:
     """Strategies compared on one :class:`RequestSet`.
 
-    ``rows``: per-request columns (see :func:`allocator.compare.table.row_schema` for names and units),
+    ``rows``: per-request columns (see :func:`allocator.comparison.table.row_schema` for names and units),
     ``len(strategies) × len(requests)`` rows, strategy-major (row ``k·N + i`` is request ``i`` under
-    strategy ``k``). ``summary``: one row per strategy (:data:`~allocator.compare.table.SUMMARY_SCHEMA`).
+    strategy ``k``). ``summary``: one row per strategy (:data:`~allocator.comparison.table.SUMMARY_SCHEMA`).
     ``margin`` (N,) N·mm and ``attainable`` (N,) bool describe each request against the attainable set
     with force bounds ``lower``/``upper`` (n,) N. ``timings`` (s, µs) and ``execution`` (in-process or
     Dask, partitions) are provenance for the manifest; only timing columns differ between repeated runs.

@@ -88,8 +88,8 @@ def compare(
 ) -> Comparison:
     """Compare allocation strategies on a set of torque requests.
 
-    ``requests``: a :class:`~allocator.compare.RequestSet`, an (N, 3) torque array (N·mm, head frame) or
-    a column mapping (see :func:`~allocator.compare.requests.as_request_set`). ``strategies``: spec
+    ``requests``: a :class:`~allocator.comparison.RequestSet`, an (N, 3) torque array (N·mm, head frame) or
+    a column mapping (see :func:`~allocator.comparison.requests.as_request_set`). ``strategies``: spec
     strings such as ``"nonnegative_qp"``, ``"nonnegative_qp:backend=osqp"``,
     ``"pseudo_inverse:group=depression"`` (the same strategy may appear with different options), or
     ``(name, options)`` pairs. ``lower``/``upper`` (N) are the force bounds of the attainable set
