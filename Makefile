@@ -34,5 +34,23 @@ openapi: $(STAMP)
 bench: $(STAMP)
 	$(BIN)/python -m benchmarks $(BENCH_ARGS)
 
+# Reliability (README, section reliability); all three talk to a uvicorn on 127.0.0.1 only.
+# A longer schemathesis run than make test's (a few minutes): FUZZ_ARGS="--examples 300 --seed 1".
+fuzz: $(STAMP)
+	$(BIN)/python -m tools.fuzz $(FUZZ_ARGS)
+
+# Bounded load test (about 4 minutes on 2 CPUs): LOAD_ARGS="--requests 20000 --concurrency 32".
+load: $(STAMP)
+	$(BIN)/python -m tools.load $(LOAD_ARGS)
+
+# pip-audit over requirements.lock (needs PyPI's vulnerability service). Exit 75 when the audit
+# could not be done; AUDIT_UNAVAILABLE_OK=1 (set by .ci/run) turns that into a warning.
+$(VENV)/.audit-stamp: $(STAMP)
+	$(BIN)/python -m pip install -q --disable-pip-version-check -c requirements.lock pip-audit
+	touch $@
+
+audit: $(VENV)/.audit-stamp
+	$(BIN)/python -m tools.audit
+
 clean:
 	rm -rf $(VENV) .pytest_cache .hypothesis build *.egg-info

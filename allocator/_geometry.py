@@ -37,38 +37,52 @@ class MusclePaths:
         self._R, self._O, self._I, self._P, self._r = rotations, origin, insertion, pulley, wrap_radius
         self._cache: dict[str, np.ndarray] = {}
 
-    # -- the moment core: components (3, N, n)
+    # -- the moment core: components (N, 3, n)
     def _core(self) -> dict[str, np.ndarray]:
         c = self._cache
         if "ins3" not in c:
-            R, I, P, r = self._R, self._I, self._P, self._r
-            N = R.shape[0]
-            # R I₀ for every gaze and muscle as one matrix product: (N·3, 3) × (3, n) → (N, 3, n).
-            ins3 = (np.ascontiguousarray(R).reshape(N * 3, 3) @ I.T).reshape(N, 3, -1)
-            X, Y, Z = ins3[:, 0], ins3[:, 1], ins3[:, 2]
-            Px, Py, Pz = P[:, 0], P[:, 1], P[:, 2]
-            cross = np.empty_like(ins3)  # I × P
-            np.subtract(Y * Pz, Z * Py, out=cross[:, 0])
-            np.subtract(Z * Px, X * Pz, out=cross[:, 1])
-            np.subtract(X * Py, Y * Px, out=cross[:, 2])
-            ip = X * Px + Y * Py + Z * Pz
-            wraps = ip < r * r
-            cnorm = np.sqrt(np.einsum("Nan,Nan->Nn", cross, cross))
-            pi_len = np.sqrt((Px - X) ** 2 + (Py - Y) ** 2 + (Pz - Z) ** 2)
-            # Wrapping: lever arm r along (I × P)/|I × P|; otherwise (I × P)/|P − I|.
-            factor = np.where(wraps, r / np.where(cnorm > 0, cnorm, 1.0), 1.0 / np.where(pi_len > 0, pi_len, 1.0))
-            factor[cnorm <= 0] = 0.0
-            c.update(ins3=ins3, cross=cross, ip=ip, wraps=wraps, cnorm=cnorm, pi_len=pi_len,
-                     moment3=cross * factor[:, None, :])
+            c.update(_moment_core(self._R, self._I, self._P, self._r, keep=True))
         return c
+
+    def _moment(self) -> tuple[np.ndarray, np.ndarray]:
+        c = self._cache
+        if "moment3" not in c:
+            R = self._R
+            N, n = R.shape[0], self._I.shape[0]
+            if N <= _CHUNK:
+                c.update(_moment_core(R, self._I, self._P, self._r, keep=True))
+            else:
+                # Chunks keep the (chunk, 3, n) temporaries in cache; only G and wraps are stored.
+                moment3 = np.empty((N, 3, n))
+                wraps = np.empty((N, n), dtype=bool)
+                for s in range(0, N, _CHUNK):
+                    part = _moment_core(R[s:s + _CHUNK], self._I, self._P, self._r, keep=False)
+                    moment3[s:s + _CHUNK], wraps[s:s + _CHUNK] = part["moment3"], part["wraps"]
+                c.update(moment3=moment3, wraps=wraps)
+        return c["moment3"], c["wraps"]
 
     @property
     def moment(self) -> np.ndarray:
-        return np.swapaxes(self._core()["moment3"], 1, 2)
+        return np.swapaxes(self._moment()[0], 1, 2)
+
+    def moment_matrix(self, lam: np.ndarray) -> np.ndarray:
+        """G = moment ⊙ λ as a C-contiguous (N, 3, n) array (mm·λ, so G F is in N·mm), written
+        chunk by chunk into the one output array (no full-size temporaries)."""
+        if "moment3" in self._cache:
+            return self._cache["moment3"] * lam
+        R = self._R
+        N, n = R.shape[0], self._I.shape[0]
+        out = np.empty((N, 3, n))
+        wraps = np.empty((N, n), dtype=bool)
+        for s in range(0, N, _CHUNK):
+            part = _moment_core(R[s:s + _CHUNK], self._I, self._P, self._r, keep=False, lam=lam)
+            out[s:s + _CHUNK], wraps[s:s + _CHUNK] = part["moment3"], part["wraps"]
+        self._cache["wraps"] = wraps
+        return out
 
     @property
     def wraps(self) -> np.ndarray:
-        return self._core()["wraps"]
+        return self._moment()[1]
 
     @property
     def insertion(self) -> np.ndarray:
@@ -115,6 +129,40 @@ class MusclePaths:
     @property
     def arc(self) -> np.ndarray:
         return self._rest()["arc"]
+
+
+_CHUNK = 16384
+
+
+def _moment_core(R: np.ndarray, I: np.ndarray, P: np.ndarray, r: np.ndarray, *, keep: bool,
+                 lam: np.ndarray | None = None) -> dict[str, np.ndarray]:
+    """Moments of unit pulls for rotations R (N, 3, 3): components (N, 3, n) (times ``lam`` when
+    given) and the wrap flags; with ``keep`` also the intermediates the other path quantities reuse."""
+    # R I₀ for every gaze and muscle, (N, 3, n): three broadcast multiply-adds. (Not a BLAS product:
+    # a multi-threaded BLAS on these skinny shapes is several times slower on a busy machine.)
+    ins3 = R[:, :, 0:1] * I[:, 0]
+    ins3 += R[:, :, 1:2] * I[:, 1]
+    ins3 += R[:, :, 2:3] * I[:, 2]
+    X, Y, Z = ins3[:, 0], ins3[:, 1], ins3[:, 2]
+    Px, Py, Pz = P[:, 0], P[:, 1], P[:, 2]
+    cross = np.empty_like(ins3)  # I × P
+    np.subtract(Y * Pz, Z * Py, out=cross[:, 0])
+    np.subtract(Z * Px, X * Pz, out=cross[:, 1])
+    np.subtract(X * Py, Y * Px, out=cross[:, 2])
+    ip = X * Px + Y * Py + Z * Pz
+    wraps = ip < r * r
+    cnorm = np.sqrt(np.einsum("Nan,Nan->Nn", cross, cross))
+    pi_len = np.sqrt((Px - X) ** 2 + (Py - Y) ** 2 + (Pz - Z) ** 2)
+    # Wrapping: lever arm r along (I × P)/|I × P|; otherwise (I × P)/|P − I|.
+    factor = np.where(wraps, r / np.where(cnorm > 0, cnorm, 1.0), 1.0 / np.where(pi_len > 0, pi_len, 1.0))
+    factor[cnorm <= 0] = 0.0
+    if lam is not None:
+        factor *= lam
+    cross *= factor[:, None, :]
+    out = {"moment3": cross, "wraps": wraps}
+    if keep:
+        out.update(ins3=ins3, ip=ip, cnorm=cnorm, pi_len=pi_len)
+    return out
 
 
 def muscle_paths(

@@ -53,8 +53,9 @@ def targets(res: dict) -> list[dict]:
         add("N=1e6 feasible: engine / floor", e["engine"]["us_per_request"] / f, 20.0, "lower", "×")
         add("N=1e6 feasible: allocate_batch / floor", e["allocate_batch"]["us_per_request"] / f, 20.0, "lower", "×")
     mem = res.get("memory", {})
-    if "rss_peak_after_mib" in mem:
-        add("N=1e6 allocate_batch: peak RSS of the process", mem["rss_peak_after_mib"], 1024.0, "lower", "MiB")
+    if "rss_peak_during_call_mib" in mem:
+        add("N=1e6 allocate_batch: peak RSS of the process during the call", mem["rss_peak_during_call_mib"], 1024.0,
+            "lower", "MiB")
     g = res.get("g_throughput", {})
     if g:
         big = max(g, key=int)
@@ -97,6 +98,13 @@ def markdown(res: dict) -> str:
                 f"{g['us_per_request'] / f['us_per_request']:.1f} | {d / g['us_per_request']:.1f}× | "
                 f"{d / a['us_per_request']:.1f}× | {e['n_reference']} |"
             )
+    thr = [(c, N, e) for c in eng for N, e in eng[c].items() if "engine_threads_auto" in e]
+    if thr:
+        L += ["", f"Engine with `ALLOCATOR_THREADS=auto` ({meta['cpus']} threads over the chunks; default is one):", "",
+              "| case | N | engine, 1 thread | engine, threads=auto |", "|---|---:|---:|---:|"]
+        for c, N, e in thr:
+            L.append(f"| {CASE_TITLES[c]} | {int(N):,} | {_fmt(e['engine']['us_per_request'])} | "
+                     f"{_fmt(e['engine_threads_auto']['us_per_request'])} |")
     L += [
         "",
         "## Per-call baselines",
@@ -133,9 +141,11 @@ def markdown(res: dict) -> str:
         if "error" in mem:
             L.append(f"failed: `{mem['error'][-300:]}`")
         else:
-            L.append(f"Peak RSS of the whole process {mem['rss_peak_after_mib']:.0f} MiB (before the call "
-                     f"{mem['rss_peak_before_mib']:.0f} MiB: interpreter, libraries, the request arrays); peak of "
-                     f"traced allocations during the call {mem['traced_peak_during_call_mib']:.0f} MiB.")
+            L.append(f"Peak RSS of the whole process during one `allocate_batch` call with {mem['n']:,} feasible "
+                     f"torques: {mem['rss_peak_during_call_mib']:.0f} MiB (resident before the call "
+                     f"{mem['rss_before_call_mib']:.0f} MiB: interpreter, libraries, the request arrays; the call took "
+                     f"{mem['elapsed_s']:.2f} s); peak of the call's own traced allocations "
+                     f"{mem['traced_peak_during_call_mib']:.0f} MiB.")
     h = res.get("http")
     if h:
         L += ["", "## HTTP (loopback, one uvicorn worker, kept-alive connection)", ""]

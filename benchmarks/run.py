@@ -27,6 +27,7 @@ import warnings
 from pathlib import Path
 
 import numpy as np
+from threadpoolctl import threadpool_limits
 
 from .baselines import backend_rows, daqp_rows
 from .report import markdown
@@ -55,20 +56,34 @@ def _engine_timings(model, W, sizes, log) -> dict:
         for N in sizes:
             T = np.ascontiguousarray(wl.torques[:N])
             gz = None if wl.gazes is None else np.ascontiguousarray(wl.gazes[:N])
-            reps = dict(min_reps=3 if N < 10**6 else 2, max_reps=300, budget_s=1.0 if N < 10**6 else 0.1)
+            reps = dict(min_reps=3, max_reps=300, budget_s=1.0 if N < 10**6 else 0.1)
             # The model object is passed in, as a stream or the service would do (building the
             # default model from its file on every call would add ≈ 1 ms per call).
             api = best_of(lambda: allocate_batch(T, gazes=gz, model=model), N, **reps)
             problem = build_problem(model, T, gz)
             eng = best_of(lambda: strat.solve(problem, resolved), N, **reps)
-            floor = best_of(lambda: T @ P.T, N, **reps)
+            # The floor with BLAS as configured and with one BLAS thread (OpenBLAS threads can be
+            # slower on a busy machine for this skinny product): the faster of the two counts.
+            floor_reps = dict(reps, min_reps=5)
+            floor = best_of(lambda: T @ P.T, N, **floor_reps)
+            with threadpool_limits(1, "blas"):
+                floor1 = best_of(lambda: T @ P.T, N, **floor_reps)
+            floor = floor if floor.best_s <= floor1.best_s else floor1
             raw = strat.solve(problem, resolved)
             statuses = {s: int((raw.status == s).sum()) for s in sorted(set(raw.status))}
-            out[case][str(N)] = {
+            entry = {
                 "allocate_batch": api.to_dict(), "engine": eng.to_dict(), "floor": floor.to_dict(),
                 "n_reference": int(raw.n_reference), "status_counts": statuses,
                 "max_certificate": float(np.nanmax(raw.certificate)),
             }
+            if N >= 100_000:
+                # The opt-in parallel chunks (ALLOCATOR_THREADS=auto), for comparison.
+                os.environ["ALLOCATOR_THREADS"] = "auto"
+                try:
+                    entry["engine_threads_auto"] = best_of(lambda: strat.solve(problem, resolved), N, **reps).to_dict()
+                finally:
+                    os.environ.pop("ALLOCATOR_THREADS", None)
+            out[case][str(N)] = entry
             log(f"  {case:15s} N={N:>8d}: allocate_batch {api.us_per_request:9.3f} µs/req, "
                 f"engine {eng.us_per_request:9.3f}, floor {floor.us_per_request:8.4f}, n_reference {raw.n_reference}")
     return out
@@ -87,10 +102,13 @@ def _baselines(model, W, log, scale: float) -> dict:
         G = model.moment_matrix() if wl.gazes is None else model.moment_matrix(wl.gazes[:K])
         engine_F = allocate_batch(T, gazes=None if wl.gazes is None else wl.gazes[:K], model=model).forces
         res: dict = {}
-        t0 = time.perf_counter()
         k = max(1, int(SUBSAMPLE["daqp"] * scale))
-        F_daqp = daqp_rows(G if G.ndim == 2 else G[:k], T[:k], w, l, u, a)
-        res["daqp"] = {"requests": k, "us_per_request": (time.perf_counter() - t0) / k * 1e6, "max_dev_from_daqp": 0.0}
+        Gk = G if G.ndim == 2 else G[:k]
+        F_daqp = daqp_rows(Gk, T[:k], w, l, u, a)
+        # daqp is the yardstick of the ratios: best of three passes, like the engine's best of repeats.
+        td = best_of(lambda: daqp_rows(Gk, T[:k], w, l, u, a), k, min_reps=3, max_reps=3, warmup=0)
+        res["daqp"] = {"requests": k, "us_per_request": td.us_per_request, "max_dev_from_daqp": 0.0,
+                       "median_us_per_request": td.median_s / k * 1e6}
         res["engine_vs_daqp"] = {"requests": k, "max_dev_from_daqp": float(np.abs(engine_F[:k] - F_daqp).max())}
         for backend in ("quadprog", "clarabel", "osqp", "cvxpy"):
             kb = max(1, int(SUBSAMPLE[backend] * scale))
@@ -139,6 +157,7 @@ def main(argv: list[str] | None = None) -> int:
     def log(msg: str) -> None:
         print(msg, file=sys.stderr, flush=True)
 
+    os.environ.pop("ALLOCATOR_THREADS", None)  # the default (one thread) unless measured otherwise
     t_start = time.perf_counter()
     sizes = SIZES[:3] if args.quick else SIZES
     scale = 0.1 if args.quick else 1.0

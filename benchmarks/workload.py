@@ -31,7 +31,7 @@ def _forces(rng: np.random.Generator, N: int, n: int) -> np.ndarray:
     return rng.uniform(0.0, UPPER, size=(N, n)) * (rng.uniform(size=(N, n)) < 0.7)
 
 
-def workloads(model: EyeModel, N: int) -> dict[str, Workload]:
+def workloads(model: EyeModel, N: int, cases: tuple[str, ...] = ("feasible", "unattainable10", "gazes")) -> dict[str, Workload]:
     """The three request sets with N rows each. The benchmark draws them once for its largest N and
     uses prefixes, so every batch size and every method sees the same requests."""
     rng = np.random.default_rng(SEED)
@@ -46,9 +46,11 @@ def workloads(model: EyeModel, N: int) -> dict[str, Workload]:
     support = np.maximum(d @ G, 0.0).sum(axis=1) * UPPER
     Tu[rows] = d * (support * rng.uniform(1.2, 3.0, size=rows.size))[:, None]
     out["unattainable10"] = Workload("unattainable10", Tu, None, "as feasible, every 10th torque outside the attainable set")
+    if "gazes" not in cases:
+        return {k: v for k, v in out.items() if k in cases}
     rng_g = np.random.default_rng(SEED + 1)
     gz = rng_g.uniform(-30.0, 30.0, size=(N, 2))
     Gs = model.moment_matrix(gz)
     Fg = _forces(rng_g, N, model.n_muscles)
     out["gazes"] = Workload("gazes", np.einsum("Nik,Nk->Ni", Gs, Fg), gz, "attainable torques, one Fick gaze per request (±30°)")
-    return out
+    return {k: v for k, v in out.items() if k in cases}

@@ -4,6 +4,8 @@ JSON-ready values. Routes call these functions (in a worker thread) and do no ma
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+from contextlib import contextmanager
 from functools import lru_cache
 from typing import Any
 
@@ -12,12 +14,14 @@ from pydantic import BaseModel
 from pydantic_core import to_json
 
 import allocator
-from allocator import AllocatorError, EyeModel
+from allocator import AllocatorError, EyeModel, ModelError
 
 from .schemas.common import FRAME, FickGaze
+from .schemas.eye_model import InlineEyeModel
 
 __all__ = [
     "model_for",
+    "inline_model_fields",
     "allocate_one",
     "allocate_many_json",
     "compare",
@@ -33,9 +37,32 @@ def _cached_model(name: str, eye: str | None) -> EyeModel:
     return allocator.resolve_model(name, eye)
 
 
-def model_for(name: str | None, eye: str | None, default: str) -> EyeModel:
-    """The bundled model ``name`` (or ``default``) for ``eye`` (``None``: the model's own)."""
-    return _cached_model(name or default, eye)
+def _inline_model(spec: InlineEyeModel, eye: str | None) -> EyeModel:
+    """An inline geometry through the library's own checks; its errors name ``model.<field>``."""
+    try:
+        m = EyeModel.from_dict(spec.model_dump(by_alias=True, exclude_none=True))
+    except ModelError as exc:
+        raise _renamed(exc, "", "model.") from None
+    return allocator.resolve_model(m, eye)
+
+
+@contextmanager
+def inline_model_fields(model: Any) -> Iterator[None]:
+    """Inside: a library error about the model's data (``muscles.LR.…``, ``globe.…``) raised while an
+    inline model is in use is renamed to the request's field, ``model.muscles.LR.…``."""
+    try:
+        yield
+    except AllocatorError as exc:
+        if isinstance(model, InlineEyeModel) and exc.field.startswith(("muscles", "globe")):
+            raise _renamed(exc, "", "model.") from None
+        raise
+
+
+def model_for(model: str | InlineEyeModel | None, eye: str | None, default: str) -> EyeModel:
+    """The bundled model ``model`` (or ``default``), or an inline geometry, for ``eye`` (``None``: the model's own)."""
+    if isinstance(model, InlineEyeModel):
+        return _inline_model(model, eye)
+    return _cached_model(model or default, eye)
 
 
 def _options(options: BaseModel) -> dict[str, Any]:

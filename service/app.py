@@ -12,7 +12,7 @@ from fastapi.middleware.cors import CORSMiddleware
 
 import allocator
 
-from .dependencies import require_token
+from .dependencies import AbandonedSolves, require_json_body, require_token
 from .errors import install_error_handlers
 from .middleware import BodyLimitMiddleware
 from .routers import allocate, batch, compare, health, hold, model, strategies
@@ -64,10 +64,12 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         separate_input_output_schemas=False,
     )
     app.state.settings = settings
+    app.state.abandoned_solves = AbandonedSolves()
     for router in PUBLIC_ROUTERS:
         app.include_router(router)
     for router in V1_ROUTERS:
-        app.include_router(router, dependencies=[Depends(require_token)])
+        # The token first: a client without it learns nothing about what the endpoint accepts.
+        app.include_router(router, dependencies=[Depends(require_token), Depends(require_json_body)])
     install_error_handlers(app)
     app.add_middleware(BodyLimitMiddleware, limit=settings.body_limit_bytes)
     if settings.cors_origins:

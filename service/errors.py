@@ -2,8 +2,8 @@
 
 * request validation (pydantic) → 422, every problem with its field path and a sentence;
 * :class:`allocator.AllocatorError` (the library's typed input errors) → 422 with its message and choices;
-* :class:`ServiceError` subclasses raised by the service → their own status (401, 422, 504);
-* Starlette HTTP errors (404, 405, ...) → their status;
+* :class:`ServiceError` subclasses raised by the service → their own status (401, 415, 422, 503, 504);
+* Starlette HTTP errors (404, 405, ...) → their status; a body that cannot be parsed at all → 422;
 * anything else → 500 with an error id that is logged with the traceback; the body has no traceback.
 """
 
@@ -29,13 +29,22 @@ __all__ = [
     "InputError",
     "BatchTooLarge",
     "SolveTimeout",
+    "ServerBusy",
     "Unauthorized",
+    "UnsupportedMediaType",
+    "MAX_DETAILS",
     "error_body",
     "install_error_handlers",
     "field_path",
 ]
 
 log = logging.getLogger("service.errors")
+
+#: Most problems listed in one error body's ``detail`` (the message counts them all): a 100 000-row
+#: batch of NaNs would otherwise answer with tens of megabytes of identical sentences.
+MAX_DETAILS = 20
+#: Longest echo of a rejected input value in a message, characters.
+MAX_ECHO = 60
 
 
 class ServiceError(Exception):
@@ -70,10 +79,21 @@ class SolveTimeout(ServiceError):
     error = "solve_timeout"
 
 
+class ServerBusy(ServiceError):
+    status_code = 503
+    error = "server_busy"
+    headers = {"Retry-After": "5"}
+
+
 class Unauthorized(ServiceError):
     status_code = 401
     error = "unauthorized"
     headers = {"WWW-Authenticate": "Bearer"}
+
+
+class UnsupportedMediaType(ServiceError):
+    status_code = 415
+    error = "unsupported_media_type"
 
 
 def error_body(error: str, message: str, detail: list[dict[str, Any]] | None = None, error_id: str | None = None) -> dict:
@@ -106,9 +126,21 @@ def _hint(path: str) -> str:
     return ""
 
 
+class _Echo:
+    """An input value as its ``repr``, cut to :data:`MAX_ECHO` characters (a rejected value can be a
+    megabyte-long nested list)."""
+
+    def __init__(self, value: Any):
+        self.value = value
+
+    def __repr__(self) -> str:
+        text = repr(self.value)
+        return text if len(text) <= MAX_ECHO else text[: MAX_ECHO - 1] + "…"
+
+
 def _sentence(err: dict[str, Any], path: str) -> str:
     t, ctx = err.get("type", ""), err.get("ctx") or {}
-    got = err.get("input")
+    got = _Echo(err.get("input"))
     if t == "missing":
         return "is required"
     if t == "extra_forbidden":
@@ -146,7 +178,7 @@ def _sentence(err: dict[str, Any], path: str) -> str:
 
 def validation_details(errors: list[dict[str, Any]]) -> list[dict[str, Any]]:
     out = []
-    for err in errors:
+    for err in errors[:MAX_DETAILS]:
         t = err.get("type", "")
         loc, path = field_path(err.get("loc", ()))
         if t == "json_invalid":
@@ -161,7 +193,7 @@ def validation_details(errors: list[dict[str, Any]]) -> list[dict[str, Any]]:
             continue
         if t == "unknown_strategy" and isinstance(err.get("input"), dict):
             loc, path = loc + ["strategy"], f"{path}.strategy" if path != "body" else "strategy"
-            what = f"unknown strategy {err['input']['strategy']!r}" if "strategy" in err["input"] else "is required"
+            what = f"unknown strategy {_Echo(err['input']['strategy'])!r}" if "strategy" in err["input"] else "is required"
             msg = f"{path}: {what} (valid choices: {', '.join(STRATEGY_NAMES)})"
             out.append({"loc": loc, "field": path, "msg": msg, "type": t, "choices": list(STRATEGY_NAMES)})
             continue
@@ -176,10 +208,13 @@ def validation_details(errors: list[dict[str, Any]]) -> list[dict[str, Any]]:
 
 
 async def _on_validation(request: Request, exc: RequestValidationError) -> JSONResponse:
-    detail = validation_details(list(exc.errors()))
+    errors = list(exc.errors())
+    detail = validation_details(errors)
     message = detail[0]["msg"] if detail else "the request is invalid"
-    if len(detail) > 1:
-        message += f" (and {len(detail) - 1} more problem{'s' if len(detail) > 2 else ''})"
+    if len(errors) > 1:
+        more = len(errors) - 1
+        message += f" (and {more} more problem{'s' if more > 1 else ''}"
+        message += f"; detail lists the first {len(detail)})" if len(errors) > len(detail) else ")"
     return JSONResponse(error_body("validation_error", message, detail), status_code=422)
 
 
@@ -207,7 +242,7 @@ async def _on_service_error(request: Request, exc: ServiceError) -> JSONResponse
     return JSONResponse(error_body(exc.error, exc.message, detail), status_code=exc.status_code, headers=exc.headers)
 
 
-_HTTP_KINDS = {404: "not_found", 405: "method_not_allowed", 413: "body_too_large"}
+_HTTP_KINDS = {404: "not_found", 405: "method_not_allowed", 413: "body_too_large", 415: "unsupported_media_type"}
 
 
 #: FastAPI's detail when the body cannot be decoded at all (not UTF-8, ...): a 422 like any bad JSON.
@@ -216,7 +251,11 @@ _UNPARSEABLE = "There was an error parsing the body"
 
 async def _on_http_error(request: Request, exc: StarletteHTTPException) -> JSONResponse:
     if exc.status_code == 400 and exc.detail == _UNPARSEABLE:
-        msg = "the request body could not be read as JSON (it must be UTF-8 encoded JSON text)"
+        if isinstance(exc.__cause__, RecursionError):
+            # Python's JSON parser gives up near 1000 levels; no request of this API nests more than 5.
+            msg = "the request body nests arrays and objects too deeply to parse (requests of this API nest at most 5 levels)"
+        else:
+            msg = "the request body could not be read as JSON (it must be UTF-8 encoded JSON text)"
         d = {"loc": ["body"], "field": "body", "msg": msg, "type": "json_invalid"}
         return JSONResponse(error_body("validation_error", msg, [d]), status_code=422)
     kind = _HTTP_KINDS.get(exc.status_code, "http_error")

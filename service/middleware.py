@@ -4,19 +4,29 @@ from __future__ import annotations
 
 import json
 
+import anyio
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
 from .errors import error_body
 
-__all__ = ["BodyLimitMiddleware"]
+__all__ = ["BodyLimitMiddleware", "DRAIN_LIMIT_BYTES", "DRAIN_TIMEOUT_S"]
+
+#: Most bytes of a refused body read and dropped before the 413 is sent. Closing the connection with
+#: unread data makes the kernel reset it, and a client still writing its body then sees a connection
+#: error instead of the 413 that says why; beyond this much the server stops reading and closes anyway.
+DRAIN_LIMIT_BYTES = 64 * 1024 * 1024
+#: Longest time spent draining a refused body (a client may declare more than it sends), s.
+DRAIN_TIMEOUT_S = 10.0
 
 
 class BodyLimitMiddleware:
     """Reject request bodies larger than ``limit`` bytes with 413.
 
-    A declared ``Content-Length`` over the limit is refused without reading the body; a body without
+    A declared ``Content-Length`` over the limit is refused without passing the body on; a body without
     one (chunked) is read up to the limit and refused as soon as it exceeds it. An accepted body is
-    buffered here and replayed to the app, so the app never sees more than ``limit`` bytes.
+    buffered here and replayed to the app, so the app never sees more than ``limit`` bytes. The rest of
+    a refused body (up to :data:`DRAIN_LIMIT_BYTES`) is read and dropped first, so that the client
+    reliably receives the 413.
     """
 
     def __init__(self, app: ASGIApp, limit: int):
@@ -33,6 +43,8 @@ class BodyLimitMiddleware:
                 await self._reject(send, 400, "bad_request", "the Content-Length header is not a number")
                 return
             if int(declared) > self.limit:
+                if int(declared) <= DRAIN_LIMIT_BYTES:
+                    await _drain(receive, DRAIN_LIMIT_BYTES)
                 await self._too_large(send, int(declared))
                 return
         chunks: list[bytes] = []
@@ -45,6 +57,8 @@ class BodyLimitMiddleware:
             chunk = message.get("body", b"")
             size += len(chunk)
             if size > self.limit:
+                if message.get("more_body", False):
+                    await _drain(receive, DRAIN_LIMIT_BYTES - size)
                 await self._too_large(send, None)
                 return
             chunks.append(chunk)
@@ -70,6 +84,16 @@ class BodyLimitMiddleware:
                         (b"connection", b"close")],
         })
         await send({"type": "http.response.body", "body": payload})
+
+
+async def _drain(receive: Receive, budget: int) -> None:
+    """Read and drop request-body messages until the body ends, ``budget`` bytes or DRAIN_TIMEOUT_S pass."""
+    with anyio.move_on_after(DRAIN_TIMEOUT_S):
+        while budget > 0:
+            message = await receive()
+            if message["type"] != "http.request" or not message.get("more_body", False):
+                return
+            budget -= len(message.get("body", b""))
 
 
 def _replay(messages: list[Message], receive: Receive) -> Receive:

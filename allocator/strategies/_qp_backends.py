@@ -154,9 +154,15 @@ def solve_row_with(backend: str) -> Callable[..., tuple[np.ndarray | None, bool]
         F = l.copy()
         if not var.any():
             return F, bool(np.linalg.norm(G @ F - T) <= tol)
-        x, att = inner(G[:, var], T - G[:, ~var] @ l[~var], w[var], l[var], u[var], a, tol)
-        # A solver answer outside the box by more than its tolerance is garbage, not noise to clip.
-        if x is None or np.any(x < l[var] - 1e-7) or np.any(x > u[var] + 1e-7):
+        try:
+            x, att = inner(G[:, var], T - G[:, ~var] @ l[~var], w[var], l[var], u[var], a, tol)
+            x = None if x is None else np.asarray(x, dtype=float)
+        except Exception:  # noqa: BLE001 - a third-party solver that raises is a failed row: the reference answers
+            return None, False
+        # A solver answer outside the box by more than its tolerance is garbage, not noise to clip;
+        # so is one of the wrong shape or with NaN/inf (comparisons with NaN are False, so test it).
+        if (x is None or x.shape != (int(var.sum()),) or not np.all(np.isfinite(x))
+                or np.any(x < l[var] - 1e-7) or np.any(x > u[var] + 1e-7)):
             return None, False
         F[var] = np.clip(x, l[var], u[var])
         return F, att

@@ -2,37 +2,42 @@
 
     minimise ½ Σ wᵢ Fᵢ²   subject to  G F = T,  l ≤ F ≤ u        (per row; G (3, n) shared or per row)
 
-Its dual in ν ∈ R³ (the multiplier of G F = T) is concave and piecewise quadratic, ``d(ν) = ν·T − Σᵢ wᵢ (zᵢ − ½Fᵢ) Fᵢ`` with ``z = W⁻¹Gᵀν`` and ``F(ν) = clip(z, l, u)``. That
-choice of F makes stationarity, dual feasibility and complementarity hold by construction; what is
-left is the piecewise-linear equation ``r(ν) = G F(ν) − T = 0`` (``r = −∇d``), solved on all rows at once
-by a semi-smooth Newton method:
+F in N, G in mm (λ-scaled), T in N·mm, weights w in 1/N². The dual in ν ∈ R³ (the multiplier of
+G F = T) is concave and piecewise quadratic, ``d(ν) = ν·T − Σᵢ wᵢ (zᵢ − ½Fᵢ) Fᵢ`` with
+``z = W⁻¹Gᵀν`` and ``F(ν) = clip(z, l, u)``. That choice of F makes stationarity, dual feasibility and
+complementarity hold by construction; what is left is the piecewise-linear equation
+``r(ν) = G F(ν) − T = 0`` (``r = −∇d``), solved on all rows at once by a semi-smooth Newton method:
 
 * on the current piece (free set S = {i : lᵢ < zᵢ < uᵢ}) the Newton step ``Δ = −J⁺ r`` with
   ``J = G_S W_S⁻¹ G_Sᵀ`` lands exactly on that piece's solution, so once S is the optimal free set the
   next iterate is exact (the free-set identification is what is iterated);
 * when S spans fewer than three torque axes (J singular) and r has a part in null(J), the dual is
-  linear along that part until another muscle comes free: the step is that null-space direction;
-* a step that does not increase d enough (Armijo) and every null-space step get an exact line search:
-  along a ray d is a concave piecewise quadratic in t with at most 2n breakpoints, maximised exactly.
+  linear along that part (the free muscles do not move) until a bound muscle reaches its box: the
+  step goes exactly there (:func:`_first_breakpoint`), which frees that muscle;
+* a Newton step that does not land on the solution must increase d enough (Armijo); one that does
+  not gets an exact line search (:func:`exact_step`: along a ray d is a concave piecewise quadratic
+  in t with at most 2n breakpoints, maximised exactly).
 
 Performance: rows are stored component-major (``(3, m)``, ``(n, m)``, rows last) and processed in
 chunks that fit in cache; with one G for all rows the 2ⁿ matrices J⁺ (and the null-space projectors)
 are tabulated once and looked up by the free-set bit code, so an iteration is a handful of BLAS calls
 and element-wise passes. With one G per row J is formed per row and inverted in closed form (3×3
-adjugate), falling back to an eigen-decomposition for the few singular ones.
+adjugate; rank-2 and rank-1 pieces by their own closed forms, see :func:`_direction_from_J`).
 
 The certificate of a row is ‖r(ν)‖ (N·mm): with it below the tolerance every KKT condition holds.
 Rows that do not reach it (torques outside the attainable set, or iteration limit) are reported
-unconverged, for the caller to hand to the lexicographic treatment or to the reference solver.
+unconverged, for the caller (:mod:`._qp_engine`) to hand to the lexicographic treatment or to the
+reference solver.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["dual_newton", "newton_rows", "SharedGeometry", "RowGeometry", "chunk_geometry", "exact_step", "CHUNK"]
+__all__ = ["dual_newton", "newton_rows", "SharedGeometry", "RowGeometry", "exact_step", "CHUNK"]
 
-#: Rows per chunk: the working arrays of one chunk (≈ 40 rows of n doubles each) stay in L2 cache.
+#: Rows per chunk (measured best on a 2-core machine with 2 MiB L2 per core: larger chunks leave the
+#: cache, smaller ones pay numpy's per-call overhead more often).
 CHUNK = 16384
 _ARMIJO = 1e-4
 #: Relative eigenvalue threshold below which J is treated as singular on a piece.
@@ -433,8 +438,13 @@ def newton_rows(
             if out is not None:
                 outside[idx] = out & ~conv[idx]
             return F, res, conv, outside
-        if leave.any():
+        nleave = int(np.count_nonzero(leave))
+        waiting = leave if 0 < nleave < leave.size else None
+        if nleave * 8 >= leave.size:
+            waiting = None
             # Finished rows leave; the rest are compacted (np.take: the fastest gather on axis 1).
+            # Compacting copies every state array, so a handful of finished rows wait: iterating
+            # them again is harmless (the Newton step of a solved row is zero).
             kd = np.flatnonzero(leave)
             done = idx[kd]
             F[:, done], res[done] = np.take(Fi, kd, axis=1), np.sqrt(rn2[kd])
@@ -448,6 +458,9 @@ def newton_rows(
         it += 1
         free = (z > lc) & (z < uc)
         d, sing = geo.direction(free, r)
+        if waiting is not None:  # finished rows not compacted away keep their state
+            d[:, waiting] = 0.0
+            sing &= ~waiting
         nu1 = nu + d
         z1 = geo.z(nu1)
         F1 = np.clip(z1, lc, uc)

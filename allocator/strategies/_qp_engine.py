@@ -83,12 +83,11 @@ def solve_exact(
         out.certificate[s:e], out.attainable[s:e], out.solved[s:e] = cert, att, ok
 
     chunks = _chunks(N)
-    if len(chunks) == 1:
-        run(chunks[0])
-        return out
     workers = min(worker_count(), len(chunks))
     with _single_threaded_blas(N):
-        if workers > 1:
+        if len(chunks) == 1:
+            run(chunks[0])
+        elif workers > 1:
             # numpy and BLAS release the GIL inside their loops; chunks write disjoint rows.
             with ThreadPoolExecutor(workers) as pool:
                 list(pool.map(run, chunks))
@@ -105,9 +104,9 @@ def _single_threaded_blas(N: int):
     """BLAS limited to one thread for large batches. The engine's matrix products are skinny
     ((n, 3) × (3, m)); OpenBLAS would split them over threads that then spin and compete with the
     engine's own element-wise passes (measured: several times slower on a loaded 2-core machine).
-    Small batches skip the (≈ 0.1 ms) limit switch."""
+    Tiny batches skip the (≈ 2 µs) limit switch."""
     global _BLAS
-    if N < 2 * MIN_CHUNK:
+    if N < 512:
         return nullcontext()
     if _BLAS is None:
         from threadpoolctl import ThreadpoolController
@@ -138,17 +137,20 @@ def shared_setup(G: np.ndarray, w, l, u, a) -> tuple[SharedGeometry, Zonotope]:
 
 
 def worker_count() -> int:
-    """Threads for the chunks: ``ALLOCATOR_THREADS`` if set, else the CPUs this process may use."""
-    env = os.environ.get("ALLOCATOR_THREADS")
-    if env:
+    """Threads for the chunks: ``ALLOCATOR_THREADS`` (a positive integer, or ``auto`` for the CPUs
+    this process may use); default 1. Measured on a shared 2-core machine, a second thread did not
+    pay (the engine's passes are memory-bound, and the service already runs requests side by side),
+    so it is opt-in."""
+    env = os.environ.get("ALLOCATOR_THREADS", "").strip().lower()
+    if env == "auto":
         try:
-            return max(1, int(env))
-        except ValueError:
-            pass
+            return max(1, len(os.sched_getaffinity(0)))
+        except AttributeError:  # pragma: no cover - not Linux
+            return max(1, os.cpu_count() or 1)
     try:
-        return max(1, len(os.sched_getaffinity(0)))
-    except AttributeError:  # pragma: no cover - not Linux
-        return max(1, os.cpu_count() or 1)
+        return max(1, int(env)) if env else 1
+    except ValueError:
+        return 1
 
 
 def _chunks(N: int) -> list[tuple[int, int]]:
@@ -209,9 +211,13 @@ def _chunk(geo, zon: Zonotope | None, Gc, Tc, w, l, u, a, tol_abs, tol, max_iter
                     f[:, rest], res[rest], conv[rest], out[rest] = f2, res2, conv2, out2
         else:
             f, res, conv, out = newton_rows(g, Ti, l, u, tgt, max_iter, acc)
-        F[:, inside] = f
-        cert[inside] = np.where(conv, res / scale[inside], np.nan)
-        ok[inside] = conv
+        if allin:
+            F, ok = f, conv
+            cert = np.where(conv, res / scale, np.nan)
+        else:
+            F[:, inside] = f
+            cert[inside] = np.where(conv, res / scale[inside], np.nan)
+            ok[inside] = conv
         # Rows proven unattainable, or on which Newton did not converge (they may be barely outside).
         outside[inside[~conv]] = True
     cand = np.flatnonzero(outside)
@@ -228,16 +234,24 @@ def _chunk(geo, zon: Zonotope | None, Gc, Tc, w, l, u, a, tol_abs, tol, max_iter
     if not usable.all():
         z = z.take(np.flatnonzero(usable))
     Tp = np.take(Tc, proj, axis=1)
-    Fp, _ = z.project(Tp)
     Gp = Gc if Gc.ndim == 2 else np.take(Gc, proj, axis=2)
-    viol, unique = certify_unattainable(Gp, Tp, Fp, l, u, a, max(tol, 1e-9))
-    produced = Gp @ Fp if Gp.ndim == 2 else np.einsum("anm,nm->am", Gp, Fp)
-    resid = np.sqrt(np.sum((produced - Tp) ** 2, axis=0))
-    # Accepted: certified, and truly beyond the torque tolerance (else attainable: the reference).
-    good = unique & (viol <= CERTIFY_TOL) & (resid > tol_abs[proj])
-    sel = proj[good]
-    F[:, sel] = Fp[:, good]
-    cert[sel] = viol[good]
-    att[sel] = False
-    ok[sel] = True
+    for top in (3, None):
+        # The three most violated facets first; rows they do not certify try every facet.
+        Fp, _ = z.project(Tp, top=top)
+        viol, unique = certify_unattainable(Gp, Tp, Fp, l, u, a, max(tol, 1e-9))
+        produced = Gp @ Fp if Gp.ndim == 2 else np.einsum("anm,nm->am", Gp, Fp)
+        resid = np.sqrt(np.sum((produced - Tp) ** 2, axis=0))
+        # Accepted: certified, and truly beyond the torque tolerance (else attainable: the reference).
+        good = unique & (viol <= CERTIFY_TOL) & (resid > tol_abs[proj])
+        sel = proj[good]
+        F[:, sel] = Fp[:, good]
+        cert[sel] = viol[good]
+        att[sel] = False
+        ok[sel] = True
+        if good.all() or top is None:
+            break
+        rest = np.flatnonzero(~good)
+        proj, Tp = proj[rest], np.take(Tp, rest, axis=1)
+        Gp = Gp if Gp.ndim == 2 else np.take(Gp, rest, axis=2)
+        z = z.take(rest)
     return F, cert, att, ok

@@ -16,9 +16,9 @@ every facet is a parallelogram: for the pair (i, j) and sign s, the muscles k �
 s cᵢⱼ·gₖ > 0 and at lₖ otherwise (the facet's base point b_f), and Fᵢ, Fⱼ range over their boxes.
 The boundary of Z is the union of these closed facets, so τ* is the closest of the per-facet
 projections, each an exact 2-variable box-constrained least-squares problem (the unconstrained
-solution when it lies in the box, else the best of its four clamped edges). All 2·C(k, 2) facets are
-evaluated at once as (facets, rows) arrays; with a shared G the facet data are matrices and the
-per-row work is a few BLAS products.
+solution when it lies in the box, else the best of its four clamped edges). The engine first tries
+the three facets whose planes T lies farthest beyond, certifies the result, and enumerates all
+2·C(k, 2) facets only for the rows that fail (evaluated at once as (facets, rows) arrays).
 
 Phase 2 (least effort among phase-1 solutions): in general position at most two muscles have
 gᵢ·d = 0 for the phase-1 gradient d = A(τ* − T) ≠ 0, and their columns are independent, so the
@@ -89,13 +89,15 @@ class Zonotope:
         self._facets = None
         self._general = None
         if self.shared and self.pairs.shape[0]:
-            # Margin as one matrix product: unit normals ±c/‖c‖ (2p, 3) and offsets (2p, 1).
+            # Z is symmetric about its centre b_c = b₀ + ½Σh, so the two facets of a pair are at
+            # ±(half-width) along the unit normal: margin = maxₚ |ĉₚ·T − ĉₚ·b_c| − wₚ, one (p, 3)
+            # matrix product per chunk.
             cn = self.cn[:, 0]
             keep = cn > 0
-            Cu = (self.c[:, keep, 0] / cn[keep]).T
-            off = np.concatenate([self.sup_pos[keep, 0], self.sup_neg[keep, 0]]) / np.concatenate([cn[keep]] * 2)
-            self._Cm = np.vstack([Cu, -Cu])
-            self._off = (off + self._Cm @ self.b0[:, 0])[:, None]
+            self._Cm = (self.c[:, keep, 0] / cn[keep]).T  # (p, 3)
+            centre = self.b0[:, 0] + 0.5 * self.h[:, :, 0].sum(axis=1)
+            self._ctr = (self._Cm @ centre)[:, None]
+            self._halfw = (0.5 * (self.sup_pos[keep, 0] + self.sup_neg[keep, 0]) / cn[keep])[:, None]
 
     @property
     def _tq(self) -> np.ndarray:
@@ -124,7 +126,9 @@ class Zonotope:
             if self._Cm.shape[0] == 0:
                 return np.full(T.shape[1], np.inf)
             s = self._Cm @ T
-            s -= self._off
+            s -= self._ctr
+            np.abs(s, out=s)
+            s -= self._halfw
             return s.max(axis=0)
         v = T - self.b0
         cv = self.c[0] * v[0] + self.c[1] * v[1] + self.c[2] * v[2]
@@ -183,35 +187,56 @@ class Zonotope:
             self._facets = (pi, pj, theta, hi, hj, base, H11, H12, H22)
         return self._facets
 
-    def project(self, T: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def _anorm(self) -> np.ndarray:
+        """(2p, m|1) ‖A^(-1/2) e‖ of the facet normals: dividing e·(T − b_f) by it gives the distance
+        beyond the facet plane in the metric of the torque error, Σ aₖ xₖ²."""
+        cA = np.sqrt(np.einsum("apm,a->pm", self.c * self.c, 1.0 / self.a))
+        return np.concatenate([cA, cA], axis=0)
+
+    def project(self, T: np.ndarray, top: int | None = 3) -> tuple[np.ndarray, np.ndarray]:
         """Phases 1 + 2 by facet enumeration for T (3, m) outside Z (general position assumed).
 
-        Returns F (n, m) N and the A-weighted squared torque error Σ aₖ (G F − T)ₖ² (m,) (N·mm)².
+        ``top=k``: only the k facets whose planes T lies farthest beyond (in the A-metric) are tried (the nearest
+        point usually lies on one of them; the caller certifies the result and re-projects the rows
+        that fail with ``top=None``, every facet). Returns F (n, m) N and the A-weighted squared
+        torque error Σ aₖ (G F − T)ₖ² (m,) (N·mm)².
         """
         pi, pj, theta, hi, hj, base, H11, H12, H22 = self._facet_data()
         a = self.a
         m = T.shape[1]
-        if self.shared:
-            # bₓ = (A hₓ)·(T − b_f) and vv = ‖T − b_f‖²_A as matrix products with T.
-            B = base[:, :, 0].T  # (f, 3)
-            Ahi, Ahj, Ab = (a * hi[:, :, 0].T), (a * hj[:, :, 0].T), a * B  # (f, 3)
-            b1 = Ahi @ T - np.sum(Ahi * B, axis=1)[:, None]
-            b2 = Ahj @ T - np.sum(Ahj * B, axis=1)[:, None]
-            vv = np.sum(a[:, None] * T * T, axis=0)[None, :] - 2.0 * (Ab @ T) + np.sum(Ab * B, axis=1)[:, None]
-        else:
-            v = T[:, None, :] - base  # (3, f, m)
-            av = a[:, None, None] * v
-            b1 = np.sum(av * hi, axis=0)
-            b2 = np.sum(av * hj, axis=0)
-            vv = np.sum(av * v, axis=0)
-        q, al, be = _box_lsq2(H11, H12, H22, b1, b2, vv)
-        best = np.argmin(q, axis=0)  # (m,)
+        nf = pi.size
         cols = np.arange(m)
-        qb, ab, bb = q[best, cols], al[best, cols], be[best, cols]
-        th = theta[best, :, 0].T if self.shared else theta[best, :, cols].T  # (k, m)
+        if top is not None and top < nf:
+            E = np.concatenate([self.c, -self.c], axis=1)  # facet normals (3, 2p, m|1)
+            if self.shared:
+                En, B = E[:, :, 0].T, base[:, :, 0].T  # (f, 3)
+                dist = (En @ T - np.sum(En * B, axis=1)[:, None]) / self._anorm()
+            else:
+                v = T[:, None, :] - base
+                dist = (E[0] * v[0] + E[1] * v[1] + E[2] * v[2]) / self._anorm()
+            f = np.argpartition(-dist, top - 1, axis=0)[:top]  # (top, m)
+            c = np.broadcast_to(cols, f.shape)
+        else:
+            f = np.broadcast_to(np.arange(nf)[:, None], (nf, m))
+            c = np.broadcast_to(cols, (nf, m))
+        if self.shared:
+            h1, h2, bf = hi[:, f, 0], hj[:, f, 0], base[:, f, 0]  # (3, k, m)
+            g11, g12, g22 = H11[f, 0], H12[f, 0], H22[f, 0]
+        else:
+            h1, h2, bf = hi[:, f, c], hj[:, f, c], base[:, f, c]
+            g11, g12, g22 = H11[f, c], H12[f, c], H22[f, c]
+        v = T[:, None, :] - bf
+        av = a[:, None, None] * v
+        b1 = np.sum(av * h1, axis=0)
+        b2 = np.sum(av * h2, axis=0)
+        vv = np.sum(av * v, axis=0)
+        q, al, be = _box_lsq2(g11, g12, g22, b1, b2, vv)
+        k = np.argmin(q, axis=0)
+        fb, qb, ab, bb = f[k, cols], q[k, cols], al[k, cols], be[k, cols]
+        th = theta[fb, :, 0].T if self.shared else theta[fb, :, cols].T  # (k, m)
         frac = th.astype(float)
-        frac[pi[best], cols] = ab
-        frac[pj[best], cols] = bb
+        frac[pi[fb], cols] = ab
+        frac[pj[fb], cols] = bb
         F = np.broadcast_to(self.l[:, None], (self.n, m)).copy()
         F[self.var] = self.l[self.var][:, None] + frac * (self.u - self.l)[self.var][:, None]
         return F, np.maximum(qb, 0.0)

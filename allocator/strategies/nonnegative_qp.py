@@ -28,16 +28,15 @@ from .._model import EyeModel
 from .._options import OptionSpec, axis_vector, parse_float, per_muscle
 from .._problem import AllocationProblem
 from .._certify import kkt_violation
-from ._base import TOLERANCE_SPEC, RawSolution, Strategy, torque_scale
+from ._base import TOLERANCE_SPEC, RawSolution, Strategy
 from ._qp_backends import ALL_BACKENDS, available_backends, solve_row_with
-from ._qp_engine import solve_exact
+from ._qp_engine import CERTIFY_TOL, solve_exact
 from ._qp_reference import lexicographic_row
 
 __all__ = ["NonnegativeQP", "bounds_options", "resolve_bounds"]
 
 LR_MAX_FORCE_N = 1.471
-#: Relative KKT violation above which a row is not accepted as certified.
-CERTIFY_TOL = 1e-7
+# CERTIFY_TOL (imported from the engine): relative KKT violation above which a row is not certified.
 
 
 def bounds_options() -> tuple[OptionSpec, ...]:
@@ -108,18 +107,18 @@ def solve_qp_rows(G: np.ndarray, T: np.ndarray, resolved: dict[str, Any], tol: f
     N, n = T.shape[0], G.shape[2]
     w, l, u, a = resolved["weights"], resolved["lower"], resolved["upper"], resolved["axis_weights"]
     backend = resolved["backend"]
-    scale = torque_scale(T)
+    scale = 1.0 + np.sqrt(np.einsum("Ni,Ni->N", T, T))  # torque_scale: 1 + ‖T‖ (N·mm)
     tol_abs = tol * scale
-    F = np.zeros((N, n))
     status = filled(N, "optimal")
     labels = filled(N, backend)
-    cert = np.full(N, np.nan)
-    todo = np.ones(N, dtype=bool)
     if backend == "active_set":
         eng = solve_exact(G, T, w, l, u, a, tol_abs, tol=tol)
         F, cert, todo = eng.forces, eng.certificate, ~eng.solved
         status[~eng.attainable] = "unattainable"
     else:
+        F = np.zeros((N, n))
+        cert = np.full(N, np.nan)
+        todo = np.ones(N, dtype=bool)
         row = solve_row_with(backend)
         for i in range(N):
             Gi = G[0] if G.shape[0] == 1 else G[i]

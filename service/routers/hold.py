@@ -44,14 +44,15 @@ def _switch(v: Any) -> Any:
 
 def hold_one(req: Any, default_model: str) -> dict[str, Any]:
     """Validated request → :class:`~service.schemas.hold.HoldResponse` fields (library call, no maths)."""
-    r = hold_gaze(
-        adapter._gaze(req.gaze),
-        strategy=req.strategy,
-        model=adapter.model_for(req.model, req.eye, default_model),
-        physiology=_switch(req.physiology),
-        tissue=_switch(req.tissue),
-        **adapter._options(req.options),
-    )
+    with adapter.inline_model_fields(req.model):
+        r = hold_gaze(
+            adapter._gaze(req.gaze),
+            strategy=req.strategy,
+            model=adapter.model_for(req.model, req.eye, default_model),
+            physiology=_switch(req.physiology),
+            tissue=_switch(req.tissue),
+            **adapter._options(req.options),
+        )
     d = r.to_dict()
     d.pop("rotation_matrix")
     d["allocation"] = adapter._allocation(r.allocation)

@@ -16,13 +16,13 @@ from .common import (
     TORQUE_FRAME,
     Eye,
     Gaze,
-    ModelName,
     RequestModel,
     ResponseModel,
     Torque,
     Vector3,
     tagged_union,
 )
+from .eye_model import ModelChoice
 from .options import MinActivationOptions, NonnegativeQPOptions, PseudoInverseOptions
 
 __all__ = [
@@ -43,9 +43,7 @@ class TargetFields(RequestModel):
     """Which eye and geometry the request is for."""
 
     eye: Eye | None = Field(None, description="Eye; default the model's own (right). A left eye is the mirror image.")
-    model: ModelName | None = Field(
-        None, description="Bundled eye geometry (GET /v1/model lists them); default the server's DEFAULT_MODEL."
-    )
+    model: ModelChoice | None = None
 
 
 class _AllocateBase(TargetFields):

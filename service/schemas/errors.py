@@ -20,7 +20,7 @@ class ErrorDetail(ResponseModel):
 class ErrorResponse(ResponseModel):
     error: str = Field(
         description="Kind of error: validation_error, invalid_input, unauthorized, not_found, method_not_allowed, "
-        "body_too_large, batch_too_large, solve_timeout, internal_error."
+        "body_too_large, unsupported_media_type, batch_too_large, solve_timeout, server_busy, internal_error."
     )
     message: str = Field(description="A sentence for a person; for validation errors the first problem.")
     detail: list[ErrorDetail] = Field(default_factory=list, description="Every problem found, for validation errors.")

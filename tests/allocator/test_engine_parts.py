@@ -8,7 +8,7 @@ rank; the exact line search against a fine grid; the free-set tables against ``n
 import numpy as np
 import pytest
 
-from allocator import EyeModel, gaze_rotations
+from allocator import gaze_rotations
 from allocator.strategies._qp_dual import SharedGeometry, _direction_from_J, exact_step
 from allocator.strategies._qp_zonotope import Zonotope
 from tests.allocator.kkt_reference import lp_attainable

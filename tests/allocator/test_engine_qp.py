@@ -10,7 +10,6 @@ rank-deficient custom geometry, pinned bounds, more than six muscles. No timing 
 from ctypes import c_int
 
 import numpy as np
-import pytest
 
 from allocator import EyeModel, allocate, allocate_batch
 from allocator._problem import build_problem
@@ -272,3 +271,46 @@ def test_solve_reports_certificates_and_reference_count(model):
     assert raw.n_reference == 0
     assert np.all(np.isfinite(raw.certificate)) and np.all(raw.certificate <= 1e-7)
     assert set(raw.status) == {"optimal", "unattainable"}
+
+
+def test_many_muscles_without_free_set_tables():
+    """Beyond ten muscles the 2ⁿ free-set tables are not built; J is formed per row instead."""
+    d = EyeModel.default().to_dict()
+    base = list(d["muscles"])
+    for k in range(6):
+        t = dict(base[k])
+        t["name"] = base[k]["name"] + "b"
+        t["insertion_mm"] = [x * (1 + 0.03 * (k + 1)) for x in t["insertion_mm"]]
+        d["muscles"].append(t)
+    d["muscle_set"] = "custom"
+    m = EyeModel.from_dict(d)
+    n = m.n_muscles
+    assert n > 10
+    rng = np.random.default_rng(23)
+    T = np.vstack([feasible(m, rng, 40, scale=0.5), rng.normal(size=(10, 3)) * 80.0])
+    r = allocate_batch(T, model=m)
+    F_ref, att = reference(m.moment_matrix(), T, np.ones(n), np.zeros(n), np.full(n, UPPER), np.ones(3))
+    check_equal(r, F_ref, att)
+
+
+def test_facet_guess_falls_back_to_every_facet(model, monkeypatch):
+    """The engine tries the most violated facets first and certifies; rows the guess does not
+    certify are re-projected on every facet. With a one-facet guess many rows take that path."""
+    from allocator.strategies import _qp_engine
+
+    calls = []
+    real = _qp_engine.Zonotope.project
+
+    def one_facet_first(self, T, top=3):
+        calls.append(top)
+        return real(self, T, top=1 if top is not None else None)
+
+    monkeypatch.setattr(_qp_engine.Zonotope, "project", one_facet_first)
+    rng = np.random.default_rng(24)
+    a = np.array([10.0, 0.1, 1.0])
+    T = rng.normal(size=(80, 3)) * 30.0
+    r = allocate_batch(T, axis_weights=list(a))
+    assert None in calls  # the fallback ran
+    F_ref, att = reference(model.moment_matrix(), T, np.ones(6), np.zeros(6), np.full(6, UPPER), a)
+    check_equal(r, F_ref, att)
+    assert r.n_reference == 0

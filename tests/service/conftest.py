@@ -72,9 +72,9 @@ class LiveServer:
         return self.log_path.read_text(errors="replace")
 
 
-def start_live_server(tmp_path: Path, **env: str) -> LiveServer:
-    """Start `python -m uvicorn service.app:create_app --factory` (as `make serve` does) on a free
-    127.0.0.1 port with a bearer token, and wait until /healthz answers."""
+def start_live_server(tmp_path: Path, app: str = "service.app:create_app", **env: str) -> LiveServer:
+    """Start `python -m uvicorn service.app:create_app --factory` (as `make serve` does; ``app``: another
+    factory, e.g. a test double) on a free 127.0.0.1 port with a bearer token, and wait until /healthz answers."""
     port = free_port()
     log_path = tmp_path / f"uvicorn-{port}.log"
     full_env = {**os.environ, "API_TOKEN": TOKEN, "PYTHONUNBUFFERED": "1", **env}
@@ -84,7 +84,7 @@ def start_live_server(tmp_path: Path, **env: str) -> LiveServer:
             full_env.pop(name, None)
     log = log_path.open("wb")
     proc = subprocess.Popen(
-        [sys.executable, "-m", "uvicorn", "service.app:create_app", "--factory",
+        [sys.executable, "-m", "uvicorn", app, "--factory",
          "--host", "127.0.0.1", "--port", str(port)],
         cwd=ROOT, env=full_env, stdout=log, stderr=subprocess.STDOUT,
     )

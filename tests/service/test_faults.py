@@ -1,0 +1,255 @@
+"""Faults: a third-party QP backend that raises or returns garbage (a test double in the backend
+registry), a failing reference solver, a solve over SOLVE_TIMEOUT_S, and SIGTERM during a request
+on a real uvicorn.
+
+A bad backend answer is never passed on: the library re-solves the row with its reference solver and
+says so in ``backend`` ("reference:… (osqp failed)"); when nothing can solve, the request is a JSON
+500 with an error id and no internals.
+"""
+
+from __future__ import annotations
+
+import importlib
+import signal
+import threading
+import time
+
+import httpx
+import numpy as np
+import pytest
+
+import allocator
+from allocator.strategies import _qp_backends
+from service import adapter
+from service.schemas.errors import ErrorResponse
+
+from .conftest import TestClient, create_app, make_client, start_live_server
+from .test_bad_inputs import LEAK
+
+# `import allocator.strategies.nonnegative_qp as nqp` would resolve to the strategies() function.
+nqp = importlib.import_module("allocator.strategies.nonnegative_qp")
+
+TORQUE = [1.0, 0.2, -0.5]
+GAZE = {"horizontal_deg": 12.0, "vertical_deg": -4.0}
+
+
+def _garbage(kind):
+    """A test double for the qpsolvers row solver ``(solver, G, T, w, l, u, a, tol) -> (F, attainable)``."""
+
+    def row(solver, G, T, w, l, u, a, tol):
+        m = w.size
+        if kind == "raises":
+            raise RuntimeError(f"{solver} crashed in /opt/solver/core.py")
+        return {
+            "nan": (np.full(m, np.nan), True),
+            "inf": (np.full(m, np.inf), True),
+            "wrong_shape": (np.zeros(m + 2), True),
+            "out_of_bounds": (-np.ones(m), True),
+            "in_bounds_but_wrong": (u.copy(), True),  # every muscle at its upper bound: G F ≠ T
+            "not_an_array": ("optimal", True),
+            "gives_up": (None, False),
+        }[kind]
+
+    return row
+
+
+GARBAGE = ["raises", "nan", "inf", "wrong_shape", "out_of_bounds", "in_bounds_but_wrong", "not_an_array", "gives_up"]
+
+
+@pytest.fixture(scope="module")
+def reference():
+    """What the project's own engine answers (backend active_set)."""
+    return allocator.allocate(TORQUE, gaze=GAZE)
+
+
+@pytest.mark.parametrize("kind", GARBAGE)
+def test_library_falls_back_to_the_reference_and_says_so(monkeypatch, reference, kind):
+    monkeypatch.setattr(_qp_backends, "_qpsolvers_row", _garbage(kind))
+    r = allocator.allocate(TORQUE, gaze=GAZE, backend="osqp")
+    assert r.backend.startswith("reference:") and r.backend.endswith("(osqp failed)"), r.backend
+    assert r.status == "optimal"
+    assert np.allclose(r.forces, reference.forces, atol=1e-7)
+    assert np.all(np.isfinite(r.forces)) and np.all(r.forces >= 0)
+
+
+@pytest.mark.parametrize("kind", ["raises", "nan", "in_bounds_but_wrong"])
+def test_api_falls_back_and_the_result_names_the_backend_that_answered(monkeypatch, reference, kind):
+    monkeypatch.setattr(_qp_backends, "_qpsolvers_row", _garbage(kind))
+    c = make_client()
+    r = c.post("/v1/allocate", json={"torque": TORQUE, "gaze": GAZE, "options": {"backend": "clarabel"}})
+    assert r.status_code == 200, r.text
+    body = r.json()
+    assert body["backend"].startswith("reference:") and body["backend"].endswith("(clarabel failed)")
+    assert body["status"] == "optimal" and body["certificate"] <= 1e-7
+    assert [body["forces"][m] for m in body["muscles"]] == pytest.approx(reference.forces.tolist(), abs=1e-7)
+    assert "crashed" not in r.text
+
+    b = c.post("/v1/allocate/batch", json={"torques": [TORQUE, [0, 0, 1], [300, 0, 0]],
+                                           "options": {"backend": "daqp"}}).json()
+    assert b["n_reference"] == 3 and all(x.endswith("(daqp failed)") for x in b["backend"])
+    assert b["status"] == ["optimal", "optimal", "unattainable"]
+
+
+def test_a_healthy_backend_answers_itself(reference):
+    # The contrast to the fallback: without the double, osqp's own answer is certified and used.
+    r = make_client().post("/v1/allocate", json={"torque": TORQUE, "gaze": GAZE, "options": {"backend": "osqp"}})
+    assert r.json()["backend"] == "osqp"
+
+
+def test_cvxpy_raising_anything_falls_back(monkeypatch, reference):
+    def boom(*args):
+        raise ValueError("cvxpy internal state is broken")
+
+    monkeypatch.setattr(_qp_backends, "_cvxpy_row", boom)
+    r = make_client().post("/v1/allocate", json={"torque": TORQUE, "gaze": GAZE, "options": {"backend": "cvxpy"}})
+    assert r.status_code == 200 and r.json()["backend"].endswith("(cvxpy failed)"), r.text
+
+
+def _error_500(r):
+    assert r.status_code == 500, r.text
+    body = r.json()
+    ErrorResponse.model_validate(body)
+    assert body["error"] == "internal_error" and len(body["error_id"]) == 32
+    assert body["error_id"] in body["message"] and "server log" in body["message"]
+    assert not LEAK.search(r.text), r.text
+    return body
+
+
+def test_when_the_reference_fails_too_the_answer_is_a_clear_json_500(monkeypatch, caplog):
+    monkeypatch.setattr(_qp_backends, "_qpsolvers_row", _garbage("raises"))
+
+    def reference_fails(*args, **kwargs):
+        raise FloatingPointError("reference blew up in /work/main/allocator/strategies/_qp_reference.py")
+
+    monkeypatch.setattr(nqp, "lexicographic_row", reference_fails)
+    c = make_client()
+    with caplog.at_level("ERROR", logger="service.errors"):
+        body = _error_500(c.post("/v1/allocate", json={"torque": TORQUE, "options": {"backend": "osqp"}}))
+    assert "reference blew up" in caplog.text and body["error_id"] in caplog.text  # the log has it, the body not
+    assert c.get("/healthz").status_code == 200
+
+
+def test_when_the_engine_raises_the_answer_is_a_clear_json_500(monkeypatch):
+    def engine_fails(*args, **kwargs):
+        raise np.linalg.LinAlgError("singular matrix")
+
+    monkeypatch.setattr(nqp, "solve_exact", engine_fails)
+    c = make_client()
+    body = _error_500(c.post("/v1/allocate/batch", json={"torques": [TORQUE] * 3}))
+    assert "singular" not in body["message"]
+    assert c.post("/v1/allocate", json={"torque": TORQUE, "strategy": "pseudo_inverse"}).status_code == 200
+
+
+def test_a_solve_over_the_time_limit_is_abandoned_without_blocking_others(monkeypatch):
+    """A solve held far beyond SOLVE_TIMEOUT_S is answered 504 while it is still running; meanwhile
+    and afterwards the same app answers other requests."""
+    started, release = threading.Event(), threading.Event()
+    real = adapter.allocate_one
+    SLOW = [0.25, 0.0, 0.0]
+
+    def sometimes_slow(req, default_model):
+        if list(req.torque) == SLOW:
+            started.set()
+            release.wait(timeout=30)  # bounded: the test never hangs
+        return real(req, default_model)
+
+    monkeypatch.setattr(adapter, "allocate_one", sometimes_slow)
+    out: dict[str, httpx.Response] = {}
+    with TestClient(create_app(_settings(solve_timeout_s=1.0))) as c:  # one event loop for every request
+        slow = threading.Thread(target=lambda: out.setdefault("slow", c.post("/v1/allocate", json={"torque": SLOW})))
+        slow.start()
+        assert started.wait(timeout=30)
+        # While the solve is held: other solves and health checks are answered.
+        assert c.get("/healthz").status_code == 200
+        quick = c.post("/v1/allocate", json={"torque": [0.0, 0.0, 1.0]})
+        assert quick.status_code == 200 and quick.json()["status"] == "optimal"
+        slow.join(timeout=30)
+        assert not release.is_set()  # the 504 came while the solve was still running
+        r = out["slow"]
+        assert r.status_code == 504, r.text
+        body = r.json()
+        assert body["error"] == "solve_timeout" and "SOLVE_TIMEOUT_S" in body["message"] and "1 s" in body["message"]
+        release.set()  # the abandoned solve finishes in its thread; its result is dropped
+        assert c.post("/v1/allocate", json={"torque": [0.0, 0.0, 1.0]}).status_code == 200
+
+
+def test_abandoned_solves_are_bounded_then_new_solves_get_503(monkeypatch):
+    """Each 504 leaves its solve running; at MAX_ABANDONED_SOLVES of them the worker refuses new
+    solves at once (503, Retry-After) instead of piling up more, and recovers when they end."""
+    from service.dependencies import MAX_ABANDONED_SOLVES
+
+    release = threading.Event()
+    real = adapter.allocate_one
+    SLOW = [0.25, 0.0, 0.0]
+
+    def sometimes_slow(req, default_model):
+        if list(req.torque) == SLOW:
+            release.wait(timeout=30)
+        return real(req, default_model)
+
+    monkeypatch.setattr(adapter, "allocate_one", sometimes_slow)
+    app = create_app(_settings(solve_timeout_s=0.3))
+    try:
+        with TestClient(app) as c:
+            for _ in range(MAX_ABANDONED_SOLVES):
+                assert c.post("/v1/allocate", json={"torque": SLOW}).status_code == 504
+            assert app.state.abandoned_solves.count == MAX_ABANDONED_SOLVES
+            r = c.post("/v1/allocate", json={"torque": [0.0, 0.0, 1.0]})
+            assert r.status_code == 503 and r.headers["retry-after"] == "5", r.text
+            assert r.json()["error"] == "server_busy" and "SOLVE_TIMEOUT_S" in r.json()["message"]
+            assert c.get("/healthz").status_code == 200 and c.get("/v1/strategies").status_code == 200
+            release.set()
+            deadline = time.monotonic() + 20
+            while app.state.abandoned_solves.count and time.monotonic() < deadline:
+                time.sleep(0.01)
+            assert app.state.abandoned_solves.count == 0
+            assert c.post("/v1/allocate", json={"torque": [0.0, 0.0, 1.0]}).status_code == 200
+    finally:
+        release.set()
+
+
+def _settings(**kw):
+    from service.settings import Settings
+
+    return Settings(api_token=None, **kw)
+
+
+def test_sigterm_lets_the_in_flight_request_finish(tmp_path):
+    """Real uvicorn (the app with a solve slowed to 2 s): SIGTERM while a request is in flight → the
+    request completes with 200, then the server exits 0 and no longer accepts connections."""
+    marker = tmp_path / "solve-started"
+    server = start_live_server(tmp_path, app="tests.service.slow_app:create_app", SLOW_SOLVE_S="2.0",
+                               SLOW_MARKER=str(marker))
+    out: dict[str, object] = {}
+
+    def call():
+        try:
+            out["r"] = httpx.post(f"{server.url}/v1/allocate", json={"torque": TORQUE}, headers=server.headers,
+                                  timeout=30)
+        except httpx.HTTPError as exc:  # reported by the assertion below
+            out["r"] = exc
+
+    try:
+        t = threading.Thread(target=call)
+        t.start()
+        deadline = time.monotonic() + 30
+        while not marker.exists() and time.monotonic() < deadline:
+            time.sleep(0.02)
+        assert marker.exists(), server.log()
+        server.process.send_signal(signal.SIGTERM)
+        t.join(timeout=30)
+        r = out["r"]
+        assert isinstance(r, httpx.Response), f"{r!r}\n{server.log()}"
+        assert r.status_code == 200 and r.json()["status"] == "optimal", r.text
+        # uvicorn re-raises the captured signal once its graceful shutdown is done, so the process
+        # ends as one killed by SIGTERM (exit status 143 in a shell or a container), not with 0.
+        assert server.process.wait(timeout=30) == -signal.SIGTERM
+    finally:
+        server.stop()
+    log = server.log()
+    # In this order: shutdown began, the in-flight request was answered, then the app shut down.
+    order = [log.index(s) for s in ("Shutting down", '"POST /v1/allocate HTTP/1.1" 200', "Application shutdown complete")]
+    assert order == sorted(order), log
+    assert "Traceback" not in log, log
+    with pytest.raises(httpx.ConnectError):
+        httpx.get(f"{server.url}/healthz", timeout=2)
