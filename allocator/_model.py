@@ -9,6 +9,7 @@ import math
 import re
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
+from functools import lru_cache
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -37,6 +38,7 @@ _NAME_RE = re.compile(r"^[A-Za-z][A-Za-z0-9_]{0,31}$")
 _MIN_SEPARATION_MM = 1e-6
 
 
+@lru_cache(maxsize=1)
 def bundled_models() -> tuple[str, ...]:
     """Names of the geometry sets shipped as package data."""
     files = resources.files("allocator") / "data"
@@ -117,10 +119,9 @@ class EyeModel:
             raise ModelError("model", f"unknown model {name!r}", choices=names)
         if eye not in _EYES:
             raise ModelError("eye", f"unknown eye {eye!r}", choices=_EYES)
-        text = (resources.files("allocator") / "data" / f"{name}.json").read_text()
-        m = cls.from_dict(json.loads(text))
-        m = m if wrap == m.wrap else m.with_wrap(wrap)
-        return m.mirrored() if eye != m.eye else m
+        if wrap not in WRAPS:
+            raise ModelError("wrap", f"unknown wrap {wrap!r}", choices=WRAPS)
+        return _bundled(name, eye, wrap)
 
     @classmethod
     def from_file(cls, path: str | Path) -> EyeModel:
@@ -357,7 +358,7 @@ class EyeModel:
 
     def moment_matrix_at(self, rotations: np.ndarray) -> np.ndarray:
         """G for rotation matrices (N, 3, 3) → (N, 3, n)."""
-        return np.swapaxes(self.paths_at(rotations).moment * self.lam[None, :, None], 1, 2)
+        return self.paths_at(rotations).moment_matrix(self.lam)
 
     def path_lengths(self, gaze: Any = None) -> np.ndarray:
         """Path lengths origin → pulley → tangent point → arc → insertion, mm: (n,) or (N, n)."""
@@ -377,6 +378,15 @@ class EyeModel:
 
     def __repr__(self) -> str:
         return f"EyeModel(name={self.name!r}, eye={self.eye!r}, wrap={self.wrap!r}, muscles={self.muscles})"
+
+
+@lru_cache(maxsize=32)
+def _bundled(name: str, eye: str, wrap: str) -> EyeModel:
+    """Bundled models are immutable (frozen, read-only arrays), so one instance per variant serves all."""
+    text = (resources.files("allocator") / "data" / f"{name}.json").read_text()
+    m = EyeModel.from_dict(json.loads(text))
+    m = m if wrap == m.wrap else m.with_wrap(wrap)
+    return m.mirrored() if eye != m.eye else m
 
 
 def _check_points(where: str, row: dict[str, Any], radius: float, wrap: str) -> None:

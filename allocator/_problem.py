@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -11,7 +12,7 @@ from ._errors import GazeError, TorqueError
 from ._gaze import gaze_rotations, normalise_gaze
 from ._model import EyeModel
 
-__all__ = ["AllocationProblem", "build_problem", "as_torques"]
+__all__ = ["AllocationProblem", "GazeArray", "build_problem", "as_torques"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -21,7 +22,7 @@ class AllocationProblem:
     model: EyeModel
     torques: np.ndarray
     G: np.ndarray
-    gazes: tuple[dict[str, Any] | None, ...] | None
+    gazes: Sequence[dict[str, Any] | None] | None
 
     @property
     def n_requests(self) -> int:
@@ -34,6 +35,31 @@ class AllocationProblem:
     def G_rows(self) -> np.ndarray:
         """G broadcast to (N, 3, n) (a view when shared)."""
         return np.broadcast_to(self.G, (self.n_requests,) + self.G.shape[1:])
+
+
+class GazeArray(Sequence):
+    """Per-row gazes given as an array — (N, 2) Fick ``[horizontal_deg, vertical_deg]`` or (N, 3, 3)
+    rotation matrices — presented as a sequence of gaze mappings built only when a row is read
+    (a batch of a million rows need not hold a million dictionaries)."""
+
+    def __init__(self, arr: np.ndarray):
+        self._arr = np.array(arr, dtype=float)  # a copy: the caller's array stays writable
+        self._arr.setflags(write=False)
+
+    def __len__(self) -> int:
+        return int(self._arr.shape[0])
+
+    def __getitem__(self, i):  # type: ignore[override]
+        if isinstance(i, slice):
+            return [self[k] for k in range(*i.indices(len(self)))]
+        row = self._arr[i]
+        if row.ndim == 1:
+            return {"horizontal_deg": float(row[0]), "vertical_deg": float(row[1])}
+        return {"matrix": row.tolist()}
+
+    @property
+    def array(self) -> np.ndarray:
+        return self._arr
 
 
 def as_torques(torques: Any, field: str = "torques") -> np.ndarray:
@@ -68,12 +94,7 @@ def build_problem(model: EyeModel, torques: Any, gazes: Any = None, *, field: st
     elif batched and isinstance(gazes, (list, tuple)) and all(isinstance(g, dict) or g is None for g in gazes):
         glist = tuple(normalise_gaze(g) for g in gazes)
     elif batched:
-        arr = np.asarray(gazes, dtype=float)
-        glist = (
-            tuple({"horizontal_deg": float(h), "vertical_deg": float(v)} for h, v in arr)
-            if arr.ndim == 2
-            else tuple({"matrix": m.tolist()} for m in arr)
-        )
+        glist = GazeArray(np.asarray(gazes, dtype=float))
     else:
         glist = (normalise_gaze(gazes),)
     return AllocationProblem(model=model, torques=t, G=G, gazes=glist)

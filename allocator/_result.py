@@ -17,6 +17,7 @@ Definitions (all in the head frame of eye-geometry.md):
 from __future__ import annotations
 
 from collections import Counter
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -66,7 +67,7 @@ class BatchResult:
     model: str
     eye: str
     wrap: str
-    gazes: tuple[dict[str, Any] | None, ...] | None
+    gazes: Sequence[dict[str, Any] | None] | None  # per row, or one for all
     lower: np.ndarray  # (n,) N
     upper: np.ndarray  # (n,) N
     tolerance: float

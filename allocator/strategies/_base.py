@@ -13,7 +13,7 @@ from .._errors import OptionError
 from .._model import EyeModel
 from .._options import OptionSpec, parse_float
 from .._problem import AllocationProblem
-from .._result import BatchResult
+from .._result import BOUND_CODES, BatchResult
 
 __all__ = ["Strategy", "RawSolution", "TOLERANCE_SPEC", "torque_scale"]
 
@@ -92,24 +92,39 @@ class Strategy:
 
 def _null_space_part(G: np.ndarray, F: np.ndarray) -> np.ndarray:
     """(I − G⁺G) F for G (N or 1, 3, n), F (N, n)."""
-    N = F.shape[0]
-    Gb = np.broadcast_to(G, (N,) + G.shape[1:])
+    N, n = F.shape
+    if G.shape[0] == 1:
+        # One projector for every row (symmetric, so F Pᵀ = F P).
+        P = np.eye(n) - np.linalg.pinv(G[0]) @ G[0]
+        return F @ P
+    # Per-row G: G⁺G = Gᵀ(GGᵀ)⁻¹G where GGᵀ is well conditioned (a determinant test against the
+    # trace scale is enough to pick those rows); the SVD pseudo-inverse for the rest.
     GGt = np.einsum("Nik,Njk->Nij", G, G)
-    cond = np.linalg.cond(GGt)
-    ok = np.broadcast_to(cond < 1e10, (N,)) if G.shape[0] == 1 else cond < 1e10
-    GF = np.einsum("Nik,Nk->Ni", Gb, F)
+    scale = (np.trace(GGt, axis1=1, axis2=2) / 3.0) ** 3
+    ok = np.linalg.det(GGt) > 1e-12 * np.where(scale > 0, scale, 1.0)
+    GF = np.einsum("Nik,Nk->Ni", G, F)
     out = np.empty_like(F)
-    if np.any(ok):
-        idx = np.flatnonzero(ok)
-        Gs = Gb[idx]
-        GGs = np.broadcast_to(GGt, (N, 3, 3))[idx]
-        y = np.linalg.solve(GGs, GF[idx][..., None])[..., 0]
-        out[idx] = F[idx] - np.einsum("Nik,Ni->Nk", Gs, y)
-    if not np.all(ok):
-        idx = np.flatnonzero(~ok)
-        pinv = np.linalg.pinv(Gb[idx])
-        out[idx] = F[idx] - np.einsum("Nki,Ni->Nk", pinv, GF[idx])
+    idx = np.flatnonzero(ok)
+    if idx.size:
+        y = np.linalg.solve(GGt[idx], GF[idx][..., None])[..., 0]
+        out[idx] = F[idx] - np.einsum("Nik,Ni->Nk", G[idx], y)
+    idx = np.flatnonzero(~ok)
+    if idx.size:
+        out[idx] = F[idx] - np.einsum("Nki,Ni->Nk", np.linalg.pinv(G[idx]), GF[idx])
     return out
+
+
+def _bound_labels(F: np.ndarray, lower: np.ndarray, upper: np.ndarray, tol: float) -> np.ndarray:
+    """(N, n) object array of BOUND_CODES, built from integer codes (no per-element Python work)."""
+    code = np.zeros(F.shape, dtype=np.int8)  # free
+    code[np.abs(F - lower) <= tol] = 1
+    code[np.abs(F - upper) <= tol] = 2
+    code[F < lower - tol] = 3
+    code[F > upper + tol] = 4
+    return _BOUND_OBJECTS[code]
+
+
+_BOUND_OBJECTS = np.array(BOUND_CODES, dtype=object)
 
 
 def finalise(
@@ -129,11 +144,7 @@ def finalise(
     with np.errstate(invalid="ignore", divide="ignore"):
         co_idx = np.where(gross > 0, co / np.where(gross > 0, gross, 1.0), 0.0)
     null = _null_space_part(G, F)
-    bound = np.full(F.shape, "free", dtype=object)
-    bound[np.abs(F - lower) <= tol] = "lower"
-    bound[np.abs(F - upper) <= tol] = "upper"
-    bound[F < lower - tol] = "below_lower"
-    bound[F > upper + tol] = "above_upper"
+    bound = _bound_labels(F, lower, upper, tol)
     return BatchResult(
         muscles=model.muscles,
         forces=F,

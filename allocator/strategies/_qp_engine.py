@@ -1,15 +1,19 @@
 """The batched exact engine of ``nonnegative_qp`` (backend ``active_set``): chunked, certified.
 
-For each chunk of rows (``CHUNK`` rows, component-major so every operation is a contiguous pass):
+Units: G in mm (λ-scaled moment arms), T in N·mm, F in N. For each chunk of rows (``CHUNK`` rows,
+component-major so every operation is a contiguous pass):
 
-1. the *margin* test of :class:`~._qp_zonotope.Zonotope` splits the rows: a margin above the torque
-   tolerance proves T unattainable; every other row goes to
-2. the dual semi-smooth Newton method of :mod:`._qp_dual` — a converged row has ‖G F − T‖ below the
-   tolerance and satisfies the other KKT conditions by construction (its certificate is that
-   residual, relative to 1 + ‖T‖);
-3. unattainable rows (and Newton rows that did not converge, if they turn out to be unattainable) get
+1. which rows are unattainable: with one G for all rows, the *margin* test of
+   :class:`~._qp_zonotope.Zonotope` (a margin above the torque tolerance proves T unattainable);
+   with one G per row, Newton's own separation test (and the margin for the rows still open after
+   a few iterations);
+2. the other rows: the dual semi-smooth Newton method of :mod:`._qp_dual` — a converged row has
+   ‖G F − T‖ ≤ tol·‖T‖ and satisfies the other KKT conditions by construction (its certificate is
+   the residual relative to 1 + ‖T‖);
+3. unattainable rows (and rows Newton did not converge on, if they turn out to be unattainable) get
    the exact lexicographic solution by facet enumeration, checked by
-   :func:`~._qp_zonotope.certify_unattainable` (certificate: the largest relative KKT violation).
+   :func:`~._qp_zonotope.certify_unattainable` (certificate: the largest relative KKT violation,
+   accepted up to ``CERTIFY_TOL``).
 
 Rows that none of this certifies — geometry not in general position (parallel or coplanar moment
 columns, rank-deficient G), attainable rows on which Newton did not converge — are returned as
@@ -62,8 +66,9 @@ def solve_exact(
 ) -> EngineResult:
     """Solve the lexicographic bounded QP for G (N|1, 3, n), T (N, 3) N·mm.
 
-    ``tol_abs`` (N,) N·mm is the torque tolerance per row (``tol`` × (1 + ‖T‖)); ``tol`` (N) is
-    also the at-bound threshold of the unattainable-row certificate."""
+    ``tol_abs`` (N,) N·mm is the accepted torque residual per row (``tol`` × (1 + ‖T‖)); ``tol`` is the
+    strategy's dimensionless tolerance (Newton aims at tol·‖T‖; it is also the relative at-bound
+    threshold of the unattainable-row certificate). w (n,) 1/N², l, u (n,) N, a (3,) 1/(N·mm)²."""
     N, n = T.shape[0], G.shape[2]
     shared = G.shape[0] == 1
     geo_s, zon_s = shared_setup(G[0], w, l, u, a) if shared else (None, None)
