@@ -69,7 +69,8 @@ def test_library_falls_back_to_the_reference_and_says_so(monkeypatch, reference,
     assert r.backend.startswith("reference:") and r.backend.endswith("(osqp failed)"), r.backend
     assert r.status == "optimal"
     assert np.allclose(r.forces, reference.forces, atol=1e-7)
-    assert np.all(np.isfinite(r.forces)) and np.all(r.forces >= 0)
+    # The reference may leave round-off below the zero bound (-7e-18 N seen); nothing more.
+    assert np.all(np.isfinite(r.forces)) and np.all(r.forces >= -1e-12)
 
 
 @pytest.mark.parametrize("kind", ["raises", "nan", "in_bounds_but_wrong"])
