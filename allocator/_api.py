@@ -9,8 +9,8 @@ from ._errors import ModelError, OptionError, TorqueError
 from ._model import EyeModel
 from ._problem import build_problem
 from ._result import AllocationResult, BatchResult
-from .strategies import STRATEGIES, make_strategy
-from .strategies._qp_backends import available_backends
+from .formulations import STRATEGIES, make_strategy
+from .formulations._qp_backends import available_backends
 
 __all__ = ["allocate", "allocate_batch", "strategies", "resolve_model", "parse_strategy_spec", "backends"]
 

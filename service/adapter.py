@@ -250,7 +250,7 @@ def describe_strategies() -> dict[str, Any]:
 
 def readiness(default_model: str) -> dict[str, Any]:
     """GET /readyz: the default model loads, the default strategy solves a small torque, backends import."""
-    from allocator.strategies._qp_backends import ALL_BACKENDS
+    from allocator.formulations._qp_backends import ALL_BACKENDS
 
     problems: list[str] = []
     name = content_hash = None

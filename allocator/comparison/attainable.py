@@ -32,7 +32,7 @@ from .._errors import OptionError
 from .._model import EyeModel
 from .._options import parse_float, per_muscle
 from .._problem import build_problem
-from ..strategies.nonnegative_qp import LR_MAX_FORCE_N
+from ..formulations.nonnegative_qp import LR_MAX_FORCE_N
 
 __all__ = [
     "AttainableSet",

@@ -11,7 +11,7 @@ from typing import Any
 from .._api import parse_strategy_spec
 from .._errors import AllocatorError, OptionError
 from .._model import EyeModel
-from ..strategies import make_strategy
+from ..formulations import make_strategy
 
 __all__ = ["StrategySpec", "parse_strategies", "format_strategy_spec", "DEFAULT_STRATEGIES"]
 

@@ -25,7 +25,7 @@ from .._model import EyeModel
 from .._options import parse_float, per_muscle
 from .._problem import AllocationProblem, as_torques
 from .._result import AllocationResult
-from ..strategies import get_strategy, make_strategy
+from ..formulations import get_strategy, make_strategy
 from .physiology import HillParameters, muscle_state, parse_physiology, rest_lengths
 from .tissue import TissueParameters
 

@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 from allocator import gaze_rotations
-from allocator.strategies._qp_dual import SharedGeometry, _direction_from_J, exact_step
-from allocator.strategies._qp_zonotope import Zonotope
+from allocator.formulations._qp_dual import SharedGeometry, _direction_from_J, exact_step
+from allocator.formulations._qp_zonotope import Zonotope
 from tests.allocator.kkt_reference import lp_attainable
 
 UPPER = 1.471

@@ -13,9 +13,9 @@ import numpy as np
 
 from allocator import EyeModel, allocate, allocate_batch
 from allocator._problem import build_problem
-from allocator.strategies import make_strategy
-from allocator.strategies._qp_reference import lexicographic_row
-from allocator.strategies._base import torque_scale
+from allocator.formulations import make_strategy
+from allocator.formulations._qp_reference import lexicographic_row
+from allocator.formulations._base import torque_scale
 
 UPPER = 1.471
 TOL = 1e-9
@@ -113,7 +113,7 @@ def test_per_request_gazes_equal_reference(model):
 
 
 def test_chunking_and_threads_do_not_change_results(model, monkeypatch):
-    from allocator.strategies import _qp_engine
+    from allocator.formulations import _qp_engine
 
     rng = np.random.default_rng(15)
     T = np.vstack([feasible(model, rng, 300), rng.normal(size=(60, 3)) * 40.0])
@@ -296,7 +296,7 @@ def test_many_muscles_without_free_set_tables():
 def test_facet_guess_falls_back_to_every_facet(model, monkeypatch):
     """The engine tries the most violated facets first and certifies; rows the guess does not
     certify are re-projected on every facet. With a one-facet guess many rows take that path."""
-    from allocator.strategies import _qp_engine
+    from allocator.formulations import _qp_engine
 
     calls = []
     real = _qp_engine.Zonotope.project

@@ -12,10 +12,10 @@ import numpy as np
 import pytest
 
 from allocator import allocate, allocate_batch
-from allocator.strategies._base import torque_scale
-from allocator.strategies._qp_reference import lexicographic_row
-from allocator.strategies.min_activation import _small_support
-from allocator.strategies.pseudo_inverse import _augmented_solve, _pinv_rows
+from allocator.formulations._base import torque_scale
+from allocator.formulations._qp_reference import lexicographic_row
+from allocator.formulations.min_activation import _small_support
+from allocator.formulations.pseudo_inverse import _augmented_solve, _pinv_rows
 
 UPPER = 1.471
 

@@ -19,15 +19,15 @@ import numpy as np
 import pytest
 
 import allocator
-from allocator.strategies import _qp_backends
+from allocator.formulations import _qp_backends
 from service import adapter
 from service.schemas.errors import ErrorResponse
 
 from .conftest import TestClient, create_app, make_client, start_live_server
 from .test_bad_inputs import LEAK
 
-# `import allocator.strategies.nonnegative_qp as nqp` would resolve to the strategies() function.
-nqp = importlib.import_module("allocator.strategies.nonnegative_qp")
+# `import allocator.formulations.nonnegative_qp as nqp` would resolve to the strategies() function.
+nqp = importlib.import_module("allocator.formulations.nonnegative_qp")
 
 TORQUE = [1.0, 0.2, -0.5]
 GAZE = {"horizontal_deg": 12.0, "vertical_deg": -4.0}
@@ -120,7 +120,7 @@ def test_when_the_reference_fails_too_the_answer_is_a_clear_json_500(monkeypatch
     monkeypatch.setattr(_qp_backends, "_qpsolvers_row", _garbage("raises"))
 
     def reference_fails(*args, **kwargs):
-        raise FloatingPointError("reference blew up in /work/main/allocator/strategies/_qp_reference.py")
+        raise FloatingPointError("reference blew up in /work/main/allocator/formulations/_qp_reference.py")
 
     monkeypatch.setattr(nqp, "lexicographic_row", reference_fails)
     c = make_client()

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import importlib
 import time
 
 import pytest
@@ -107,9 +106,7 @@ def test_library_errors_are_422_with_their_message(client):
 
 
 def test_library_error_choices_for_a_backend_that_is_not_installed(client, monkeypatch):
-    # `import allocator.strategies.nonnegative_qp as nqp` would resolve allocator.strategies to the
-    # strategies() function, which shadows the subpackage's name on the package.
-    nqp = importlib.import_module("allocator.strategies.nonnegative_qp")
+    import allocator.formulations.nonnegative_qp as nqp
     monkeypatch.setattr(nqp, "available_backends", lambda: ("active_set",))
     out = error(client.post("/v1/allocate", json={"torque": [1, 0, 0], "options": {"backend": "osqp"}}), 422)
     assert out["detail"][0]["choices"] == ["active_set"]
