@@ -32,10 +32,6 @@ class AllocationProblem:
     def shared_G(self) -> bool:
         return self.G.shape[0] == 1
 
-    def G_rows(self) -> np.ndarray:
-        """G broadcast to (N, 3, n) (a view when shared)."""
-        return np.broadcast_to(self.G, (self.n_requests,) + self.G.shape[1:])
-
 
 class GazeArray(Sequence):
     """Per-row gazes given as an array — (N, 2) Fick ``[horizontal_deg, vertical_deg]`` or (N, 3, 3)

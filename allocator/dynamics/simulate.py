@@ -237,7 +237,6 @@ def simulate(
     m = resolve_model(model, eye)
     params = parse_physiology(physiology)
     tparams = parse_tissue(tissue, m.globe_radius_mm)
-    k_el = 0.0 if tparams is None else tparams.elastic_n_mm_per_rad
     c_visc = 0.0 if tparams is None else tparams.viscous_n_mm_s_per_rad
     inertia = m.inertia_kg_mm2
     i_c = N_MM_PER_KG_MM2_S2 * inertia

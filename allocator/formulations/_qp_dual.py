@@ -34,7 +34,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["dual_newton", "newton_rows", "SharedGeometry", "RowGeometry", "exact_step", "CHUNK"]
+__all__ = ["newton_rows", "SharedGeometry", "RowGeometry", "exact_step", "CHUNK"]
 
 #: Rows per chunk (measured best on a 2-core machine with 2 MiB L2 per core: larger chunks leave the
 #: cache, smaller ones pay numpy's per-call overhead more often).
@@ -497,28 +497,3 @@ def newton_rows(
                 rj = geo.torque_cols(Fj, j) - Tb[:, bad]
                 nu1[:, j], z1[:, j], F1[:, j], r1[:, j], rn21[j] = nj, zj, Fj, rj, _dot(rj, rj)
         nu, z, Fi, r, rn2 = nu1, z1, F1, r1, rn21
-
-
-def dual_newton(
-    G: np.ndarray,
-    T: np.ndarray,
-    w: np.ndarray,
-    l: np.ndarray,
-    u: np.ndarray,
-    tol: np.ndarray,
-    max_iter: int = 40,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Solve every row: G (N|1, 3, n), T (N, 3) N·mm, ``tol`` (N,) absolute torque tolerance (N·mm).
-
-    Returns (F (N, n) N, residual norm (N,) N·mm, converged (N,) bool)."""
-    N, n = T.shape[0], G.shape[2]
-    shared = SharedGeometry(G[0], w) if G.shape[0] == 1 else None
-    F = np.empty((N, n))
-    res = np.empty(N)
-    conv = np.empty(N, dtype=bool)
-    for s in range(0, N, CHUNK):
-        e = min(s + CHUNK, N)
-        geo = chunk_geometry(G, w, s, e, shared)
-        f, rr, cc, _ = newton_rows(geo, np.ascontiguousarray(T[s:e].T), l, u, tol[s:e], max_iter)
-        F[s:e], res[s:e], conv[s:e] = f.T, rr, cc
-    return F, res, conv
