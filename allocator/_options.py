@@ -12,14 +12,45 @@ import numpy as np
 from ._errors import OptionError, UnknownMuscleError
 from ._model import EyeModel
 
-__all__ = ["OptionSpec", "per_muscle", "muscle_list", "parse_float", "parse_bool", "parse_choice", "axis_vector"]
+__all__ = ["KINDS", "OptionSpec", "FORCE_LIMIT_N", "WEIGHT_MIN", "WEIGHT_MAX", "PER_MUSCLE", "per_muscle", "muscle_list", "parse_float", "parse_bool", "parse_choice", "axis_vector"]
 
 AXES = ("x", "y", "z")
+
+#: Upper end of every force-valued option, N (about 60 × the strongest muscle's maximum force, 1.574 N):
+#: a larger force is a unit mistake, not a force to allocate.
+FORCE_LIMIT_N = 100.0
+#: Range of every weight-valued option (1/N², 1/(N·mm)²): wider than any useful ratio of weights.
+WEIGHT_MIN, WEIGHT_MAX = 1e-6, 1e6
+#: ``OptionSpec.type`` of a per-muscle option.
+PER_MUSCLE = "number | {muscle: number} | list"
+
+
+#: What shape an option's value takes (``OptionSpec.kind``); each kind has one parser below and one
+#: request schema in the service (``service/schemas/options.py``).
+KINDS = (
+    "number",       # one number, in ``unit``, within the limits
+    "integer",      # one whole number, within the limits
+    "bool",         # true or false
+    "choice",       # one of ``choices`` (strings)
+    "per_muscle",   # a number for every muscle, {muscle name: number}, or a list in model.muscles order
+    "axes",         # a number for every head axis, {x, y, z} or [x, y, z]
+    "muscles",      # a list of muscle names
+    "numbers",      # a list of numbers (``max_items`` at most)
+    "muscle_rows",  # a list of rows {muscle name: number} (``max_items`` rows at most)
+)
 
 
 @dataclass(frozen=True)
 class OptionSpec:
-    """One strategy option: ``type`` is a short human-readable type, ``unit`` may be empty."""
+    """One strategy option, complete enough to validate it and to document it.
+
+    ``kind`` is one of :data:`KINDS`; ``type`` a short human-readable form of it. ``unit`` is the unit
+    of every number in the value ("" for dimensionless numbers). ``ge``/``gt``/``le``/``lt`` bound
+    every number in the value (inclusive / exclusive; in ``unit``): they are checked when the
+    strategy is built (:meth:`check`) and published by the service. ``choices`` is the closed set of a
+    ``choice`` (for ``backend``/``method`` the library's own registry of them). ``nullable``: ``None``
+    (JSON null) is a valid value. ``max_items`` bounds the length of list-valued kinds.
+    """
 
     name: str
     type: str
@@ -27,12 +58,79 @@ class OptionSpec:
     doc: str
     unit: str = ""
     choices: tuple[str, ...] | None = None
+    kind: str = "number"
+    ge: float | None = None
+    gt: float | None = None
+    le: float | None = None
+    lt: float | None = None
+    nullable: bool = False
+    max_items: int | None = None
+
+    def __post_init__(self) -> None:
+        if self.kind not in KINDS:
+            raise ValueError(f"OptionSpec {self.name!r}: kind {self.kind!r} is not one of {', '.join(KINDS)}")
+        if (self.kind == "choice") != (self.choices is not None):
+            raise ValueError(f"OptionSpec {self.name!r}: choices go with kind 'choice' (and only with it)")
+        if self.choices is not None:
+            object.__setattr__(self, "choices", tuple(self.choices))
+
+    @property
+    def numeric(self) -> bool:
+        """Whether the value holds numbers (and so has a unit and limits)."""
+        return self.kind in ("number", "integer", "per_muscle", "axes", "numbers", "muscle_rows")
+
+    def limits(self) -> dict[str, float]:
+        """The bounds that are set, ``{"ge": 0.0, "le": 100.0}``."""
+        return {k: v for k, v in (("ge", self.ge), ("gt", self.gt), ("le", self.le), ("lt", self.lt)) if v is not None}
+
+    def range_text(self) -> str:
+        """The limits in words, e.g. ``"0 ≤ x ≤ 100"`` ('' when unbounded)."""
+        lo = f"{self.ge:g} ≤ " if self.ge is not None else (f"{self.gt:g} < " if self.gt is not None else "")
+        hi = f" ≤ {self.le:g}" if self.le is not None else (f" < {self.lt:g}" if self.lt is not None else "")
+        return f"{lo}x{hi}" if lo or hi else ""
+
+    def check(self, field: str, value: Any) -> None:
+        """Raise :class:`OptionError` naming ``field`` (``options.upper.SR``, ``options.alpha[1]``) when a
+        number in ``value`` lies outside the limits. Shapes and types are left to the strategy's parser,
+        which names the same fields."""
+        if not self.numeric or not self.limits():
+            return
+        for f, x in _numbers(field, value):
+            if self.ge is not None and x < self.ge:
+                raise OptionError(f, f"must be ≥ {self.ge:g}, got {x:g}")
+            if self.gt is not None and x <= self.gt:
+                raise OptionError(f, f"must be > {self.gt:g}, got {x:g}")
+            if self.le is not None and x > self.le:
+                raise OptionError(f, f"must be ≤ {self.le:g}, got {x:g}")
+            if self.lt is not None and x >= self.lt:
+                raise OptionError(f, f"must be < {self.lt:g}, got {x:g}")
 
     def to_dict(self) -> dict[str, Any]:
-        d = {"name": self.name, "type": self.type, "default": self.default, "unit": self.unit, "doc": self.doc}
+        d = {"name": self.name, "type": self.type, "kind": self.kind, "default": self.default, "unit": self.unit,
+             "doc": self.doc}
         if self.choices is not None:
             d["choices"] = list(self.choices)
+        d.update(self.limits())
+        if self.nullable:
+            d["nullable"] = True
+        if self.max_items is not None:
+            d["max_items"] = self.max_items
         return d
+
+
+def _numbers(field: str, value: Any) -> list[tuple[str, float]]:
+    """Every real number inside ``value`` (mappings and sequences walked) with its field path; booleans,
+    strings and non-finite numbers are skipped (the parsers reject them with their own message)."""
+    if isinstance(value, bool) or value is None or isinstance(value, (str, bytes)):
+        return []
+    if isinstance(value, (int, float, np.integer, np.floating)):
+        f = float(value)
+        return [(field, f)] if math.isfinite(f) else []
+    if isinstance(value, Mapping):
+        return [p for k, v in value.items() for p in _numbers(f"{field}.{k}", v)]
+    if isinstance(value, (Sequence, np.ndarray)):
+        return [p for i, v in enumerate(list(value)) for p in _numbers(f"{field}[{i}]", v)]
+    return []
 
 
 def _number(field: str, v: Any) -> float:

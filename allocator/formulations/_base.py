@@ -22,8 +22,10 @@ TOLERANCE_SPEC = OptionSpec(
     "float",
     1e-9,
     "Force threshold for counting a muscle active (F > tolerance) or at a bound, and the relative "
-    "torque tolerance: a residual above tolerance × (1 + ‖T‖) makes a torque unattainable.",
+    "torque tolerance: a residual above tolerance × (1 + ‖T‖) N·mm makes a torque unattainable.",
     unit="N",
+    ge=1e-12,
+    le=1e-3,
 )
 
 
@@ -55,10 +57,11 @@ class Strategy:
     options_spec: ClassVar[tuple[OptionSpec, ...]]
 
     def __init__(self, **options: Any):
-        known = {s.name for s in self.options_spec}
-        for k in options:
-            if k not in known:
-                raise OptionError(f"options.{k}", f"is not an option of strategy {self.name!r}", choices=sorted(known))
+        specs = {s.name: s for s in self.options_spec}
+        for k, v in options.items():
+            if k not in specs:
+                raise OptionError(f"options.{k}", f"is not an option of strategy {self.name!r}", choices=sorted(specs))
+            specs[k].check(f"options.{k}", v)
         self.options = dict(options)
 
     @classmethod

@@ -44,8 +44,10 @@ class MinActivation(Strategy):
         "ties broken by least Σ wᵢFᵢ²; unattainable T gets the least residual first."
     )
     options_spec = bounds_options() + (
-        OptionSpec("all_sets", "bool", False, "Also return every minimal muscle set."),
-        OptionSpec("method", "string", "auto", "Exact search method.", choices=METHODS),
+        OptionSpec("all_sets", "bool", False, "Also return every minimal muscle set.", kind="bool"),
+        OptionSpec("method", "string", "auto",
+                   f"Exact search: enumeration, MILP (HiGHS), or auto (enumeration up to {ENUMERATE_MAX_MUSCLES} "
+                   "muscles).", choices=METHODS, kind="choice"),
         TOLERANCE_SPEC,
     )
 

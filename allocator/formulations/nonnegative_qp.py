@@ -25,7 +25,7 @@ import numpy as np
 
 from .._errors import OptionError, UnknownBackendError
 from .._model import EyeModel
-from .._options import OptionSpec, axis_vector, parse_float, per_muscle
+from .._options import FORCE_LIMIT_N, PER_MUSCLE, WEIGHT_MAX, WEIGHT_MIN, OptionSpec, axis_vector, parse_float, per_muscle
 from .._problem import AllocationProblem
 from .._certify import kkt_violation
 from ._base import TOLERANCE_SPEC, RawSolution, Strategy
@@ -41,14 +41,16 @@ LR_MAX_FORCE_N = 1.471
 
 def bounds_options() -> tuple[OptionSpec, ...]:
     return (
-        OptionSpec("lower", "number | {muscle: number} | list", 0.0,
-                   "Lower force bound per muscle (≥ 0: muscles only pull).", "N"),
-        OptionSpec("upper", "number | {muscle: number} | list", LR_MAX_FORCE_N,
+        OptionSpec("lower", PER_MUSCLE, 0.0, "Lower force bound per muscle (≥ 0: muscles only pull).", "N",
+                   kind="per_muscle", ge=0.0, le=FORCE_LIMIT_N),
+        OptionSpec("upper", PER_MUSCLE, LR_MAX_FORCE_N,
                    "Upper force bound per muscle, LR-equivalent (default: the LR's maximum force, 100 % activation).",
-                   "N"),
-        OptionSpec("weights", "number | {muscle: number} | list", 1.0, "Effort weights wᵢ in Σ wᵢFᵢ² (> 0).", "1/N²"),
+                   "N", kind="per_muscle", ge=0.0, le=FORCE_LIMIT_N),
+        OptionSpec("weights", PER_MUSCLE, 1.0, "Effort weights wᵢ in Σ wᵢFᵢ².", "1/N²",
+                   kind="per_muscle", ge=WEIGHT_MIN, le=WEIGHT_MAX),
         OptionSpec("axis_weights", "number | {x, y, z} | [x, y, z]", 1.0,
-                   "Weights aₖ of the torque error Σ aₖ(GF − T)ₖ² used when T is unattainable (> 0).", "1/(N·mm)²"),
+                   "Weights aₖ of the torque error Σ aₖ(GF − T)ₖ² (head-frame axes) minimised first when T is "
+                   "unattainable.", "1/(N·mm)²", kind="axes", ge=WEIGHT_MIN, le=WEIGHT_MAX),
     )
 
 
@@ -76,7 +78,9 @@ class NonnegativeQP(Strategy):
         "torque error first, then the least effort (status 'unattainable')."
     )
     options_spec = bounds_options() + (
-        OptionSpec("backend", "string", "active_set", "Solver backend.", choices=ALL_BACKENDS),
+        OptionSpec("backend", "string", "active_set",
+                   "QP solver backend (every known one; those installed here: allocator.backends()).",
+                   choices=ALL_BACKENDS, kind="choice"),
         TOLERANCE_SPEC,
     )
 

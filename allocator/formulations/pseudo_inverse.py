@@ -27,7 +27,7 @@ import numpy as np
 from .._errors import OptionError
 from .._groups import GROUPS, group_off_muscles
 from .._model import EyeModel
-from .._options import OptionSpec, muscle_list, parse_bool, parse_choice, parse_float, per_muscle
+from .._options import FORCE_LIMIT_N, PER_MUSCLE, OptionSpec, muscle_list, parse_bool, parse_choice, parse_float, per_muscle
 from .._problem import AllocationProblem
 from ._base import TOLERANCE_SPEC, RawSolution, Strategy, torque_scale
 
@@ -43,18 +43,24 @@ class PseudoInverse(Strategy):
         "(Table 4 groups, muscles switched off, or explicit A, α); negative forces are reported, not clipped."
     )
     options_spec = (
-        OptionSpec("epsilon", "number | {muscle: number} | list", 0.0,
-                   "Null-space vector ε of Eq. 6/9 (per muscle, in model.muscles order for a list).", "N"),
+        OptionSpec("epsilon", PER_MUSCLE, 0.0,
+                   "Null-space vector ε of Eq. 6/9 (per muscle, in model.muscles order for a list).", "N",
+                   kind="per_muscle", ge=-FORCE_LIMIT_N, le=FORCE_LIMIT_N),
         OptionSpec("group", "string | null", None, "A Table 4 muscle group (switches its three other muscles off).",
-                   choices=GROUPS),
-        OptionSpec("muscles_off", "list of muscle names", [], "Muscles constrained to zero force (rows eᵢᵀ, α = 0)."),
+                   choices=GROUPS, kind="choice", nullable=True),
+        OptionSpec("muscles_off", "list of muscle names", [], "Muscles constrained to zero force (rows eᵢᵀ, α = 0).",
+                   kind="muscles"),
         OptionSpec("A", "list of rows ({muscle: coefficient} or list in model.muscles order)", None,
-                   "Extra constraint rows of Eq. 7, A F = α.", "1"),
-        OptionSpec("alpha", "list of numbers", None, "Right-hand side of A F = α (default zeros).", "N"),
+                   "Extra constraint rows of Eq. 7, A F = α.", "", kind="muscle_rows", ge=-1000.0, le=1000.0,
+                   nullable=True, max_items=6),
+        OptionSpec("alpha", "list of numbers", None, "Right-hand side of A F = α, one per row of A (default zeros).",
+                   "N", kind="numbers", ge=-FORCE_LIMIT_N, le=FORCE_LIMIT_N, nullable=True, max_items=6),
         OptionSpec("redistribute", "bool", False,
-                   "Switch off the most negative muscle and solve again until all forces are ≥ 0."),
-        OptionSpec("upper", "number | {muscle: number} | list", LR_MAX_FORCE_N,
-                   "Force above which the status is above_maximum (default: LR maximum force).", "N"),
+                   "Switch off the most negative muscle and solve again until all forces are ≥ −tolerance.",
+                   kind="bool"),
+        OptionSpec("upper", PER_MUSCLE, LR_MAX_FORCE_N,
+                   "Force above which the status is above_maximum (default: LR maximum force).", "N",
+                   kind="per_muscle", gt=0.0, le=FORCE_LIMIT_N),
         TOLERANCE_SPEC,
     )
 
