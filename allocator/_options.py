@@ -84,10 +84,10 @@ class OptionSpec:
         return {k: v for k, v in (("ge", self.ge), ("gt", self.gt), ("le", self.le), ("lt", self.lt)) if v is not None}
 
     def range_text(self) -> str:
-        """The limits in words, e.g. ``"0 ≤ x ≤ 100"`` ('' when unbounded)."""
+        """The limits in words, e.g. ``"0 ≤ value ≤ 100"`` ('' when unbounded)."""
         lo = f"{self.ge:g} ≤ " if self.ge is not None else (f"{self.gt:g} < " if self.gt is not None else "")
         hi = f" ≤ {self.le:g}" if self.le is not None else (f" < {self.lt:g}" if self.lt is not None else "")
-        return f"{lo}x{hi}" if lo or hi else ""
+        return f"{lo}value{hi}" if lo or hi else ""
 
     def check(self, field: str, value: Any) -> None:
         """Raise :class:`OptionError` naming ``field`` (``options.upper.SR``, ``options.alpha[1]``) when a

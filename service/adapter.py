@@ -111,11 +111,7 @@ def _renamed(exc: AllocatorError, old: str, new: str) -> AllocatorError:
     """The same library error with its field renamed to the request's (``gazes`` → ``gaze``)."""
     if not exc.field.startswith(old):
         return exc
-    field = new + exc.field[len(old):]
-    text = exc.message[len(exc.field) + 2:]
-    if exc.choices is not None:
-        text = text.rsplit(" (valid choices:", 1)[0]
-    return type(exc)(field, text, exc.choices)
+    return exc.renamed(new + exc.field[len(old):])
 
 
 def _batch(torques: list[list[float]], strategy: str, options: BaseModel, model: EyeModel,

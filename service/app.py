@@ -1,11 +1,16 @@
 """The app factory: ``uvicorn service.app:create_app --factory`` (what ``make serve`` runs).
 
 To serve a new router, add its module's ``router`` to :data:`V1_ROUTERS` (behind the optional bearer
-token) or :data:`PUBLIC_ROUTERS` (open, like the health checks). The app keeps no state between
-requests beyond its settings, so several uvicorn workers can serve it side by side.
+token) or :data:`PUBLIC_ROUTERS` (open, like the health checks); a router whose requests name a
+strategy is listed by its ``build`` function, which takes the app's request schemas (generated from
+the library's strategy registry when the app is created, :mod:`service.schemas.requests`). The app
+keeps no state between requests beyond its settings, so several uvicorn workers can serve it side by
+side.
 """
 
 from __future__ import annotations
+
+from collections.abc import Callable
 
 from fastapi import APIRouter, Depends, FastAPI
 from fastapi.middleware.cors import CORSMiddleware
@@ -16,18 +21,20 @@ from .dependencies import AbandonedSolves, require_json_body, require_token
 from .errors import install_error_handlers
 from .middleware import BodyLimitMiddleware
 from .routers import allocate, batch, compare, health, hold, model, strategies
+from .schemas.requests import RequestSchemas, request_schemas
 from .settings import Settings
 
-__all__ = ["create_app", "V1_ROUTERS", "PUBLIC_ROUTERS"]
+__all__ = ["create_app", "V1_ROUTERS", "PUBLIC_ROUTERS", "v1_routers"]
 
-#: Routers under /v1; each request needs ``Authorization: Bearer <API_TOKEN>`` when API_TOKEN is set.
-V1_ROUTERS: tuple[APIRouter, ...] = (
-    allocate.router,
-    batch.router,
-    compare.router,
+#: Routers under /v1 (or the functions that build them from the app's request schemas); each request
+#: needs ``Authorization: Bearer <API_TOKEN>`` when API_TOKEN is set.
+V1_ROUTERS: tuple[APIRouter | Callable[[RequestSchemas], APIRouter], ...] = (
+    allocate.build,
+    batch.build,
+    compare.build,
     strategies.router,
     model.router,
-    hold.router,
+    hold.build,
 )
 #: Routers served without the token.
 PUBLIC_ROUTERS: tuple[APIRouter, ...] = (health.router,)
@@ -53,9 +60,16 @@ TAGS = [
 ]
 
 
+def v1_routers(schemas: RequestSchemas) -> tuple[APIRouter, ...]:
+    """:data:`V1_ROUTERS` as routers, built with ``schemas``."""
+    return tuple(r if isinstance(r, APIRouter) else r(schemas) for r in V1_ROUTERS)
+
+
 def create_app(settings: Settings | None = None) -> FastAPI:
-    """Build the service. ``settings`` default: read from the environment (see :class:`Settings`)."""
+    """Build the service. ``settings`` default: read from the environment (see :class:`Settings`).
+    The request schemas are generated from the library's strategy registry as it is now."""
     settings = settings if settings is not None else Settings()
+    schemas = request_schemas()
     app = FastAPI(
         title="Eye-muscle force allocator",
         version=allocator.__version__,
@@ -65,9 +79,10 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     )
     app.state.settings = settings
     app.state.abandoned_solves = AbandonedSolves()
+    app.state.request_schemas = schemas
     for router in PUBLIC_ROUTERS:
         app.include_router(router)
-    for router in V1_ROUTERS:
+    for router in v1_routers(schemas):
         # The token first: a client without it learns nothing about what the endpoint accepts.
         app.include_router(router, dependencies=[Depends(require_token), Depends(require_json_body)])
     install_error_handlers(app)

@@ -19,10 +19,9 @@ from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
-from allocator import AllocatorError
+from allocator import AllocatorError, UnknownStrategyError
 
 from .schemas.common import DISCRIMINATOR_TAGS, GAZE_LIMIT_DEG, TORQUE_LIMIT_NMM
-from .schemas.options import STRATEGY_NAMES
 
 __all__ = [
     "ServiceError",
@@ -65,9 +64,9 @@ class InputError(ServiceError):
     status_code = 422
     error = "invalid_input"
 
-    def __init__(self, field: str, message: str, choices: list[str] | None = None, kind: str = "invalid_input"):
-        super().__init__(f"{field}: {message}")
-        self.field, self.choices, self.kind = field, choices, kind
+    def __init__(self, field: str, reason: str, choices: list[str] | None = None, kind: str = "invalid_input"):
+        super().__init__(f"{field}: {reason}")
+        self.field, self.reason, self.choices, self.kind = field, reason, choices, kind
 
 
 class BatchTooLarge(InputError):
@@ -192,10 +191,12 @@ def validation_details(errors: list[dict[str, Any]]) -> list[dict[str, Any]]:
             out.append({"loc": loc, "field": path, "msg": "the request body is required (a JSON object)", "type": t})
             continue
         if t == "unknown_strategy" and isinstance(err.get("input"), dict):
+            # The strategy union carries its own names (the app's registry) in the error context.
             loc, path = loc + ["strategy"], f"{path}.strategy" if path != "body" else "strategy"
-            what = f"unknown strategy {_Echo(err['input']['strategy'])!r}" if "strategy" in err["input"] else "is required"
-            msg = f"{path}: {what} (valid choices: {', '.join(STRATEGY_NAMES)})"
-            out.append({"loc": loc, "field": path, "msg": msg, "type": t, "choices": list(STRATEGY_NAMES)})
+            given = err["input"].get("strategy")
+            reason = f"unknown strategy {_Echo(given)!r}" if "strategy" in err["input"] else "is required"
+            exc = UnknownStrategyError(path, reason, (err.get("ctx") or {}).get("choices", "").split(", "))
+            out.append(_library_detail(exc, loc, t))
             continue
         if t == "unknown_strategy":
             out.append({"loc": loc, "field": path, "msg": f"{path}: must be a JSON object", "type": "model_type"})
@@ -225,20 +226,27 @@ def _library_loc(field: str) -> list[str | int]:
     return loc
 
 
-async def _on_allocator_error(request: Request, exc: AllocatorError) -> JSONResponse:
-    d = {"loc": _library_loc(exc.field), "field": exc.field, "msg": exc.message, "type": type(exc).__name__}
+def _library_detail(exc: AllocatorError | InputError, loc: list[str | int] | None = None,
+                    kind: str | None = None) -> dict[str, Any]:
+    """One ``detail`` entry from an error's own attributes (field, message, choices): nothing is
+    parsed back out of the message."""
+    d: dict[str, Any] = {
+        "loc": loc if loc is not None else _library_loc(exc.field),
+        "field": exc.field,
+        "msg": exc.message,
+        "type": kind or (exc.kind if isinstance(exc, InputError) else type(exc).__name__),
+    }
     if exc.choices is not None:
         d["choices"] = list(exc.choices)
-    return JSONResponse(error_body("invalid_input", exc.message, [d]), status_code=422)
+    return d
+
+
+async def _on_allocator_error(request: Request, exc: AllocatorError) -> JSONResponse:
+    return JSONResponse(error_body("invalid_input", exc.message, [_library_detail(exc)]), status_code=422)
 
 
 async def _on_service_error(request: Request, exc: ServiceError) -> JSONResponse:
-    detail = []
-    if isinstance(exc, InputError):
-        d = {"loc": _library_loc(exc.field), "field": exc.field, "msg": exc.message, "type": exc.kind}
-        if exc.choices is not None:
-            d["choices"] = exc.choices
-        detail.append(d)
+    detail = [_library_detail(exc)] if isinstance(exc, InputError) else []
     return JSONResponse(error_body(exc.error, exc.message, detail), status_code=exc.status_code, headers=exc.headers)
 
 

@@ -13,13 +13,17 @@ import re
 from typing import Any
 
 from .._errors import UnknownStrategyError
-from .._options import OptionSpec
-from ._base import RawSolution, Strategy
+from .._options import KINDS, OptionSpec
+from ._base import TOLERANCE_SPEC, RawSolution, Strategy
 from .min_activation import MinActivation
 from .nonnegative_qp import NonnegativeQP
 from .pseudo_inverse import PseudoInverse
 
 __all__ = [
+    "DEFAULT_STRATEGY",
+    "KINDS",
+    "OptionSpec",
+    "TOLERANCE_SPEC",
     "STRATEGIES",
     "Strategy",
     "RawSolution",
@@ -31,6 +35,9 @@ __all__ = [
 
 #: name → Strategy subclass, in registration order (the order the service lists them in).
 STRATEGIES: dict[str, type[Strategy]] = {}
+
+#: The strategy a request without one gets (as :func:`allocator.allocate`'s default).
+DEFAULT_STRATEGY = "nonnegative_qp"
 
 _NAME = re.compile(r"^[a-z][a-z0-9_]*$")
 

@@ -1,7 +1,5 @@
 """POST /v1/allocate — one gaze torque request."""
 
-from __future__ import annotations
-
 from typing import Annotated, Any
 
 from fastapi import APIRouter, Body
@@ -9,29 +7,36 @@ from fastapi import APIRouter, Body
 from .. import adapter, examples
 from ..dependencies import SettingsDep, SolverDep
 from ..routing import ThreadedJSONRoute
-from ..schemas.allocate import AllocateRequest, AllocationResponse
+from ..schemas.allocate import AllocationResponse
+from ..schemas.requests import RequestSchemas
 from ._responses import POST_ERRORS, ok_examples
 
-__all__ = ["router"]
+# No ``from __future__ import annotations`` here: the request type is the app's (a local of build),
+# and FastAPI must see it as an object, not a string to resolve in the module's globals.
 
-router = APIRouter(prefix="/v1", tags=["allocation"], route_class=ThreadedJSONRoute)
+__all__ = ["build"]
 
 
-@router.post(
-    "/allocate",
-    operation_id="allocate",
-    summary="Allocate one torque to the muscles",
-    response_model=AllocationResponse,
-    responses={**POST_ERRORS, **ok_examples(examples.response_examples("allocate"))},
-)
-async def allocate(
-    request: Annotated[AllocateRequest, Body(openapi_examples=examples.ALLOCATE)],  # type: ignore[valid-type]
-    settings: SettingsDep,
-    solve: SolverDep,
-) -> Any:
-    """Tensions and forces per muscle for one torque (N·mm, head frame) at an optional gaze.
+def build(schemas: RequestSchemas) -> APIRouter:
+    """The router, with the request union of ``schemas`` (built from the strategy registry)."""
+    router = APIRouter(prefix="/v1", tags=["allocation"], route_class=ThreadedJSONRoute)
 
-    `strategy` selects the formulation (default `nonnegative_qp`) and `options` are checked against
-    it. A torque the muscles cannot produce is a 200 with status `unattainable` and its residual.
-    """
-    return await solve(adapter.allocate_one, request, settings.default_model)
+    @router.post(
+        "/allocate",
+        operation_id="allocate",
+        summary="Allocate one torque to the muscles",
+        response_model=AllocationResponse,
+        responses={**POST_ERRORS, **ok_examples(examples.response_examples("allocate"))},
+    )
+    async def allocate(
+        request: Annotated[schemas.allocate, Body(openapi_examples=examples.ALLOCATE)],  # type: ignore[name-defined]
+        settings: SettingsDep,
+        solve: SolverDep,
+    ) -> Any:
+        """Tensions and forces per muscle for one torque (N·mm, head frame) at an optional gaze.
+        `strategy` selects the formulation (default `nonnegative_qp`) and `options` are checked against
+        it. A torque the muscles cannot produce is a 200 with status `unattainable` and its residual.
+        """
+        return await solve(adapter.allocate_one, request, settings.default_model)
+
+    return router

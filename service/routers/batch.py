@@ -1,45 +1,49 @@
 """POST /v1/allocate/batch — many torques through one ``allocator.allocate_batch`` call."""
 
-from __future__ import annotations
-
 from typing import Annotated
 
 from fastapi import APIRouter, Body, Response
 
 from .. import adapter, examples
 from ..dependencies import SettingsDep, SolverDep
-from ..routing import ThreadedJSONRoute
 from ..errors import BatchTooLarge
-from ..schemas.batch import BatchRequest, BatchResponse
+from ..routing import ThreadedJSONRoute
+from ..schemas.batch import BatchResponse
+from ..schemas.requests import RequestSchemas
 from ._responses import POST_ERRORS, ok_examples
 
-__all__ = ["router"]
+# No ``from __future__ import annotations``: see service/routers/allocate.py.
 
-router = APIRouter(prefix="/v1", tags=["allocation"], route_class=ThreadedJSONRoute)
+__all__ = ["build"]
 
 
-@router.post(
-    "/allocate/batch",
-    operation_id="allocate_batch",
-    summary="Allocate many torques with one strategy",
-    response_model=BatchResponse,
-    responses={**POST_ERRORS, **ok_examples(examples.response_examples("batch"))},
-)
-async def allocate_batch(
-    request: Annotated[BatchRequest, Body(openapi_examples=examples.BATCH)],  # type: ignore[valid-type]
-    settings: SettingsDep,
-    solve: SolverDep,
-) -> Response:
-    """Up to BATCH_LIMIT torques (default 100 000), optional per-row gazes, one strategy and options.
+def build(schemas: RequestSchemas) -> APIRouter:
+    """The router, with the request union of ``schemas`` (built from the strategy registry)."""
+    router = APIRouter(prefix="/v1", tags=["allocation"], route_class=ThreadedJSONRoute)
 
-    The answer is compact arrays (`tensions` [[…], …] in the order of `muscles`, `residual_torque`,
-    `status`, …), computed by one vectorised library call and serialised off the event loop.
-    """
-    n = len(request.torques)
-    if n > settings.batch_limit:
-        raise BatchTooLarge(
-            "torques", f"has {n} rows; this server accepts at most {settings.batch_limit} per request (BATCH_LIMIT)",
-            kind="batch_too_large",
-        )
-    body = await solve(adapter.allocate_many_json, request, settings.default_model)
-    return Response(content=body, media_type="application/json")
+    @router.post(
+        "/allocate/batch",
+        operation_id="allocate_batch",
+        summary="Allocate many torques with one strategy",
+        response_model=BatchResponse,
+        responses={**POST_ERRORS, **ok_examples(examples.response_examples("batch"))},
+    )
+    async def allocate_batch(
+        request: Annotated[schemas.batch, Body(openapi_examples=examples.BATCH)],  # type: ignore[name-defined]
+        settings: SettingsDep,
+        solve: SolverDep,
+    ) -> Response:
+        """Up to BATCH_LIMIT torques (default 100 000), optional per-row gazes, one strategy and options.
+        The answer is compact arrays (`tensions` [[…], …] in the order of `muscles`, `residual_torque`,
+        `status`, …), computed by one vectorised library call and serialised off the event loop.
+        """
+        n = len(request.torques)
+        if n > settings.batch_limit:
+            raise BatchTooLarge(
+                "torques", f"has {n} rows; this server accepts at most {settings.batch_limit} per request (BATCH_LIMIT)",
+                kind="batch_too_large",
+            )
+        body = await solve(adapter.allocate_many_json, request, settings.default_model)
+        return Response(content=body, media_type="application/json")
+
+    return router

@@ -1,7 +1,5 @@
 """POST /v1/compare — a handful of torques through several strategies."""
 
-from __future__ import annotations
-
 from typing import Annotated, Any
 
 from fastapi import APIRouter, Body
@@ -9,26 +7,33 @@ from fastapi import APIRouter, Body
 from .. import adapter, examples
 from ..dependencies import SettingsDep, SolverDep
 from ..routing import ThreadedJSONRoute
-from ..schemas.compare import CompareRequest, CompareResponse
+from ..schemas.compare import CompareResponse
+from ..schemas.requests import RequestSchemas
 from ._responses import POST_ERRORS, ok_examples
 
-__all__ = ["router"]
+# No ``from __future__ import annotations``: see service/routers/allocate.py.
 
-router = APIRouter(prefix="/v1", tags=["allocation"], route_class=ThreadedJSONRoute)
+__all__ = ["build"]
 
 
-@router.post(
-    "/compare",
-    operation_id="compare_strategies",
-    summary="Run torques through several strategies side by side",
-    response_model=CompareResponse,
-    responses={**POST_ERRORS, **ok_examples(examples.response_examples("compare"))},
-)
-async def compare(
-    request: Annotated[CompareRequest, Body(openapi_examples=examples.COMPARE)],
-    settings: SettingsDep,
-    solve: SolverDep,
-) -> Any:
-    """Each strategy entry (default: all three) allocates every torque; `results[k].allocations[i]`
-    is entry k on torque i, in the same form as POST /v1/allocate."""
-    return await solve(adapter.compare, request, settings.default_model)
+def build(schemas: RequestSchemas) -> APIRouter:
+    """The router, with the compare request of ``schemas`` (built from the strategy registry)."""
+    router = APIRouter(prefix="/v1", tags=["allocation"], route_class=ThreadedJSONRoute)
+
+    @router.post(
+        "/compare",
+        operation_id="compare_strategies",
+        summary="Run torques through several strategies side by side",
+        response_model=CompareResponse,
+        responses={**POST_ERRORS, **ok_examples(examples.response_examples("compare"))},
+    )
+    async def compare(
+        request: Annotated[schemas.compare, Body(openapi_examples=examples.COMPARE)],  # type: ignore[name-defined]
+        settings: SettingsDep,
+        solve: SolverDep,
+    ) -> Any:
+        """Each strategy entry (default: every strategy, default options) allocates every torque;
+        `results[k].allocations[i]` is entry k on torque i, in the same form as POST /v1/allocate."""
+        return await solve(adapter.compare, request, settings.default_model)
+
+    return router

@@ -1,7 +1,5 @@
 """POST /v1/hold — the tensions that hold a gaze (Listing's law) against passive loads."""
 
-from __future__ import annotations
-
 from typing import Annotated, Any
 
 from fastapi import APIRouter, Body
@@ -9,32 +7,15 @@ from pydantic import BaseModel
 
 from allocator.dynamics.hold import hold as hold_gaze
 
-from .. import adapter
+from .. import adapter, examples
 from ..dependencies import SettingsDep, SolverDep
-from ..schemas.hold import HoldRequest, HoldResponse
+from ..schemas.hold import HoldResponse
+from ..schemas.requests import RequestSchemas
 from ._responses import POST_ERRORS, ok_examples
 
-__all__ = ["router", "hold_one"]
+# No ``from __future__ import annotations``: see service/routers/allocate.py.
 
-router = APIRouter(prefix="/v1", tags=["allocation"])
-
-EXAMPLES: dict[str, dict[str, Any]] = {
-    "adducted": {
-        "summary": "Hold 20° adduction, 10° up (physiology and tissue on, nonnegative QP)",
-        "value": {"gaze": {"horizontal_deg": 20.0, "vertical_deg": 10.0}},
-    },
-    "tissue_only_pseudo_inverse": {
-        "summary": "Hold 15° abduction against tissue only, pseudo-inverse",
-        "value": {"gaze": {"horizontal_deg": -15.0, "vertical_deg": 0.0}, "physiology": False,
-                  "strategy": "pseudo_inverse"},
-    },
-}
-
-
-def _response_examples() -> dict[str, dict[str, Any]]:
-    from .hold_examples import RESPONSES
-
-    return {k: {"summary": EXAMPLES[k]["summary"], "value": v} for k, v in RESPONSES.items()}
+__all__ = ["build", "hold_one"]
 
 
 def _switch(v: Any) -> Any:
@@ -60,23 +41,28 @@ def hold_one(req: Any, default_model: str) -> dict[str, Any]:
     return d
 
 
-@router.post(
-    "/hold",
-    operation_id="hold",
-    summary="Tensions that hold a gaze against passive tissue and muscle forces",
-    response_model=HoldResponse,
-    responses={**POST_ERRORS, **ok_examples(_response_examples())},
-)
-async def hold(
-    request: Annotated[HoldRequest, Body(openapi_examples=EXAMPLES)],  # type: ignore[valid-type]
-    settings: SettingsDep,
-    solve: SolverDep,
-) -> Any:
-    """Net hold torque kφ at a gaze (Fick angles with Listing's-law torsion, or an explicit rotation) and
-    its allocation, N·mm and N in the head frame.
+def build(schemas: RequestSchemas) -> APIRouter:
+    """The router, with the request union of ``schemas`` (built from the strategy registry)."""
+    router = APIRouter(prefix="/v1", tags=["allocation"])
 
-    `physiology` (default on: Thelen 2003 force–length curves) scales upper bounds by the active curve and
-    subtracts the passive tensions' torque; `tissue` (default on: UPAT stiffness 2.225 N·mm/rad) sets k.
-    A gaze the muscles cannot hold is a 200 with status `unattainable` and its residual.
-    """
-    return await solve(hold_one, request, settings.default_model)
+    @router.post(
+        "/hold",
+        operation_id="hold",
+        summary="Tensions that hold a gaze against passive tissue and muscle forces",
+        response_model=HoldResponse,
+        responses={**POST_ERRORS, **ok_examples(examples.response_examples("hold"))},
+    )
+    async def hold(
+        request: Annotated[schemas.hold, Body(openapi_examples=examples.HOLD)],  # type: ignore[name-defined]
+        settings: SettingsDep,
+        solve: SolverDep,
+    ) -> Any:
+        """Net hold torque kφ at a gaze (Fick angles with Listing's-law torsion, or an explicit rotation) and
+        its allocation, N·mm and N in the head frame.
+        `physiology` (default on: Thelen 2003 force–length curves) scales upper bounds by the active curve and
+        subtracts the passive tensions' torque; `tissue` (default on: UPAT stiffness 2.225 N·mm/rad) sets k.
+        A gaze the muscles cannot hold is a 200 with status `unattainable` and its residual.
+        """
+        return await solve(hold_one, request, settings.default_model)
+
+    return router

@@ -1,7 +1,8 @@
 """POST /v1/allocate: one torque request, and the allocation it gets back.
 
-The request is a union over ``strategy`` (default ``nonnegative_qp``), so ``options`` are validated
-against the chosen strategy's own fields.
+The request is a union over ``strategy`` (default ``nonnegative_qp``), generated from the library's
+strategy registry by :mod:`service.schemas.requests`, so ``options`` are validated against the chosen
+strategy's own fields.
 """
 
 from __future__ import annotations
@@ -12,31 +13,10 @@ from pydantic import Field
 
 from allocator import STATUSES
 
-from .common import (
-    TORQUE_FRAME,
-    Eye,
-    Gaze,
-    RequestModel,
-    ResponseModel,
-    Torque,
-    Vector3,
-    tagged_union,
-)
+from .common import TORQUE_FRAME, Eye, Gaze, RequestModel, ResponseModel, Torque, Vector3
 from .eye_model import ModelChoice
-from .options import MinActivationOptions, NonnegativeQPOptions, PseudoInverseOptions
 
-__all__ = [
-    "AllocateRequest",
-    "AllocationResponse",
-    "PseudoInverseAllocate",
-    "NonnegativeQPAllocate",
-    "MinActivationAllocate",
-    "strategy_union",
-    "TargetFields",
-]
-
-DEFAULT_STRATEGY = "nonnegative_qp"
-STRATEGY_MESSAGE = "strategy must be one of 'pseudo_inverse', 'nonnegative_qp', 'min_activation'"
+__all__ = ["AllocateFields", "AllocationResponse", "TargetFields", "Status"]
 
 
 class TargetFields(RequestModel):
@@ -46,50 +26,13 @@ class TargetFields(RequestModel):
     model: ModelChoice | None = None
 
 
-class _AllocateBase(TargetFields):
+class AllocateFields(TargetFields):
+    """The fields of an allocate request besides ``strategy`` and ``options`` (see
+    :mod:`service.schemas.requests`)."""
+
     torque: Torque
     gaze: Gaze | None = Field(None, description="Gaze at which G is computed; null or absent: primary position.")
 
-
-class PseudoInverseAllocate(_AllocateBase):
-    """Allocate with the pseudo-inverse and the paper's constraint augmentation."""
-
-    strategy: Literal["pseudo_inverse"]
-    options: PseudoInverseOptions = Field(default_factory=PseudoInverseOptions)
-
-
-class NonnegativeQPAllocate(_AllocateBase):
-    """Allocate with the bounded minimum-effort QP (the default strategy)."""
-
-    strategy: Literal["nonnegative_qp"] = DEFAULT_STRATEGY
-    options: NonnegativeQPOptions = Field(default_factory=NonnegativeQPOptions)
-
-
-class MinActivationAllocate(_AllocateBase):
-    """Allocate with the fewest active muscles."""
-
-    strategy: Literal["min_activation"]
-    options: MinActivationOptions = Field(default_factory=MinActivationOptions)
-
-
-def strategy_union(members: dict[str, Any], default: str | None) -> Any:
-    """A union over the ``strategy`` field; ``default`` is used when the field is absent."""
-
-    def pick(v: Any) -> str | None:
-        s = v.get("strategy", default) if isinstance(v, dict) else getattr(v, "strategy", None)
-        return s if isinstance(s, str) and s in members else None
-
-    return tagged_union("unknown_strategy", members, pick, STRATEGY_MESSAGE)
-
-
-AllocateRequest = strategy_union(
-    {
-        "pseudo_inverse": PseudoInverseAllocate,
-        "nonnegative_qp": NonnegativeQPAllocate,
-        "min_activation": MinActivationAllocate,
-    },
-    DEFAULT_STRATEGY,
-)
 
 ByMuscle = dict[str, float]
 Status = Literal[STATUSES]  # type: ignore[valid-type]

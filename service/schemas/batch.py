@@ -6,19 +6,20 @@ published schema does not depend on the configuration.
 
 from __future__ import annotations
 
-from typing import Annotated, Any, Literal
+from typing import Annotated, Any
 
 from pydantic import Field, ValidationInfo, field_validator
 from pydantic_core import PydanticCustomError
 
-from .allocate import DEFAULT_STRATEGY, Status, TargetFields, strategy_union
+from .allocate import Status, TargetFields
 from .common import TORQUE_FRAME, Eye, Gaze, GazeAngle, ResponseModel, Torque
-from .options import MinActivationOptions, NonnegativeQPOptions, PseudoInverseOptions
 
-__all__ = ["BatchRequest", "BatchResponse"]
+__all__ = ["BatchFields", "BatchResponse"]
 
 
-class _BatchBase(TargetFields):
+class BatchFields(TargetFields):
+    """The fields of a batch request besides ``strategy`` and ``options`` (see :mod:`service.schemas.requests`)."""
+
     torques: list[Torque] = Field(
         min_length=1,
         description=f"Requested torques [[x, y, z], …], {TORQUE_FRAME}; at most BATCH_LIMIT rows "
@@ -54,32 +55,6 @@ class _BatchBase(TargetFields):
             )
         return v
 
-
-class PseudoInverseBatch(_BatchBase):
-    """A batch through the pseudo-inverse."""
-
-    strategy: Literal["pseudo_inverse"]
-    options: PseudoInverseOptions = Field(default_factory=PseudoInverseOptions)
-
-
-class NonnegativeQPBatch(_BatchBase):
-    """A batch through the bounded minimum-effort QP (default)."""
-
-    strategy: Literal["nonnegative_qp"] = DEFAULT_STRATEGY
-    options: NonnegativeQPOptions = Field(default_factory=NonnegativeQPOptions)
-
-
-class MinActivationBatch(_BatchBase):
-    """A batch through the minimum-activation search."""
-
-    strategy: Literal["min_activation"]
-    options: MinActivationOptions = Field(default_factory=MinActivationOptions)
-
-
-BatchRequest = strategy_union(
-    {"pseudo_inverse": PseudoInverseBatch, "nonnegative_qp": NonnegativeQPBatch, "min_activation": MinActivationBatch},
-    DEFAULT_STRATEGY,
-)
 
 Rows = list[list[float]]
 

@@ -67,12 +67,15 @@ def finite(*, ge: float | None = None, le: float | None = None, gt: float | None
     return Annotated[float, Field(strict=True, allow_inf_nan=False, ge=ge, le=le, gt=gt, **kw)]
 
 
-def tagged_union(name: str, tags: dict[str, Any], pick: Any, message: str) -> Any:
+def tagged_union(name: str, tags: dict[str, Any], pick: Any, message: str, context: dict[str, str] | None = None) -> Any:
     """A union whose branch is chosen by ``pick(value) -> tag | None`` (errors come from that branch
-    only); ``None`` gives the error type ``name`` with ``message``."""
+    only); ``None`` gives the error type ``name`` with ``message`` and the error's ``ctx`` ``context``."""
     DISCRIMINATOR_TAGS.update(tags)
     members = tuple(Annotated[t, Tag(k)] for k, t in tags.items())
-    return Annotated[Union[members], Discriminator(pick, custom_error_type=name, custom_error_message=message)]
+    return Annotated[
+        Union[members],
+        Discriminator(pick, custom_error_type=name, custom_error_message=message, custom_error_context=context),
+    ]
 
 
 TorqueComponent = finite(ge=-TORQUE_LIMIT_NMM, le=TORQUE_LIMIT_NMM)

@@ -2,16 +2,16 @@
 
 from __future__ import annotations
 
-from typing import Annotated, Any, Literal
+from typing import Annotated, Any
 
 from pydantic import Field, field_validator
 from pydantic_core import PydanticCustomError
 
-from .allocate import AllocationResponse, TargetFields, strategy_union
+from .allocate import AllocationResponse, TargetFields
 from .common import TORQUE_FRAME, Eye, Gaze, RequestModel, ResponseModel, Torque
-from .options import MinActivationOptions, NonnegativeQPOptions, PseudoInverseOptions
 
-__all__ = ["CompareRequest", "CompareResponse", "CompareEntry", "MAX_COMPARE_TORQUES", "MAX_COMPARE_STRATEGIES"]
+__all__ = ["CompareFields", "CompareEntryFields", "CompareResponse", "CompareEntry", "MAX_COMPARE_TORQUES",
+           "MAX_COMPARE_STRATEGIES"]
 
 MAX_COMPARE_TORQUES = 16
 MAX_COMPARE_STRATEGIES = 8
@@ -23,49 +23,22 @@ Label = Annotated[
 ]
 
 
-class PseudoInverseEntry(RequestModel):
-    strategy: Literal["pseudo_inverse"]
-    options: PseudoInverseOptions = Field(default_factory=PseudoInverseOptions)
+class CompareEntryFields(RequestModel):
+    """The fields of a compare entry besides ``strategy`` and ``options`` (see :mod:`service.schemas.requests`)."""
+
     label: Label | None = None
 
 
-class NonnegativeQPEntry(RequestModel):
-    strategy: Literal["nonnegative_qp"]
-    options: NonnegativeQPOptions = Field(default_factory=NonnegativeQPOptions)
-    label: Label | None = None
-
-
-class MinActivationEntry(RequestModel):
-    strategy: Literal["min_activation"]
-    options: MinActivationOptions = Field(default_factory=MinActivationOptions)
-    label: Label | None = None
-
-
-StrategyEntry = strategy_union(
-    {"pseudo_inverse": PseudoInverseEntry, "nonnegative_qp": NonnegativeQPEntry, "min_activation": MinActivationEntry},
-    None,
-)
-
-
-def _every_strategy() -> list[Any]:
-    return [PseudoInverseEntry(strategy="pseudo_inverse"), NonnegativeQPEntry(strategy="nonnegative_qp"),
-            MinActivationEntry(strategy="min_activation")]
-
-
-class CompareRequest(TargetFields):
-    """Torques and the strategies to run them through (default: all three with default options)."""
+class CompareFields(TargetFields):
+    """The fields of a compare request besides ``strategies``, whose entries are generated per strategy
+    (:mod:`service.schemas.requests`)."""
 
     torques: list[Torque] = Field(
         min_length=1, max_length=MAX_COMPARE_TORQUES,
         description=f"1…{MAX_COMPARE_TORQUES} requested torques [[x, y, z], …], {TORQUE_FRAME}.",
     )
     gaze: Gaze | None = Field(None, description="One gaze for every torque; absent: primary position.")
-    strategies: list[StrategyEntry] = Field(  # type: ignore[valid-type]
-        default_factory=_every_strategy, min_length=1, max_length=MAX_COMPARE_STRATEGIES,
-        description=f"1…{MAX_COMPARE_STRATEGIES} strategies with their options.",
-    )
-
-    @field_validator("strategies")
+    @field_validator("strategies", check_fields=False)
     @classmethod
     def _distinct_labels(cls, v: list[Any]) -> list[Any]:
         seen: set[str] = set()

@@ -13,11 +13,10 @@ from typing import Annotated, Any, Literal
 
 from pydantic import Field, StrictBool
 
-from .allocate import AllocationResponse, TargetFields, strategy_union
+from .allocate import AllocationResponse, TargetFields
 from .common import TORQUE_FRAME, Gaze, RequestModel, ResponseModel, Vector3, finite, tagged_union
-from .options import MinActivationOptions, NonnegativeQPOptions, PseudoInverseOptions
 
-__all__ = ["HoldRequest", "HoldResponse", "PhysiologyOptions", "TissueOptions"]
+__all__ = ["HoldFields", "HoldResponse", "PhysiologyOptions", "TissueOptions"]
 
 
 class PhysiologyOptions(RequestModel):
@@ -67,37 +66,13 @@ Tissue = Annotated[
 ]
 
 
-class _HoldBase(TargetFields):
+class HoldFields(TargetFields):
+    """The fields of a hold request besides ``strategy`` and ``options`` (see :mod:`service.schemas.requests`)."""
+
     gaze: Gaze
     physiology: Physiology = True
     tissue: Tissue = True
 
-
-class PseudoInverseHold(_HoldBase):
-    """Hold with the pseudo-inverse (negative tensions reported, never clipped)."""
-
-    strategy: Literal["pseudo_inverse"]
-    options: PseudoInverseOptions = Field(default_factory=PseudoInverseOptions)
-
-
-class NonnegativeQPHold(_HoldBase):
-    """Hold with the bounded minimum-effort QP (the default)."""
-
-    strategy: Literal["nonnegative_qp"] = "nonnegative_qp"
-    options: NonnegativeQPOptions = Field(default_factory=NonnegativeQPOptions)
-
-
-class MinActivationHold(_HoldBase):
-    """Hold with the fewest active muscles."""
-
-    strategy: Literal["min_activation"]
-    options: MinActivationOptions = Field(default_factory=MinActivationOptions)
-
-
-HoldRequest = strategy_union(
-    {"pseudo_inverse": PseudoInverseHold, "nonnegative_qp": NonnegativeQPHold, "min_activation": MinActivationHold},
-    "nonnegative_qp",
-)
 
 ByMuscle = dict[str, float]
 ByMuscleOrNull = dict[str, float | None]

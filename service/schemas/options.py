@@ -1,48 +1,57 @@
-"""Strategy options, one model per strategy; muscles addressed by name.
+"""Strategy option models, generated from the library's option specifications.
 
-Defaults are the library's (read from ``allocator.strategies()``, not repeated here). The numeric
-ranges are the service's sanity limits, wider than any physiological use: forces within 0…100 N
-(the strongest muscle pulls 1.574 N), weights within 1e-6…1e6, tolerance within 1e-12…1e-3 N.
+Nothing here names a strategy or an option: :func:`options_model` turns a strategy's
+``options_spec`` (:class:`allocator.formulations.OptionSpec`: kind, default, unit, limits, choices)
+into a request model, so a strategy added to the library's registry gets its schema, limits, units
+and descriptions in the service with no edit here. Defaults are the library's; muscles are addressed
+by name (objects keyed by muscle name); every number is a strict, finite JSON number within the
+option's limits.
 """
 
 from __future__ import annotations
 
+import copy
+import re
+from functools import lru_cache
 from typing import Annotated, Any, Literal
 
-from pydantic import Field, StrictBool
+from pydantic import Field, StrictBool, create_model
 
-import allocator
-from allocator import GROUPS
+from allocator import HUMAN_MUSCLES
+from allocator.formulations import OptionSpec, Strategy
 
 from .common import MuscleName, RequestModel, finite, tagged_union
 
-__all__ = [
-    "PseudoInverseOptions",
-    "NonnegativeQPOptions",
-    "MinActivationOptions",
-    "AxisWeights",
-    "STRATEGY_NAMES",
-    "BACKENDS",
-    "METHODS",
-    "FORCE_LIMIT_N",
-]
+__all__ = ["options_model", "option_type", "option_description", "camel"]
 
-#: Upper end of every force-valued option, N (about 60 × the strongest muscle's maximum force).
-FORCE_LIMIT_N = 100.0
-WEIGHT_MIN, WEIGHT_MAX = 1e-6, 1e6
-STRATEGY_NAMES = ("pseudo_inverse", "nonnegative_qp", "min_activation")
-#: Every backend the library knows; one not installed on the server is a 422 naming the installed ones.
-BACKENDS = ("active_set", "clarabel", "osqp", "daqp", "quadprog", "cvxpy")
-METHODS = ("auto", "enumerate", "milp")
+AXES = ("x", "y", "z")
 
 
-def _default(strategy: str, option: str) -> Any:
-    for s in allocator.strategies():
-        if s["name"] == strategy:
-            for o in s["options"]:
-                if o["name"] == option:
-                    return o["default"]
-    raise KeyError(f"{strategy}.{option}")  # pragma: no cover - a renamed library option
+def camel(name: str) -> str:
+    """``axis_weights`` → ``AxisWeights`` (names of generated component schemas)."""
+    return "".join(p[:1].upper() + p[1:] for p in re.split(r"[_\W]+", name) if p)
+
+
+def option_description(spec: OptionSpec) -> str:
+    """The spec's meaning, then the unit of its numbers and their range, in words."""
+    text = spec.doc.rstrip()
+    if spec.numeric:
+        text += f" Unit: {spec.unit or 'dimensionless'}."
+        if spec.range_text():
+            text += f" Range: {spec.range_text()}" + (" for each value." if spec.kind != "number" else ".")
+    if spec.kind == "per_muscle":
+        text += " A number for every muscle, or an object {muscle name: number} (muscles not named keep the default)."
+    if spec.kind == "axes":
+        text += " A number for every head-frame axis, or an object {x, y, z} (axes not named keep the default)."
+    if spec.max_items is not None:
+        text += f" At most {spec.max_items} items."
+    return text
+
+
+def _number(spec: OptionSpec) -> Any:
+    if spec.kind == "integer":
+        return Annotated[int, Field(strict=True, **spec.limits())]
+    return finite(**spec.limits())
 
 
 def _scalar_or_mapping(v: Any) -> str | None:
@@ -53,130 +62,76 @@ def _scalar_or_mapping(v: Any) -> str | None:
     return None
 
 
-def per_muscle(description: str, **bounds: float) -> Any:
-    """A number for every muscle, or ``{muscle name: number}`` (muscles not named keep the default)."""
-    num = finite(**bounds)
-    return Annotated[
-        tagged_union(
-            "per_muscle",
-            {"per_muscle_scalar": num, "per_muscle_mapping": dict[MuscleName, num]},
-            _scalar_or_mapping,
-            "must be a number (for every muscle) or an object {muscle name: number}",
-        ),
-        Field(description=description),
-    ]
-
-
-Tolerance = Annotated[
-    finite(ge=1e-12, le=1e-3),
-    Field(
-        description="N. Force threshold for counting a muscle active or at a bound; also the relative torque "
-        "tolerance: a residual above tolerance × (1 + ‖T‖) N·mm makes a torque unattainable. 1e-12…1e-3."
-    ),
-]
-Lower = per_muscle(
-    "Lower force bound F (N, LR-equivalent activation force), ≥ 0 (muscles only pull), ≤ 100.", ge=0.0, le=FORCE_LIMIT_N
-)
-Upper = per_muscle(
-    "Upper force bound F (N, LR-equivalent; default 1.471 N, the LR's maximum force = 100 % activation), 0…100.",
-    ge=0.0, le=FORCE_LIMIT_N,
-)
-Weights = per_muscle(
-    "Effort weights wᵢ in Σ wᵢFᵢ² (1/N²), 1e-6…1e6.", ge=WEIGHT_MIN, le=WEIGHT_MAX
-)
-AxisWeight = finite(ge=WEIGHT_MIN, le=WEIGHT_MAX)
-
-
-class AxisWeights(RequestModel):
-    """Per-axis weights of the torque error (1/(N·mm)²); axes not named keep weight 1."""
-
-    x: AxisWeight | None = Field(None, description="Weight of the x (elevation) error, 1/(N·mm)², 1e-6…1e6.")
-    y: AxisWeight | None = Field(None, description="Weight of the y (extorsion) error, 1/(N·mm)², 1e-6…1e6.")
-    z: AxisWeight | None = Field(None, description="Weight of the z (adduction) error, 1/(N·mm)², 1e-6…1e6.")
-
-
 def _scalar_or_axes(v: Any) -> str | None:
-    if isinstance(v, (dict, AxisWeights)):
+    if isinstance(v, (dict, RequestModel)):
         return "axis_mapping"
     if isinstance(v, (int, float)) and not isinstance(v, bool):
         return "axis_scalar"
     return None
 
 
-AxisWeightsOption = Annotated[
-    tagged_union(
-        "axis_weights",
-        {"axis_scalar": AxisWeight, "axis_mapping": AxisWeights},
-        _scalar_or_axes,
-        "must be a number (for every axis) or an object {x, y, z}",
-    ),
-    Field(
-        description="Weights aₖ (1/(N·mm)², head-frame axes) of the torque error Σ aₖ(GF − T)ₖ² minimised first "
-        "when T is unattainable; a number for all axes or {x, y, z}; 1e-6…1e6."
-    ),
-]
+@lru_cache(maxsize=None)
+def _axes_model(name: str, unit: str, limits: tuple[tuple[str, float], ...]) -> type[RequestModel]:
+    """``{x, y, z}`` object of an ``axes`` option; one class per (option name, unit, limits), so that
+    strategies sharing an option share its component schema."""
+    num = finite(**dict(limits))
+    probe = OptionSpec(name, "", None, "", unit, kind="number", **dict(limits))
+    fields = {
+        a: (num | None, Field(None, description=f"The {a} component (head frame). Unit: {unit or 'dimensionless'}."
+                              + (f" Range: {probe.range_text()}." if probe.range_text() else "")))
+        for a in AXES
+    }
+    return create_model(camel(name), __base__=RequestModel, __doc__=f"Per-axis {name} (head frame); axes not named "
+                        "keep the default.", **fields)
 
 
-class _BoundedOptions(RequestModel):
-    lower: Lower = _default("nonnegative_qp", "lower")
-    upper: Upper = _default("nonnegative_qp", "upper")
-    weights: Weights = _default("nonnegative_qp", "weights")
-    axis_weights: AxisWeightsOption = _default("nonnegative_qp", "axis_weights")
-    tolerance: Tolerance = _default("nonnegative_qp", "tolerance")
+def option_type(spec: OptionSpec) -> Any:
+    """The pydantic type of one option's value (``| None`` when the spec is nullable)."""
+    k = spec.kind
+    if k in ("number", "integer"):
+        t: Any = _number(spec)
+    elif k == "bool":
+        t = StrictBool
+    elif k == "choice":
+        t = Literal[spec.choices]  # type: ignore[valid-type]
+    elif k == "per_muscle":
+        num = _number(spec)
+        t = tagged_union(
+            "per_muscle",
+            {"per_muscle_scalar": num, "per_muscle_mapping": dict[MuscleName, num]},
+            _scalar_or_mapping,
+            "must be a number (for every muscle) or an object {muscle name: number}",
+        )
+    elif k == "axes":
+        t = tagged_union(
+            spec.name,
+            {"axis_scalar": _number(spec), "axis_mapping": _axes_model(spec.name, spec.unit, tuple(spec.limits().items()))},
+            _scalar_or_axes,
+            "must be a number (for every axis) or an object {x, y, z}",
+        )
+    elif k == "muscles":
+        t = Annotated[list[MuscleName], Field(max_length=spec.max_items or len(HUMAN_MUSCLES))]
+    elif k == "numbers":
+        t = Annotated[list[_number(spec)], Field(min_length=1, max_length=spec.max_items)]
+    elif k == "muscle_rows":
+        row = Annotated[dict[MuscleName, _number(spec)], Field(min_length=1)]
+        t = Annotated[list[row], Field(min_length=1, max_length=spec.max_items)]
+    else:  # pragma: no cover - OptionSpec checks its kind
+        raise ValueError(f"option {spec.name!r}: no request schema for kind {spec.kind!r}")
+    return t | None if spec.nullable else t
 
 
-class NonnegativeQPOptions(_BoundedOptions):
-    """Minimum effort Σ wᵢFᵢ² with G F = T and lower ≤ F ≤ upper (least torque error first when T is
-    unattainable)."""
-
-    backend: Literal[BACKENDS] = Field(  # type: ignore[valid-type]
-        _default("nonnegative_qp", "backend"),
-        description="QP solver; GET /v1/strategies lists those installed on this server.",
-    )
+def _field(spec: OptionSpec) -> tuple[Any, Any]:
+    desc = option_description(spec)
+    if isinstance(spec.default, (list, dict)):
+        default = spec.default
+        return option_type(spec), Field(default_factory=lambda: copy.deepcopy(default), description=desc)
+    return option_type(spec), Field(spec.default, description=desc)
 
 
-class MinActivationOptions(_BoundedOptions):
-    """Fewest active muscles within the bounds; ties broken by least Σ wᵢFᵢ²."""
-
-    all_sets: StrictBool = Field(_default("min_activation", "all_sets"), description="Also return every minimal muscle set.")
-    method: Literal[METHODS] = Field(  # type: ignore[valid-type]
-        _default("min_activation", "method"), description="Exact search: enumeration, MILP (HiGHS), or auto."
-    )
-
-
-ARow = Annotated[
-    dict[MuscleName, finite(ge=-1000.0, le=1000.0)],
-    Field(min_length=1, description="One row of A: {muscle name: coefficient (dimensionless, |a| ≤ 1000)}."),
-]
-
-
-class PseudoInverseOptions(RequestModel):
-    """F = B⁺[T; α] + (I − B⁺B)ε, B = [G; A] (paper Eqs. 6–9); negative forces are reported, never clipped."""
-
-    epsilon: per_muscle(  # type: ignore[valid-type]
-        "Null-space vector ε of Eq. 6/9 (N, LR-equivalent), |ε| ≤ 100.", ge=-FORCE_LIMIT_N, le=FORCE_LIMIT_N
-    ) = _default("pseudo_inverse", "epsilon")
-    group: Literal[GROUPS] | None = Field(  # type: ignore[valid-type]
-        _default("pseudo_inverse", "group"),
-        description="A Table 4 muscle group of the paper: its three other muscles are switched off.",
-    )
-    muscles_off: Annotated[list[MuscleName], Field(max_length=6)] = Field(
-        default_factory=lambda: list(_default("pseudo_inverse", "muscles_off")),
-        description="Muscles constrained to zero force (rows eᵢᵀ of A, α = 0).",
-    )
-    A: Annotated[list[ARow], Field(min_length=1, max_length=6)] | None = Field(
-        _default("pseudo_inverse", "A"), description="Extra constraint rows of A F = α (paper Eq. 7), by muscle name; coefficients dimensionless."
-    )
-    alpha: Annotated[list[finite(ge=-FORCE_LIMIT_N, le=FORCE_LIMIT_N)], Field(min_length=1, max_length=6)] | None = Field(
-        _default("pseudo_inverse", "alpha"),
-        description="Right-hand side α of A F = α (N), one per row of A; default zeros. |α| ≤ 100.",
-    )
-    redistribute: StrictBool = Field(
-        _default("pseudo_inverse", "redistribute"),
-        description="Switch off the most negative muscle and solve again until all forces are ≥ −tolerance.",
-    )
-    upper: per_muscle(  # type: ignore[valid-type]
-        "Force above which the status is above_maximum (N, LR-equivalent; default 1.471 N), > 0, ≤ 100.",
-        gt=0.0, le=FORCE_LIMIT_N,
-    ) = _default("pseudo_inverse", "upper")
-    tolerance: Tolerance = _default("pseudo_inverse", "tolerance")
+@lru_cache(maxsize=None)
+def options_model(cls: type[Strategy]) -> type[RequestModel]:
+    """The request model of ``cls``'s options, named ``<Class>Options`` (e.g. ``NonnegativeQPOptions``)."""
+    fields = {s.name: _field(s) for s in cls.options_spec}
+    return create_model(f"{cls.__name__}Options", __base__=RequestModel,
+                        __doc__=f"Options of strategy {cls.name}: {cls.description}", **fields)

@@ -17,7 +17,17 @@ class OptionInfo(ResponseModel):
     default: Any = Field(description="Value used when the option is absent.")
     unit: str = Field(description="Unit of the option's numbers ('' when it has none).")
     doc: str = Field(description="What the option means.")
+    kind: str = Field(
+        description="Shape of the value: number, integer, bool, choice, per_muscle, axes, muscles, numbers or "
+        "muscle_rows (allocator.formulations.KINDS)."
+    )
     choices: list[str] | None = Field(None, description="The valid values, when the option takes one of a closed set.")
+    ge: float | None = Field(None, description="Every number in the value is ≥ this, in the option's unit (N, …).")
+    gt: float | None = Field(None, description="Every number in the value is > this, in the option's unit (N, …).")
+    le: float | None = Field(None, description="Every number in the value is ≤ this, in the option's unit (N, …).")
+    lt: float | None = Field(None, description="Every number in the value is < this, in the option's unit (N, …).")
+    nullable: bool = Field(False, description="null is a valid value.")
+    max_items: int | None = Field(None, description="Most items of a list-valued option (count).")
 
 
 class StrategyInfo(ResponseModel):

@@ -52,30 +52,3 @@ def test_unholdable_gaze_is_a_result(client):
     r = client.post("/v1/hold", json={"gaze": GAZE, "tissue": {"elastic_n_mm_per_rad": 100}, "options": {"upper": 0.01}})
     assert r.status_code == 200
     assert r.json()["status"] == "unattainable" and r.json()["residual_norm"] > 1
-
-
-def _close(a, b, path="$"):
-    if isinstance(a, dict):
-        assert set(a) == set(b), path
-        for k in a:
-            _close(a[k], b[k], f"{path}.{k}")
-    elif isinstance(a, list):
-        assert len(a) == len(b), path
-        for i, (x, y) in enumerate(zip(a, b)):
-            _close(x, y, f"{path}[{i}]")
-    elif isinstance(a, float) and not isinstance(b, bool):
-        assert b == pytest.approx(a, rel=1e-5, abs=1e-9), path
-    else:
-        assert a == b, path
-
-
-def test_response_examples_are_real_outputs(client):
-    from service.routers.hold import EXAMPLES
-    from service.routers.hold_examples import RESPONSES
-
-    assert set(RESPONSES) == set(EXAMPLES)
-    for key, ex in EXAMPLES.items():
-        got = client.post("/v1/hold", json=ex["value"]).json()
-        want = dict(RESPONSES[key])
-        got["allocation"]["solve_time_ms"] = want["allocation"]["solve_time_ms"]
-        _close(want, got, key)

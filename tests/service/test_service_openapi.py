@@ -1,16 +1,13 @@
 """openapi/openapi.json is what the app serves; every endpoint documented with examples, stable
-operation ids, units and frames on every numeric field; the response examples are real outputs."""
+operation ids, units and frames on every numeric field. (The response examples are checked against
+the app by test_examples_drift.py.)"""
 
 from __future__ import annotations
 
 import json
-import math
 import re
 from pathlib import Path
 
-import pytest
-
-from service import examples
 from service.openapi import DEFAULT_PATH, main, render, spec
 
 SPEC_FILE = Path(__file__).resolve().parents[2] / "openapi" / "openapi.json"
@@ -22,6 +19,7 @@ OPERATION_IDS = {
     ("get", "/v1/model"): "get_model",
     ("get", "/healthz"): "healthz",
     ("get", "/readyz"): "readyz",
+    ("post", "/v1/hold"): "hold",
 }
 #: A unit (or the word for having none) that every numeric field's description must name.
 UNIT = re.compile(r"N·mm|\bmm\b|\bN\b|N²|1/N²|1/\(N·mm\)²|degrees|°|\bms\b|\bs\b|\bg\b|kg·mm²|dimensionless|count|bytes")
@@ -91,44 +89,3 @@ def test_every_vector_field_states_its_frame(client):
     for name, prop, desc in _numeric_properties(doc):
         if "[x, y, z]" in desc:
             assert "head frame" in desc, f"{name}.{prop}"
-
-
-def _close(a, b, path="$"):
-    if isinstance(a, dict):
-        assert isinstance(b, dict) and set(a) == set(b), f"{path}: keys {sorted(a)} vs {sorted(b)}"
-        for k in a:
-            if k in ("solve_time_ms",):
-                continue
-            _close(a[k], b[k], f"{path}.{k}")
-    elif isinstance(a, list):
-        assert isinstance(b, list) and len(a) == len(b), path
-        for i, (x, y) in enumerate(zip(a, b)):
-            _close(x, y, f"{path}[{i}]")
-    elif isinstance(a, float) or isinstance(b, float):
-        assert math.isclose(a, b, rel_tol=2e-5, abs_tol=1e-6), f"{path}: {a} vs {b}"
-    else:
-        assert a == b, f"{path}: {a!r} vs {b!r}"
-
-
-@pytest.mark.parametrize(
-    ("name", "path", "requests"),
-    [("allocate", "/v1/allocate", examples.ALLOCATE), ("batch", "/v1/allocate/batch", examples.BATCH),
-     ("compare", "/v1/compare", examples.COMPARE)],
-)
-def test_response_examples_are_what_the_app_returns(client, name, path, requests):
-    documented = examples.response_examples(name)
-    assert set(documented) == set(requests)
-    for key, ex in requests.items():
-        r = client.post(path, json=ex["value"])
-        assert r.status_code == 200, r.text
-        _close(documented[key]["value"], r.json(), f"{name}.{key}")
-
-
-def test_model_and_strategies_examples_are_what_the_app_returns(client):
-    got = client.get("/v1/model", params=examples.MODEL_QUERY).json()
-    ex = examples.response_examples("model")["gaze_10_deg_adduction"]["value"]
-    got["sources"] = {k: got["sources"][k] for k in ex["sources"]}  # the example keeps two sources
-    _close(ex, got, "model")
-    _close(examples.response_examples("strategies")["strategies"]["value"], client.get("/v1/strategies").json())
-    _close(examples.response_examples("health")["ok"]["value"], client.get("/healthz").json())
-    _close(examples.response_examples("ready")["ready"]["value"], client.get("/readyz").json())

@@ -5,7 +5,8 @@ from __future__ import annotations
 import pytest
 from pydantic import ValidationError
 
-from service.app import PUBLIC_ROUTERS, V1_ROUTERS, create_app
+from service.app import PUBLIC_ROUTERS, create_app, v1_routers
+from service.schemas.requests import request_schemas
 from service.settings import Settings
 
 from .conftest import make_client
@@ -74,7 +75,8 @@ def test_cors_only_when_configured():
 def test_registration_lists_cover_every_route():
     app = create_app(Settings(api_token=None))
     served = set(app.openapi()["paths"])
-    listed = {r.path for router in V1_ROUTERS + PUBLIC_ROUTERS for r in router.routes}
+    v1 = v1_routers(request_schemas())
+    listed = {r.path for router in v1 + PUBLIC_ROUTERS for r in router.routes}
     assert listed == served
-    assert all(r.path.startswith("/v1/") for router in V1_ROUTERS for r in router.routes)
+    assert all(r.path.startswith("/v1/") for router in v1 for r in router.routes)
     assert not any(r.path.startswith("/v1/") for router in PUBLIC_ROUTERS for r in router.routes)

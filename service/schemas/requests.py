@@ -1,0 +1,99 @@
+"""The request bodies that name a strategy, generated from the library's strategy registry.
+
+Every request of ``/v1/allocate``, ``/v1/allocate/batch``, ``/v1/compare`` (each entry) and
+``/v1/hold`` is a union over ``strategy``: one member per registered strategy, ``<Class><Endpoint>``
+(e.g. ``NonnegativeQPAllocate``), holding the endpoint's own fields, ``strategy`` and ``options``
+(the strategy's generated :func:`~service.schemas.options.options_model`). :func:`request_schemas`
+builds all four at app-creation time (``create_app``), so registering a strategy in
+``allocator.formulations`` is all it takes to serve it.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from functools import lru_cache
+from typing import Any, Literal
+
+from pydantic import Field, create_model
+
+from allocator.formulations import DEFAULT_STRATEGY, STRATEGIES, Strategy
+
+from .allocate import AllocateFields
+from .batch import BatchFields
+from .common import RequestModel, tagged_union
+from .compare import MAX_COMPARE_STRATEGIES, CompareEntryFields, CompareFields
+from .hold import HoldFields
+from .options import options_model
+
+__all__ = ["RequestSchemas", "request_schemas", "strategy_union"]
+
+
+@dataclass(frozen=True)
+class RequestSchemas:
+    """The request types of one app, built from one set of strategies."""
+
+    strategies: tuple[str, ...]
+    default: str | None
+    allocate: Any
+    batch: Any
+    compare: type[RequestModel]
+    hold: Any
+
+
+def strategy_union(base: type[RequestModel], suffix: str, classes: tuple[type[Strategy], ...], default: str | None,
+                   summary: str) -> tuple[Any, dict[str, type[RequestModel]]]:
+    """A union over ``strategy`` of ``base`` + ``strategy`` + ``options``, one member per class.
+    ``default`` is the strategy used when the field is absent (``None``: the field is required).
+    Returns the union and its members by strategy name."""
+    members: dict[str, type[RequestModel]] = {}
+    for cls in classes:
+        opts = options_model(cls)
+        has_default = cls.name == default
+        members[cls.name] = create_model(
+            f"{cls.__name__}{suffix}",
+            __base__=base,
+            __doc__=f"{summary} with strategy {cls.name}: {cls.description}",
+            strategy=(Literal[cls.name], Field(cls.name if has_default else ...,  # type: ignore[valid-type]
+                                                description="Strategy (GET /v1/strategies lists them)."
+                                                + (" Default." if has_default else ""))),
+            options=(opts, Field(default_factory=opts, description=f"Options of {cls.name}; absent ones take the "
+                                 "library's defaults (GET /v1/strategies).")),
+        )
+    names = tuple(members)
+
+    def pick(v: Any) -> str | None:
+        s = v.get("strategy", default) if isinstance(v, dict) else getattr(v, "strategy", None)
+        return s if isinstance(s, str) and s in members else None
+
+    union = tagged_union("unknown_strategy", members, pick, "strategy must be one of {choices}",
+                         {"choices": ", ".join(names)})
+    return union, members
+
+
+def request_schemas(strategies: Mapping[str, type[Strategy]] | None = None) -> RequestSchemas:
+    """The request types for ``strategies`` (default: the library's registry as it is now)."""
+    registry = STRATEGIES if strategies is None else strategies
+    return _build(tuple(registry.values()))
+
+
+@lru_cache(maxsize=8)
+def _build(classes: tuple[type[Strategy], ...]) -> RequestSchemas:
+    names = tuple(c.name for c in classes)
+    default = DEFAULT_STRATEGY if DEFAULT_STRATEGY in names else None
+    allocate, _ = strategy_union(AllocateFields, "Allocate", classes, default, "Allocate one torque")
+    batch, _ = strategy_union(BatchFields, "Batch", classes, default, "Allocate a batch of torques")
+    hold, _ = strategy_union(HoldFields, "Hold", classes, default, "Hold a gaze")
+    entry, members = strategy_union(CompareEntryFields, "Entry", classes, None, "One compare entry")
+    every: Callable[[], list[Any]] = lambda: [m(strategy=n) for n, m in members.items()]  # noqa: E731
+    compare = create_model(
+        "CompareRequest",
+        __base__=CompareFields,
+        __doc__="Torques and the strategies to run them through (default: every strategy with default options).",
+        strategies=(list[entry], Field(  # type: ignore[valid-type]
+            default_factory=every, min_length=1, max_length=MAX_COMPARE_STRATEGIES,
+            description=f"1…{MAX_COMPARE_STRATEGIES} strategies with their options (default: every strategy, "
+            "default options).",
+        )),
+    )
+    return RequestSchemas(strategies=names, default=default, allocate=allocate, batch=batch, compare=compare, hold=hold)
