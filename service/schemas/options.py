@@ -122,11 +122,8 @@ def option_type(spec: OptionSpec) -> Any:
 
 
 def _field(spec: OptionSpec) -> tuple[Any, Any]:
-    desc = option_description(spec)
-    if isinstance(spec.default, (list, dict)):
-        default = spec.default
-        return option_type(spec), Field(default_factory=lambda: copy.deepcopy(default), description=desc)
-    return option_type(spec), Field(spec.default, description=desc)
+    # A mutable default (``[]``) is copied by pydantic for every instance, and stays in the schema.
+    return option_type(spec), Field(copy.deepcopy(spec.default), description=option_description(spec))
 
 
 @lru_cache(maxsize=None)
