@@ -30,6 +30,9 @@ __all__ = [
 ]
 
 EXAMPLES_DIR = Path(__file__).resolve().parent.parent / "openapi" / "examples"
+#: Where an installed (non-editable) package finds them: docker/Dockerfile copies openapi/examples here
+#: before ``pip install .`` (package data), since a wheel holds only what is inside its packages.
+PACKAGED_DIR = Path(__file__).resolve().parent / "openapi_examples"
 #: Every ``solve_time_ms`` in the examples, ms: a timing is the machine's, not the example's.
 FIXED_SOLVE_TIME_MS = 0.1
 
@@ -141,7 +144,7 @@ _GET_KEYS = {"model": "gaze_10_deg_adduction", "strategies": "strategies", "heal
 def load_responses(name: str) -> dict[str, Any]:
     """``openapi/examples/<name>.json``: {example key: response body}; ``{}`` before the first
     ``make openapi`` (the spec test then fails for the missing examples)."""
-    path = EXAMPLES_DIR / f"{name}.json"
+    path = (PACKAGED_DIR if PACKAGED_DIR.is_dir() else EXAMPLES_DIR) / f"{name}.json"
     return json.loads(path.read_text(encoding="utf-8")) if path.exists() else {}
 
 
