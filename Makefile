@@ -24,7 +24,9 @@ test: $(STAMP)
 serve: $(STAMP)
 	$(BIN)/python -m uvicorn service.app:create_app --factory --host $(HOST) --port $(PORT) --workers $(WORKERS)
 
-# Response examples are re-run through the app first, so the spec's examples are real outputs.
+# Generated data, one command: the example requests are run through the app (openapi/examples/*.json,
+# every endpoint, hold included), then the spec that embeds them (openapi/openapi.json). Tests fail
+# when either is stale (tests/service/test_examples_drift.py, test_service_openapi.py).
 openapi: $(STAMP)
 	$(BIN)/python -m service.examples
 	$(BIN)/python -m service.openapi openapi/openapi.json
