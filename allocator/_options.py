@@ -44,7 +44,8 @@ KINDS = (
 class OptionSpec:
     """One strategy option, complete enough to validate it and to document it.
 
-    ``kind`` is one of :data:`KINDS`; ``type`` a short human-readable form of it. ``unit`` is the unit
+    ``kind`` is one of :data:`KINDS` (when omitted: ``choice`` with choices, ``bool`` for a boolean
+    default, else ``number``); ``type`` a short human-readable form of it. ``unit`` is the unit
     of every number in the value ("" for dimensionless numbers). ``ge``/``gt``/``le``/``lt`` bound
     every number in the value (inclusive / exclusive; in ``unit``): they are checked when the
     strategy is built (:meth:`check`) and published by the service. ``choices`` is the closed set of a
@@ -58,7 +59,7 @@ class OptionSpec:
     doc: str
     unit: str = ""
     choices: tuple[str, ...] | None = None
-    kind: str = "number"
+    kind: str | None = None
     ge: float | None = None
     gt: float | None = None
     le: float | None = None
@@ -67,6 +68,17 @@ class OptionSpec:
     max_items: int | None = None
 
     def __post_init__(self) -> None:
+        if self.kind is None:
+            # The obvious cases need no kind: a closed set, a boolean, a number.
+            inferred = ("choice" if self.choices is not None else
+                        "bool" if isinstance(self.default, bool) or self.type == "bool" else
+                        "integer" if self.type in ("int", "integer") else "number")
+            object.__setattr__(self, "kind", inferred)
+        if self.kind in ("number", "integer") and not (
+            self.default is None or (isinstance(self.default, (int, float)) and not isinstance(self.default, bool))
+        ):
+            raise ValueError(f"OptionSpec {self.name!r}: default {self.default!r} is not a number; set kind "
+                             f"(one of {', '.join(KINDS)})")
         if self.kind not in KINDS:
             raise ValueError(f"OptionSpec {self.name!r}: kind {self.kind!r} is not one of {', '.join(KINDS)}")
         if (self.kind == "choice") != (self.choices is not None):
