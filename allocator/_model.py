@@ -19,19 +19,23 @@ import numpy as np
 from ._errors import ModelError, UnknownMuscleError
 from ._gaze import gaze_rotations
 from ._geometry import MusclePaths, muscle_paths
+from ._wrap_opensim import opensim_sphere_paths
+from .opensim._joint import EyeJoint
 
 __all__ = ["EyeModel", "HUMAN_MUSCLES", "WRAPS", "bundled_models"]
 
 #: The six human extraocular muscles, in the default data-file order.
 HUMAN_MUSCLES = ("LR", "MR", "SR", "IR", "SO", "IO")
-#: Wrap-sphere choices: each muscle's own virtual globe through its insertion (SEE++), or the globe.
-WRAPS = ("virtual_globe", "globe")
+#: Wrap-sphere choices: each muscle's own virtual globe through its insertion (SEE++), the globe, or
+#: OpenSim ``WrapSphere`` semantics on each muscle's own sphere (``wrap_centre_mm``/``wrap_radius_mm``;
+#: the insertion may lie off it; :mod:`allocator._wrap_opensim`).
+WRAPS = ("virtual_globe", "globe", "opensim_sphere")
 _EYES = ("right", "left")
-_TOP_KEYS = {"schema", "name", "title", "eye", "frame", "units", "globe", "sources", "muscles", "muscle_set", "wrap"}
+_TOP_KEYS = {"schema", "name", "title", "eye", "frame", "units", "globe", "sources", "muscles", "muscle_set", "wrap", "joint"}
 _REQUIRED_TOP = ("name", "globe", "muscles")
 _MUSCLE_KEYS = {
     "name", "long_name", "origin_mm", "insertion_mm", "pulley_mm", "lambda", "max_force_N",
-    "optimal_fiber_length_mm", "tendon_slack_length_mm", "rest_length_mm",
+    "optimal_fiber_length_mm", "tendon_slack_length_mm", "rest_length_mm", "wrap_centre_mm", "wrap_radius_mm",
 }
 _REQUIRED_MUSCLE = ("name", "origin_mm", "insertion_mm", "lambda", "max_force_N")
 _NAME_RE = re.compile(r"^[A-Za-z][A-Za-z0-9_]{0,31}$")
@@ -83,6 +87,9 @@ class EyeModel:
 
     Arrays are in :attr:`muscles` order: ``origin``, ``insertion``, ``pulley`` (n, 3) mm (``pulley``
     equals ``origin`` where the muscle has none), ``lam`` (n,) the paper's λ, ``max_force`` (n,) N.
+    With ``wrap="opensim_sphere"``: ``wrap_centre`` (n, 3) mm (globe frame, primary position) and
+    ``wrap_sphere_radius`` (n,) mm, each muscle's OpenSim wrap sphere. ``joint``: the OpenSim eye joint's
+    coordinates (names, head-frame axes, order) when the model came from an ``.osim`` file, else None.
     """
 
     name: str
@@ -104,6 +111,9 @@ class EyeModel:
     wrap: str = "virtual_globe"
     muscle_set: str = "human"
     sources: Mapping[str, str] = field(default_factory=dict)
+    wrap_centre: np.ndarray | None = None
+    wrap_sphere_radius: np.ndarray | None = None
+    joint: EyeJoint | None = None
 
     # ---------------------------------------------------------------- construction
     @classmethod
@@ -112,16 +122,28 @@ class EyeModel:
         return cls.named("miller_demer")
 
     @classmethod
-    def named(cls, name: str, *, eye: str = "right", wrap: str = "virtual_globe") -> EyeModel:
-        """A bundled geometry set by name (see :func:`bundled_models`), optionally mirrored/re-wrapped."""
+    def named(cls, name: str, *, eye: str = "right", wrap: str | None = None) -> EyeModel:
+        """A bundled geometry set by name (see :func:`bundled_models`), optionally mirrored/re-wrapped
+        (``wrap=None``: the model's own wrap, ``virtual_globe`` for the SEE++ sets, ``opensim_sphere`` for
+        ``upat``)."""
         names = bundled_models()
         if name not in names:
             raise ModelError("model", f"unknown model {name!r}", choices=names)
         if eye not in _EYES:
             raise ModelError("eye", f"unknown eye {eye!r}", choices=_EYES)
-        if wrap not in WRAPS:
+        if wrap is not None and wrap not in WRAPS:
             raise ModelError("wrap", f"unknown wrap {wrap!r}", choices=WRAPS)
         return _bundled(name, eye, wrap)
+
+    @classmethod
+    def from_osim(cls, path: str | Path, eye: str = "right", *, muscle_names: Mapping[str, str] | None = None,
+                  wrap: str = "opensim_sphere") -> EyeModel:
+        """Read an OpenSim 3.x or 4.x model file (see :func:`allocator.opensim.read_osim`): the six muscles
+        of ``eye`` (UPAT names such as ``r_Lateral_Rectus`` by default; ``muscle_names`` maps our names
+        ``LR, MR, SR, IR, SO, IO`` to the file's), in the head frame of eye-geometry.md, mm."""
+        from .opensim import read_osim
+
+        return read_osim(path, eye=eye, muscle_names=muscle_names, wrap=wrap)
 
     @classmethod
     def from_file(cls, path: str | Path) -> EyeModel:
@@ -196,8 +218,13 @@ class EyeModel:
             pul = m.get("pulley_mm")
             row["has_pulley"] = pul is not None
             row["pulley"] = row["origin"] if pul is None else _vec3(f"{where}.pulley_mm", pul)
-            for key in ("optimal_fiber_length_mm", "tendon_slack_length_mm", "rest_length_mm"):
+            for key in ("optimal_fiber_length_mm", "tendon_slack_length_mm", "rest_length_mm", "wrap_radius_mm"):
                 row[key] = _positive(f"{where}.{key}", m[key]) if key in m else None
+            row["wrap_centre_mm"] = _vec3(f"{where}.wrap_centre_mm", m["wrap_centre_mm"]) if "wrap_centre_mm" in m else None
+            if wrap == "opensim_sphere":
+                for key in ("wrap_centre_mm", "wrap_radius_mm"):
+                    if row[key] is None:
+                        raise ModelError(f"{where}.{key}", "is required with wrap 'opensim_sphere'")
             _check_points(where, row, radius, wrap)
             rows.append(row)
 
@@ -224,6 +251,9 @@ class EyeModel:
                 raise ModelError(f"muscles.{miss}.{key}", "given for some muscles but not this one")
             return _ro(vals)
 
+        joint = None
+        if data.get("joint") is not None:
+            joint = EyeJoint.from_dict(data["joint"])
         return cls(
             name=name,
             title=str(data.get("title", name)),
@@ -244,6 +274,9 @@ class EyeModel:
             wrap=wrap,
             muscle_set=muscle_set,
             sources=dict(data.get("sources", {})),
+            wrap_centre=opt("wrap_centre_mm"),
+            wrap_sphere_radius=opt("wrap_radius_mm"),
+            joint=joint,
         )
 
     def to_dict(self) -> dict[str, Any]:
@@ -263,9 +296,12 @@ class EyeModel:
                 ("optimal_fiber_length_mm", self.optimal_fiber_length),
                 ("tendon_slack_length_mm", self.tendon_slack_length),
                 ("rest_length_mm", self.rest_length),
+                ("wrap_radius_mm", self.wrap_sphere_radius),
             ):
                 if arr is not None:
                     m[key] = float(arr[i])
+            if self.wrap_centre is not None:
+                m["wrap_centre_mm"] = self.wrap_centre[i].tolist()
             muscles.append(m)
         return {
             "schema": "eye-muscle-allocator/eye-model/1",
@@ -277,6 +313,7 @@ class EyeModel:
             "globe": {"mass_g": self.globe_mass_g, "radius_mm": self.globe_radius_mm},
             "sources": dict(self.sources),
             "muscles": muscles,
+            **({"joint": self.joint.to_dict()} if self.joint is not None else {}),
         }
 
     # ---------------------------------------------------------------- variants
@@ -284,9 +321,11 @@ class EyeModel:
         """The other eye: every point's x negated (eye-geometry.md); same head axes."""
         d = self.to_dict()
         for m in d["muscles"]:
-            for key in ("origin_mm", "insertion_mm", "pulley_mm"):
-                if m[key] is not None:
+            for key in ("origin_mm", "insertion_mm", "pulley_mm", "wrap_centre_mm"):
+                if m.get(key) is not None:
                     m[key][0] = -m[key][0]
+        # The joint's coordinates belong to this eye's joint in the file, not to its mirror image.
+        d.pop("joint", None)
         d["eye"] = "left" if self.eye == "right" else "right"
         return EyeModel.from_dict(d)
 
@@ -308,6 +347,8 @@ class EyeModel:
         """Radius (n,) of each muscle's wrap sphere, mm."""
         if self.wrap == "globe":
             return np.full(self.n_muscles, self.globe_radius_mm)
+        if self.wrap == "opensim_sphere":
+            return np.asarray(self.wrap_sphere_radius)
         return np.linalg.norm(self.insertion, axis=1)
 
     @property
@@ -343,6 +384,9 @@ class EyeModel:
 
     def paths_at(self, rotations: np.ndarray) -> MusclePaths:
         """Muscle paths for globe rotation matrices (N, 3, 3)."""
+        if self.wrap == "opensim_sphere":
+            return opensim_sphere_paths(rotations, self.origin, self.insertion, self.pulley, self.wrap_centre,
+                                        self.wrap_sphere_radius)
         return muscle_paths(rotations, self.origin, self.wrap_insertion, self.pulley, self.wrap_radius)
 
     def moment_matrix(self, gaze: Any = None) -> np.ndarray:
@@ -385,7 +429,7 @@ def _bundled(name: str, eye: str, wrap: str) -> EyeModel:
     """Bundled models are immutable (frozen, read-only arrays), so one instance per variant serves all."""
     text = (resources.files("allocator") / "data" / f"{name}.json").read_text()
     m = EyeModel.from_dict(json.loads(text))
-    m = m if wrap == m.wrap else m.with_wrap(wrap)
+    m = m if wrap is None or wrap == m.wrap else m.with_wrap(wrap)
     return m.mirrored() if eye != m.eye else m
 
 
@@ -395,8 +439,11 @@ def _check_points(where: str, row: dict[str, Any], radius: float, wrap: str) -> 
     if ilen < radius - 0.01:
         raise ModelError(f"{where}.insertion_mm", f"lies inside the globe (|I| = {ilen:.3f} mm < radius {radius} mm)")
     r_wrap = radius if wrap == "globe" else ilen
+    centre = np.zeros(3)
+    if wrap == "opensim_sphere":
+        r_wrap, centre = row["wrap_radius_mm"], row["wrap_centre_mm"]
     for key, pt in (("pulley_mm" if row["has_pulley"] else "origin_mm", p), ("origin_mm", o)):
-        dist = float(np.linalg.norm(pt))
+        dist = float(np.linalg.norm(pt - centre))
         if dist <= r_wrap:
             raise ModelError(
                 f"{where}.{key}",

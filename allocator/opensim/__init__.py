@@ -1,0 +1,28 @@
+"""OpenSim interoperability: ``.osim`` eye models in, ``.mot``/``.sto`` storage files in and out.
+
+* :func:`read_osim` (also :meth:`allocator.EyeModel.from_osim`) — an OpenSim 3.x/4.x model's eye;
+* :func:`strip_plugins` — a copy of a model file without plugin elements pip's OpenSim cannot load;
+* :func:`read_storage` / :func:`read_motion` — an OpenSim storage file, and its eye-joint coordinates as
+  globe rotations (head frame) for :func:`allocator.dynamics.simulate`, ``hold`` and ``compare``;
+* :func:`write_storage` and :func:`simulation_storage` — results as an OpenSim ``.sto`` (activations as
+  ``<muscle>.activation``, forces in N, SI units).
+"""
+
+from ._joint import EyeJoint
+from ._osim import UPAT_MUSCLE_NAMES, OsimPluginWarning, muscle_names_for, read_osim, strip_plugins
+from ._storage import Motion, Storage, read_motion, read_storage, simulation_storage, write_storage
+
+__all__ = [
+    "EyeJoint",
+    "Motion",
+    "OsimPluginWarning",
+    "Storage",
+    "UPAT_MUSCLE_NAMES",
+    "muscle_names_for",
+    "read_motion",
+    "read_osim",
+    "read_storage",
+    "simulation_storage",
+    "strip_plugins",
+    "write_storage",
+]
