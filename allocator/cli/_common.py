@@ -24,7 +24,8 @@ def parse_options(pairs: list[str] | None) -> dict[str, Any]:
 
 
 def add_model_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--model", default=None, help="bundled geometry name (default: miller_demer) or a JSON model file")
+    p.add_argument("--model", default=None, help="bundled geometry name (default: miller_demer), a JSON model file, "
+                                                 "or an OpenSim .osim model (its eye muscles, see docs/opensim.md)")
     p.add_argument("--eye", choices=("right", "left"), default=None, help="eye (default: the model's, right)")
 
 
@@ -41,6 +42,8 @@ def load_model(name: str | None, eye: str | None):
     from .._api import resolve_model
     from .._model import EyeModel
 
+    if name is not None and name.lower().endswith(".osim"):
+        return resolve_model(EyeModel.from_osim(name, eye=eye or "right"), eye)
     if name is not None and (name.endswith(".json") or Path(name).exists()):
         return resolve_model(EyeModel.from_file(name), eye)
     return resolve_model(name, eye)

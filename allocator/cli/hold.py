@@ -19,8 +19,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("hold", help="tensions that hold a gaze (Listing's law) against passive loads",
                        description="Hold torque kφ − T_passive at a Fick gaze with Listing's-law torsion, and its "
                                    "allocation to the muscles (N, N·mm, head frame).")
-    p.add_argument("--gaze", nargs=2, type=float, metavar=("H", "V"), required=True,
+    g = p.add_mutually_exclusive_group(required=True)
+    g.add_argument("--gaze", nargs=2, type=float, metavar=("H", "V"),
                    help="Fick gaze in degrees: horizontal (+ adduction) then vertical (+ elevation)")
+    g.add_argument("--motion-file", metavar="FILE", help="OpenSim .mot/.sto of the eye joint's coordinates: hold the "
+                                                         "orientation of the row nearest --time")
+    p.add_argument("--time", type=float, default=0.0, metavar="S", help="row time for --motion-file (s; default 0)")
     p.add_argument("--strategy", default="nonnegative_qp", help="pseudo_inverse | nonnegative_qp | min_activation")
     p.add_argument("--option", "-o", action="append", metavar="KEY=VALUE", help="strategy option (repeatable)")
     add_load_arguments(p, physiology_default="on", tissue_default="on")
@@ -31,14 +35,20 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     model = load_model(args.model, args.eye)
-    gaze = {"horizontal_deg": args.gaze[0], "vertical_deg": args.gaze[1]}
+    if args.motion_file:
+        from ..opensim import read_motion
+
+        gaze = read_motion(args.motion_file, model).at(args.time)
+    else:
+        gaze = {"horizontal_deg": args.gaze[0], "vertical_deg": args.gaze[1]}
     r = hold(gaze, strategy=args.strategy, model=model, physiology=parse_switch(args.physiology, "--physiology"),
              tissue=parse_switch(args.tissue, "--tissue"), **parse_options(args.option))
     if args.json:
         print(json.dumps(r.to_dict(), indent=2))
         return 0
     console = Console()
-    t = Table(title=f"hold gaze h={args.gaze[0]:g}°, v={args.gaze[1]:g}° · {r.allocation.strategy} · model {r.allocation.model}")
+    where = f"{args.motion_file} at t={args.time:g} s" if args.motion_file else f"h={args.gaze[0]:g}°, v={args.gaze[1]:g}°"
+    t = Table(title=f"hold gaze {where} · {r.allocation.strategy} · model {r.allocation.model}")
     for col in ("muscle", "tension (N)", "active λF (N)", "passive (N)", "upper F (N)", "Δ length (mm)", "l̃"):
         t.add_column(col, justify="left" if col == "muscle" else "right")
     for i, m in enumerate(r.muscles):

@@ -23,7 +23,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     src = p.add_mutually_exclusive_group(required=True)
     src.add_argument("--motion", choices=MOTIONS, help="primitive motion (paper section IV-B)")
     src.add_argument("--profile", metavar="FILE", help="CSV/Parquet with t_s and horizontal_deg, vertical_deg "
-                                                       "(gaze) or alpha_x/y/z_rad_s2 (acceleration)")
+                                                       "(gaze) or alpha_x/y/z_rad_s2 (acceleration); or an OpenSim "
+                                                       ".mot/.sto of the eye joint's coordinates (model from an .osim "
+                                                       "or 'upat')")
     p.add_argument("--angle-deg", type=float, default=10.0, help="rotation reached at the end (deg; default 10)")
     p.add_argument("--acceleration", type=float, default=None, metavar="RAD_S2",
                    help="angular acceleration (rad/s²), instead of --angle-deg")
@@ -37,6 +39,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--format", choices=FORMATS, default=None, help="table format (default: from the suffix)")
     p.add_argument("--plot", default=None, metavar="PNG", help="plot file (default: --out with .png)")
     p.add_argument("--no-plot", action="store_true", help="write no plot")
+    p.add_argument("--sto", default=None, metavar="FILE", help="also write an OpenSim .sto of activations "
+                                                               "(<muscle>.activation) and forces (N)")
     p.set_defaults(func=run)
 
 
@@ -45,6 +49,10 @@ def run(args: argparse.Namespace) -> int:
     if args.motion:
         traj = primitive_motion(args.motion, angle_deg=args.angle_deg, acceleration_rad_s2=args.acceleration,
                                 duration_s=args.duration, dt_s=args.dt, eye=model.eye)
+    elif Path(args.profile).suffix.lower() in (".mot", ".sto"):
+        from ..opensim import read_motion
+
+        traj = read_motion(args.profile, model).trajectory(dt_s=args.dt)
     else:
         traj = load_profile(args.profile, dt_s=args.dt, eye=model.eye)
     r = simulate(traj, strategy=args.strategy, model=model, physiology=parse_switch(args.physiology, "--physiology"),
@@ -52,6 +60,10 @@ def run(args: argparse.Namespace) -> int:
     out = r.write(args.out, args.format)
     summary = r.summary()
     summary["table"] = str(out)
+    if args.sto:
+        from ..opensim import simulation_storage
+
+        summary["sto"] = str(simulation_storage(r, model, args.sto, what="both"))
     if not args.no_plot:
         png = Path(args.plot) if args.plot else Path(args.out).with_suffix(".png")
         summary["plot"] = str(plot_simulation(r, png))

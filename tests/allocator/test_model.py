@@ -11,7 +11,7 @@ from allocator import HUMAN_MUSCLES, EyeModel, ModelError, UnknownMuscleError, b
 
 
 def test_bundled_sets_and_default(model):
-    assert set(bundled_models()) == {"miller_demer", "volkmann"}
+    assert set(bundled_models()) == {"miller_demer", "volkmann", "upat"}  # upat: issue 15
     assert model.name == "miller_demer"
     assert model.muscles == HUMAN_MUSCLES
     assert model.globe_radius_mm == 11.99 and model.globe_mass_g == 7.5
@@ -120,7 +120,7 @@ def test_custom_muscle_set_allowed_when_declared():
 def test_unknown_names_list_choices(tmp_path):
     with pytest.raises(ModelError) as exc:
         EyeModel.named("nope")
-    assert exc.value.choices == ("miller_demer", "volkmann")
+    assert exc.value.choices == ("miller_demer", "upat", "volkmann")  # upat: issue 15
     with pytest.raises(UnknownMuscleError) as exc2:
         EyeModel.default().index("XX")
     assert "LR" in str(exc2.value)

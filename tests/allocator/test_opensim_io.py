@@ -1,0 +1,184 @@
+"""OpenSim interoperability without OpenSim itself: .osim reading, the opensim_sphere wrap, .mot/.sto I/O."""
+
+from __future__ import annotations
+
+import json
+import re
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from allocator import EyeModel, ModelError, allocate
+from allocator.cli import main
+from allocator.opensim import (
+    OsimPluginWarning,
+    read_motion,
+    read_osim,
+    read_storage,
+    strip_plugins,
+    write_storage,
+)
+
+# An unchanged copy of the UPAT model (CC BY 4.0, attribution in tests/data/upat/README.md).
+UPAT = Path(__file__).resolve().parents[1] / "data" / "upat" / "UPAT_Eye_Model_Passive_Pulleys_v3.osim"
+
+
+def _load(path=UPAT, **kw):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", OsimPluginWarning)
+        return EyeModel.from_osim(path, **kw)
+
+
+def test_upat_reads_with_a_plugin_warning_and_derived_frame():
+    with pytest.warns(OsimPluginWarning, match="FixationController"):
+        m = EyeModel.from_osim(UPAT)
+    assert m.muscles == ("LR", "MR", "SR", "IR", "SO", "IO") and m.wrap == "opensim_sphere"
+    # OpenSim: x anterior, y superior, z right → head: x = z_osim, y = x_osim, z = y_osim (derived, not assumed).
+    np.testing.assert_array_equal(m.joint.head_from_osim, [[0, 0, 1], [1, 0, 0], [0, 1, 0]])
+    assert m.joint.coordinates == ("r_eye_add_abd", "r_eye_sup_inf", "r_eye_inc_exc")
+    # add_abd about superior (+ = adduction), sup_inf about temporal (+ = elevation), inc_exc about anterior.
+    np.testing.assert_array_equal(m.joint.axes, [[0, 0, 1], [1, 0, 0], [0, 1, 0]])
+    # LR insertion (0.0065, 0, 0.0101) m → (10.1, 6.5, 0) mm; temporal and anterior.
+    np.testing.assert_allclose(m.insertion[0], [10.1, 6.5, 0.0], atol=1e-12)
+    np.testing.assert_allclose(m.max_force, [1.471, 1.574, 1.1768, 1.4269, 0.6031, 0.559])
+    np.testing.assert_allclose(m.lam, m.max_force / 1.471)
+    np.testing.assert_allclose(m.optimal_fiber_length, [48.98, 40.84, 44.87, 45.49, 39.56, 41.10])
+    np.testing.assert_allclose(m.tendon_slack_length, [8.4, 3.8, 5.4, 4.8, 26.5, 1.5])
+    np.testing.assert_allclose(m.wrap_sphere_radius, 12.0)
+    assert m.globe_mass_g == pytest.approx(7.5) and m.globe_radius_mm == pytest.approx(12.0)
+    # Anatomical sense of the moments in primary position: LR abducts (−z), MR adducts, SR elevates.
+    G = m.moment_matrix()
+    assert G[2, 0] < -10 and G[2, 1] > 10 and G[0, 2] > 5 and G[0, 3] < -5
+
+
+def test_bundled_upat_equals_the_file():
+    b, f = EyeModel.named("upat"), _load()
+    for a in ("origin", "insertion", "pulley", "lam", "max_force", "wrap_centre", "wrap_sphere_radius"):
+        np.testing.assert_array_equal(getattr(b, a), getattr(f, a))
+    assert "CC BY 4.0" in b.sources["licence"] and "Filip" in b.sources["authors"]
+    np.testing.assert_allclose(b.moment_matrix({"horizontal_deg": 10, "vertical_deg": 5}),
+                               f.moment_matrix({"horizontal_deg": 10, "vertical_deg": 5}))
+    r = allocate([0, 0, 2.0], model="upat")
+    assert r.status == "optimal" and np.abs(r.residual).max() < 1e-9
+
+
+def test_muscle_name_mapping_and_errors(tmp_path):
+    text = UPAT.read_text().replace("r_Lateral_Rectus", "RLR")
+    p = tmp_path / "renamed.osim"
+    p.write_text(text)
+    with pytest.raises(ModelError, match="no force named 'r_Lateral_Rectus'") as exc:
+        _load(p)
+    assert "RLR" in exc.value.choices
+    m = _load(p, muscle_names={"LR": "RLR"})
+    assert m.joint.muscle_names["LR"] == "RLR"
+    np.testing.assert_allclose(m.insertion, _load().insertion)
+    with pytest.raises(ModelError, match="muscle_names.XX"):
+        _load(p, muscle_names={"XX": "RLR"})
+
+
+@pytest.mark.parametrize(("old", "new", "match"), [
+    ("<dimensions> 0.012 0.012 0.012</dimensions>", "<dimensions> 0.012 0.013 0.012</dimensions>", "unequal radii"),
+    ("<quadrant>all</quadrant>", "<quadrant>+x</quadrant>", "quadrant"),
+])
+def test_unsupported_wrap_objects_name_themselves(tmp_path, old, new, match):
+    p = tmp_path / "bad.osim"
+    p.write_text(UPAT.read_text().replace(old, new, 1))
+    with pytest.raises(ModelError, match=match) as exc:
+        _load(p)
+    assert "right_eye_wrap" in str(exc.value)
+
+
+def test_wrap_cylinder_is_rejected(tmp_path):
+    text = re.sub(r"<WrapEllipsoid name=\"right_eye_wrap\">(.*?)</WrapEllipsoid>",
+                  r'<WrapCylinder name="right_eye_wrap">\1</WrapCylinder>', UPAT.read_text(), count=1, flags=re.S)
+    p = tmp_path / "cyl.osim"
+    p.write_text(text)
+    with pytest.raises(ModelError, match="WrapCylinder") as exc:
+        _load(p)
+    assert exc.value.choices == ("WrapSphere", "WrapEllipsoid with equal radii")
+
+
+def test_strip_plugins_and_left_eye_missing(tmp_path):
+    out = tmp_path / "clean.osim"
+    removed = strip_plugins(UPAT, out)
+    assert removed == ["FixationController 'fixation_controller' in ControllerSet"]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", OsimPluginWarning)
+        EyeModel.from_osim(out)
+    with pytest.raises(ModelError, match="l_Lateral_Rectus"):
+        _load(eye="left")
+
+
+def test_opensim_sphere_semantics_by_hand():
+    """Insertion off the sphere: P → T₁ → arc → T₂ → I, tangents of the right lengths; no wrap when the
+    segment misses the sphere; the moment is −dL/dθ (finite differences)."""
+    m = EyeModel.named("upat")
+    P = m.paths({"horizontal_deg": 0, "vertical_deg": 0})
+    assert P.wraps[0].all()
+    r = m.wrap_sphere_radius
+    t1 = P.tangent[0]
+    np.testing.assert_allclose(np.linalg.norm(t1, axis=1), r)
+    # T₁ is a tangent point: (P − T₁) ⟂ T₁.
+    np.testing.assert_allclose(np.einsum("ni,ni->n", m.pulley - t1, t1), 0, atol=1e-12)
+    # −dL/dθ about each head axis equals the moment (central differences).
+    from scipy.spatial.transform import Rotation
+    R0 = Rotation.from_rotvec([0.1, -0.05, 0.2]).as_matrix()
+    mom = m.paths_at(R0[None]).moment[0]
+    h = 1e-6
+    for k in range(3):
+        e = np.zeros(3)
+        e[k] = h
+        Lp = m.paths_at((Rotation.from_rotvec(e).as_matrix() @ R0)[None]).length[0]
+        Lm = m.paths_at((Rotation.from_rotvec(-e).as_matrix() @ R0)[None]).length[0]
+        np.testing.assert_allclose(-(Lp - Lm) / (2 * h), mom[:, k], atol=1e-6)
+    # Far enough into its own field the LR leaves the sphere; straight pull from the insertion then.
+    far = m.paths({"horizontal_deg": -60, "vertical_deg": 0})
+    assert not far.wraps[0, 0]
+    np.testing.assert_allclose(far.tangent[0, 0], far.insertion[0, 0])
+
+
+def test_storage_round_trip_and_motion(tmp_path):
+    m = EyeModel.named("upat")
+    t = np.linspace(0, 0.05, 11)
+    cols = {"r_eye_add_abd": 10 * t / 0.05, "r_eye_sup_inf": -5 * t / 0.05, "r_eye_inc_exc": 0 * t}
+    write_storage(tmp_path / "deg.mot", t, cols, in_degrees=True, name="test")
+    write_storage(tmp_path / "rad.sto", t, {k: np.radians(v) for k, v in cols.items()}, in_degrees=False)
+    st = read_storage(tmp_path / "deg.mot")
+    assert st.in_degrees and st.labels == ("time", *cols) and st.name == "test"
+    a, b = read_motion(tmp_path / "deg.mot", m), read_motion(tmp_path / "rad.sto", m)
+    np.testing.assert_allclose(a.rotations, b.rotations, atol=1e-14)
+    # Body-fixed order add_abd (about superior), then sup_inf (about the turned temporal axis).
+    from scipy.spatial.transform import Rotation
+    want = Rotation.from_euler("ZX", [10, -5], degrees=True).as_matrix()
+    np.testing.assert_allclose(a.rotations[-1], want, atol=1e-14)
+    # 4.x state-path labels work too.
+    write_storage(tmp_path / "v4.sto", t, {f"/jointset/Right_Eye_Joint/{k}/value": np.radians(v) for k, v in cols.items()})
+    np.testing.assert_allclose(read_motion(tmp_path / "v4.sto", m).rotations, a.rotations, atol=1e-14)
+    with pytest.raises(Exception, match="r_eye_inc_exc"):
+        write_storage(tmp_path / "miss.mot", t, {k: v for k, v in cols.items() if k != "r_eye_inc_exc"}, in_degrees=True)
+        read_motion(tmp_path / "miss.mot", m)
+    with pytest.raises(Exception, match="joint"):
+        read_motion(tmp_path / "deg.mot", EyeModel.default())
+
+
+def test_cli_osim_mot_to_sto(tmp_path, capsys):
+    t = np.linspace(0, 0.04, 9)
+    write_storage(tmp_path / "in.mot", t, {"r_eye_add_abd": 8 * t / 0.04, "r_eye_sup_inf": 0 * t,
+                                            "r_eye_inc_exc": 0 * t}, in_degrees=True)
+    rc = main(["simulate", "--profile", str(tmp_path / "in.mot"), "--model", str(UPAT), "--dt", "0.001",
+               "--out", str(tmp_path / "sim.csv"), "--no-plot", "--sto", str(tmp_path / "out.sto")])
+    assert rc == 0
+    summary = json.loads(capsys.readouterr().out)
+    st = read_storage(summary["sto"])
+    assert st.labels[1] == "r_Lateral_Rectus.activation" and "r_Medial_Rectus" in st.labels
+    assert st.header["inDegrees"] == "no" and st.data.shape == (40, 13)
+    act = st.data[:, 1:7]
+    assert act.min() >= 0 and act.max() <= 1
+    # The MR (adductor) drives the adducting motion.
+    assert act[:, 1].max() > 10 * act[:, 0].max()
+    rc = main(["hold", "--motion-file", str(tmp_path / "in.mot"), "--time", "0.04", "--model", "upat", "--json"])
+    assert rc == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["status"] in ("optimal", "unattainable")
