@@ -164,8 +164,10 @@ def test_storage_round_trip_and_motion(tmp_path):
 
 
 def test_cli_osim_mot_to_sto(tmp_path, capsys):
-    t = np.linspace(0, 0.04, 9)
-    write_storage(tmp_path / "in.mot", t, {"r_eye_add_abd": 8 * t / 0.04, "r_eye_sup_inf": 0 * t,
+    t = np.linspace(0, 0.04, 41)
+    s = t / 0.04
+    jerk = 10 * s**3 - 15 * s**4 + 6 * s**5  # minimum-jerk 8° adduction
+    write_storage(tmp_path / "in.mot", t, {"r_eye_add_abd": 8 * jerk, "r_eye_sup_inf": 0 * t,
                                             "r_eye_inc_exc": 0 * t}, in_degrees=True)
     rc = main(["simulate", "--profile", str(tmp_path / "in.mot"), "--model", str(UPAT), "--dt", "0.001",
                "--out", str(tmp_path / "sim.csv"), "--no-plot", "--sto", str(tmp_path / "out.sto")])
@@ -176,8 +178,9 @@ def test_cli_osim_mot_to_sto(tmp_path, capsys):
     assert st.header["inDegrees"] == "no" and st.data.shape == (40, 13)
     act = st.data[:, 1:7]
     assert act.min() >= 0 and act.max() <= 1
-    # The MR (adductor) drives the adducting motion.
-    assert act[:, 1].max() > 10 * act[:, 0].max()
+    # The MR (adductor) accelerates the adducting motion, the LR (abductor) brakes it.
+    assert act[:10, 1].max() > 0.01 and act[:10, 1].max() > 10 * act[:10, 0].max()
+    assert act[-10:, 0].max() > 0.01
     rc = main(["hold", "--motion-file", str(tmp_path / "in.mot"), "--time", "0.04", "--model", "upat", "--json"])
     assert rc == 0
     out = json.loads(capsys.readouterr().out)
