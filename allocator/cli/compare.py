@@ -54,6 +54,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     src = p.add_mutually_exclusive_group(required=True)
     src.add_argument("--input", metavar="FILE", help="request file (CSV, JSON Lines or Parquet)")
     src.add_argument("--suite", choices=SUITES, help="built-in request suite")
+    src.add_argument("--motion-file", metavar="FILE", help="OpenSim .mot/.sto of the eye joint's coordinates (model "
+                                                           "from an .osim or 'upat'): holding torques K·φ along it "
+                                                           "(--stiffness); Listing's-law orientations only")
     p.add_argument("--input-format", choices=INPUT_FORMATS, default=None, help="override the format from the extension")
     p.add_argument("--strategies", nargs="+", metavar="SPEC", default=list(DEFAULT_STRATEGIES),
                    help="strategy specs 'name' or 'name:key=value,...' (default: %(default)s)")
@@ -82,6 +85,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     x.add_argument("--timing-repeats", type=int, default=3,
                    help="time each allocate_batch call this many times for the µs percentiles (default 3)")
     x.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    x.add_argument("--sto", action="store_true", help="also write <strategy>.sto per strategy in --out (OpenSim "
+                                                      "storage: <muscle>.activation and tensions in N)")
     x.add_argument("--quiet", "-q", action="store_true", help="no progress bar and no table (for pipelines)")
     from ._common import add_model_arguments
 
@@ -150,6 +155,10 @@ def _summary_table(result: Any, console: Console) -> Table:
 def _requests(args: argparse.Namespace, model: Any):
     if args.input is not None:
         return read_requests(args.input, args.input_format)
+    if args.motion_file is not None:
+        from ..opensim import motion_requests, read_motion
+
+        return motion_requests(read_motion(args.motion_file, model), model, stiffness=args.stiffness)
     gaze = None if args.gaze is None else tuple(args.gaze)
     if args.suite == "primitives":
         return suite_requests("primitives", model=model, magnitude=args.magnitude, gaze=gaze)
@@ -180,6 +189,11 @@ def run(args: argparse.Namespace) -> int:
     arguments = {k: v for k, v in vars(args).items() if k != "func"}
     written = write_comparison(result, out, plots=not args.no_plots,
                                manifest_extra={"cli_arguments": arguments, "cli_wall_time_s": time.perf_counter() - t0})
+    if args.sto:
+        from ..opensim import comparison_storages, read_motion
+
+        times = read_motion(args.motion_file, model).times_s if args.motion_file else None
+        written = [*written, *comparison_storages(result, out, times_s=times)]
     if not args.quiet:
         console = Console()
         console.print(_summary_table(result, console))

@@ -4,16 +4,21 @@
 * :func:`strip_plugins` — a copy of a model file without plugin elements pip's OpenSim cannot load;
 * :func:`read_storage` / :func:`read_motion` — an OpenSim storage file, and its eye-joint coordinates as
   globe rotations (head frame) for :func:`allocator.dynamics.simulate`, ``hold`` and ``compare``;
-* :func:`write_storage` and :func:`simulation_storage` — results as an OpenSim ``.sto`` (activations as
-  ``<muscle>.activation``, forces in N, SI units).
+* :func:`write_storage`, :func:`simulation_storage` and :func:`comparison_storages` — results as an
+  OpenSim ``.sto`` (activations as ``<muscle>.activation``, forces in N, SI units);
+* :func:`motion_requests` — holding torques along a motion, as comparison requests.
 """
 
+from ._compare import comparison_storages, fick_from_rotations, motion_requests
 from ._joint import EyeJoint
 from ._osim import UPAT_MUSCLE_NAMES, OsimPluginWarning, muscle_names_for, read_osim, strip_plugins
 from ._storage import Motion, Storage, read_motion, read_storage, simulation_storage, write_storage
 
 __all__ = [
     "EyeJoint",
+    "comparison_storages",
+    "fick_from_rotations",
+    "motion_requests",
     "Motion",
     "OsimPluginWarning",
     "Storage",

@@ -185,3 +185,43 @@ def test_cli_osim_mot_to_sto(tmp_path, capsys):
     assert rc == 0
     out = json.loads(capsys.readouterr().out)
     assert out["status"] in ("optimal", "unattainable")
+
+
+def _listing_motion(path, n=9):
+    """A .mot whose orientations obey Listing's law: the Listing matrices decomposed in UPAT's joint order
+    (add_abd about superior, then sup_inf about the turned temporal axis, then inc_exc about anterior)."""
+    from scipy.spatial.transform import Rotation
+
+    from allocator import listing_rotation_matrices
+    h, v = np.linspace(-20, 20, n), np.linspace(10, -15, n)
+    q = Rotation.from_matrix(listing_rotation_matrices(h, v)).as_euler("ZXY", degrees=True)
+    t = np.linspace(0, 0.08, n)
+    write_storage(path, t, dict(zip(("r_eye_add_abd", "r_eye_sup_inf", "r_eye_inc_exc"), q.T)), in_degrees=True)
+    return t, h, v
+
+
+def test_motion_requests_and_compare_sto(tmp_path, capsys):
+    from allocator.opensim import fick_from_rotations, motion_requests
+    m = EyeModel.named("upat")
+    t, h, v = _listing_motion(tmp_path / "listing.mot")
+    mot = read_motion(tmp_path / "listing.mot", m)
+    np.testing.assert_allclose(fick_from_rotations(mot.rotations), np.column_stack([h, v]), atol=1e-9)
+    req = motion_requests(mot, m, stiffness=2.0)
+    np.testing.assert_allclose(np.linalg.norm(req.torques, axis=1),
+                               2.0 * np.arccos((np.trace(mot.rotations, axis1=1, axis2=2) - 1) / 2), atol=1e-12)
+    # Torsion off Listing's law is refused, naming the row.
+    q = np.column_stack([mot.q_rad[:, 0], mot.q_rad[:, 1], mot.q_rad[:, 2] + np.radians(2.0)])
+    write_storage(tmp_path / "torsion.sto", t, dict(zip(m.joint.coordinates, q.T)))
+    with pytest.raises(Exception, match=r"motion\[0\].*Listing"):
+        motion_requests(read_motion(tmp_path / "torsion.sto", m), m)
+    rc = main(["compare", "--motion-file", str(tmp_path / "listing.mot"), "--model", "upat", "--strategies",
+               "nonnegative_qp", "pseudo_inverse", "--out", str(tmp_path / "cmp"), "--no-plots", "--quiet", "--sto"])
+    assert rc == 0
+    st = read_storage(tmp_path / "cmp" / "nonnegative_qp.sto")
+    np.testing.assert_allclose(st.times, t)
+    assert st.labels[1:7] == tuple(f"{m.joint.muscle_names[k]}.activation" for k in m.muscles)
+    # Activations are the batch API's tensions over each muscle's maximum force.
+    from allocator import allocate_batch
+    b = allocate_batch(req.torques * (2.225 / 2.0), model=m, gazes=mot.rotations)
+    np.testing.assert_allclose(st.data[:, 1:7], np.asarray(b.tensions) / m.max_force, atol=1e-9)
+    assert (tmp_path / "cmp" / "pseudo_inverse.sto").exists()
