@@ -41,41 +41,60 @@ class OpenSimSpherePaths:
     def __init__(self, rotations: np.ndarray, origin: np.ndarray, insertion: np.ndarray, pulley: np.ndarray,
                  centre: np.ndarray, radius: np.ndarray):
         R = np.asarray(rotations, dtype=float)
-        r = np.asarray(radius, dtype=float)[None, :]
-        O, P = np.asarray(origin, dtype=float), np.asarray(pulley, dtype=float)
-        ins = np.einsum("Nij,nj->Nni", R, np.asarray(insertion, dtype=float))
-        C = np.einsum("Nij,nj->Nni", R, np.asarray(centre, dtype=float))
+        self._r = r = np.asarray(radius, dtype=float)[None, :]
+        self._O, self._P = O, P = np.asarray(origin, dtype=float), np.asarray(pulley, dtype=float)
+        ins = np.matmul(R[:, None], np.asarray(insertion, dtype=float)[None, :, :, None])[..., 0]
+        c0 = np.asarray(centre, dtype=float)
+        C = np.matmul(R[:, None], c0[None, :, :, None])[..., 0] if np.any(c0) else np.zeros_like(ins)
         p = P[None] - C  # pulley and insertion relative to the sphere's centre
         i = ins - C
-        pn, i_n = np.linalg.norm(p, axis=-1), np.linalg.norm(i, axis=-1)
+        pn2, in2 = (p * p).sum(-1), (i * i).sum(-1)
         seg = i - p
-        seg2 = np.einsum("Nni,Nni->Nn", seg, seg)
+        seg2 = (seg * seg).sum(-1)
         # Closest point of P + t (I − P) to the centre: t* = −p·seg/|seg|²; it must lie inside (0, 1).
-        t_star = -np.einsum("Nni,Nni->Nn", p, seg) / np.where(seg2 > 0, seg2, 1.0)
+        t_star = -(p * seg).sum(-1) / np.where(seg2 > 0, seg2, 1.0)
         closest = p + t_star[..., None] * seg
-        d2 = np.einsum("Nni,Nni->Nn", closest, closest)
-        wraps = (pn >= r) & (i_n >= r) & (t_star > 0) & (t_star < 1) & (d2 < r * r)
-        # Tangent points in the plane of p and i: from p towards i, and from i towards p.
-        def tangent(a: np.ndarray, an: np.ndarray, b: np.ndarray) -> np.ndarray:
-            perp = _unit(b - (np.einsum("Nni,Nni->Nn", b, a) / an**2)[..., None] * a)
-            along = np.sqrt(np.maximum(an**2 - r * r, 0.0))
-            return (r * r / an**2)[..., None] * a + (r * along / an)[..., None] * perp
-
-        t1 = tangent(p, pn, i)
-        t2 = tangent(i, i_n, p)
-        cosang = np.clip(np.einsum("Nni,Nni->Nn", _unit(t1), _unit(t2)), -1.0, 1.0)
-        arc = np.where(wraps, r * np.arccos(cosang), 0.0)
-        wrapped_len = np.linalg.norm(p - t1, axis=-1) + arc + np.linalg.norm(i - t2, axis=-1)
-        straight = np.sqrt(seg2)
+        d2 = (closest * closest).sum(-1)
+        r2 = r * r
+        wraps = (pn2 >= r2) & (in2 >= r2) & (t_star > 0) & (t_star < 1) & (d2 < r2)
+        t1 = self._tangent(p, pn2, i)  # from the pulley towards the insertion
         point = np.where(wraps[..., None], t1 + C, ins)
-        direction = _unit(P[None] - point)
+        d = P[None] - point
+        direction = d / np.sqrt((d * d).sum(-1))[..., None]
+        self._p, self._i, self._in2, self._t1, self._seg2 = p, i, in2, t1, seg2
         self.insertion = ins
         self.tangent = point
         self.direction = direction
         self.moment = np.cross(point, direction)
         self.wraps = wraps
-        self.arc = arc
-        self.length = np.linalg.norm(P - O, axis=-1)[None, :] + np.where(wraps, wrapped_len, straight)
+        self._len: tuple[np.ndarray, np.ndarray] | None = None
+
+    def _tangent(self, a: np.ndarray, an2: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """Tangent point from ``a`` (relative to the centre) in the plane of ``a`` and ``b``, on b's side."""
+        r = self._r
+        perp = _unit(b - ((b * a).sum(-1) / an2)[..., None] * a)
+        along = np.sqrt(np.maximum(an2 - r * r, 0.0))
+        return (r * r / an2)[..., None] * a + (r * along / np.sqrt(an2))[..., None] * perp
+
+    def _lengths(self) -> tuple[np.ndarray, np.ndarray]:
+        if self._len is None:
+            p, i, t1, r = self._p, self._i, self._t1, self._r
+            t2 = self._tangent(i, self._in2, p)  # from the insertion towards the pulley
+            cosang = np.clip((_unit(t1) * _unit(t2)).sum(-1), -1.0, 1.0)
+            arc = np.where(self.wraps, r * np.arccos(cosang), 0.0)
+            wrapped = np.linalg.norm(p - t1, axis=-1) + arc + np.linalg.norm(i - t2, axis=-1)
+            length = np.linalg.norm(self._P - self._O, axis=-1)[None, :] + np.where(self.wraps, wrapped,
+                                                                                  np.sqrt(self._seg2))
+            self._len = (length, arc)
+        return self._len
+
+    @property
+    def length(self) -> np.ndarray:
+        return self._lengths()[0]
+
+    @property
+    def arc(self) -> np.ndarray:
+        return self._lengths()[1]
 
     def moment_matrix(self, lam: np.ndarray) -> np.ndarray:
         """G = (moment ⊙ λ) as (N, 3, n), mm·λ (``G @ F`` in N·mm for LR-equivalent forces F in N)."""
