@@ -228,3 +228,23 @@ def test_unattainable_frames_least_torque_error(so_runs):
     # measured 4e-6 N·mm).
     np.testing.assert_allclose(r["produced"][good], r["required"][good], rtol=0, atol=1e-5)
     assert np.abs(act[good] - r["act"][good]).max() <= 1e-5
+
+
+def test_written_sto_opens_in_opensim(tmp_path):
+    """A simulate .sto (activations and forces) reads back through OpenSim's own Storage and TimeSeriesTable."""
+    from allocator.dynamics import simulate
+    from allocator.opensim import read_motion, simulation_storage
+
+    model = EyeModel.named("upat")
+    t, q = _motion("saccade")
+    write_storage(tmp_path / "s.mot", t, {c: np.degrees(q[:, k]) for k, c in enumerate(model.joint.coordinates)},
+                  in_degrees=True)
+    r = simulate(read_motion(tmp_path / "s.mot", model).trajectory(dt_s=1e-3), model=model, tissue=True)
+    path = simulation_storage(r, model, tmp_path / "out.sto", what="both")
+    table = osim.TimeSeriesTable(str(path))
+    assert table.getNumRows() == r.times.size - 1 and table.getNumColumns() == 12
+    assert table.getColumnLabel(0) == "r_Lateral_Rectus.activation"
+    assert table.getTableMetaDataAsString("inDegrees") == "no"
+    col = table.getDependentColumn("r_Medial_Rectus.activation")
+    mr = np.array([col[i] for i in range(table.getNumRows())])
+    np.testing.assert_allclose(mr, np.asarray(r.active_tensions_N)[:, 1] / model.max_force[1], rtol=1e-15, atol=0)
