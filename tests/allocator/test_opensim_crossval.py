@@ -111,7 +111,7 @@ def test_lengths_and_moment_arms_match_opensim_wrapsphere(files):
 
 def test_upat_wrap_ellipsoid_differs_by_microns_only(files):
     """OpenSim's WrapEllipsoid (used by UPAT as published) is iterative; with equal radii it is the sphere to
-    within a few micrometres (measured 5.0e-3 mm in length, 9.5e-4 mm in moment arm)."""
+    within a few micrometres (measured 5.9e-3 mm in length, 8.6e-4 mm in moment arm at these orientations)."""
     err_len, err_arm = _compare_paths(files["clean"], _ours(files["clean"]))
     assert err_len < 1e-2 and err_arm < 2e-3, (err_len, err_arm)
 
