@@ -419,9 +419,7 @@ def _rotation_axes(joint: ET.Element) -> tuple[tuple[str, ...], np.ndarray]:
     """Coordinate names and their axes (joint parent frame) in rotation order."""
     name = joint.get("name")
     if joint.tag == "GimbalJoint":
-        cs = joint.find("CoordinateSet") or joint.find("coordinates")
-        objs = cs.find("objects") if cs is not None and cs.find("objects") is not None else cs
-        coords = tuple(c.get("name") for c in (objs if objs is not None else []) if c.tag == "Coordinate")
+        coords = tuple(c.get("name") for c in joint.iter("Coordinate"))
         if len(coords) != 3:
             raise ModelError(f"joint.{name}", "a GimbalJoint needs three coordinates")
         return coords, np.eye(3)
