@@ -666,7 +666,7 @@ RESPONSES = {'allocate': {'elevation': {'muscles': ['LR', 'MR', 'SR', 'IR', 'SO'
                                                           'tendon_slack_length_mm': 1.5,
                                                           'moment_column_mm': [2.90659, 3.59843, -0.11652],
                                                           'path_length_mm': 35.836}},
-                                     'available_models': ['miller_demer', 'volkmann']}},
+                                     'available_models': ['miller_demer', 'upat', 'volkmann']}},
  'strategies': {'strategies': {'strategies': [{'name': 'pseudo_inverse',
                                                'description': 'Minimum-norm pseudo-inverse F = B⁺[T; α] + (I − B⁺B)ε '
                                                               "with the paper's constraint augmentation (Table 4 "

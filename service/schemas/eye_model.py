@@ -89,7 +89,8 @@ class InlineEyeModel(RequestModel):
         None, max_length=16, description="Units note of the file schema (accepted and ignored)."
     )
     eye: Eye = Field("right", description="Eye the points describe; a request's `eye` for the other eye mirrors them.")
-    wrap: Literal[WRAPS] = Field(  # type: ignore[valid-type]
+    # Inline muscles carry no OpenSim wrap spheres (wrap_centre_mm/wrap_radius_mm), so opensim_sphere is not offered.
+    wrap: Literal[tuple(w for w in WRAPS if w != "opensim_sphere")] = Field(  # type: ignore[valid-type]
         "virtual_globe", description="Wrap sphere: virtual_globe (each muscle's own, SEE++) or globe."
     )
     muscle_set: Literal["human", "custom"] = Field(

@@ -225,3 +225,18 @@ def test_motion_requests_and_compare_sto(tmp_path, capsys):
     b = allocate_batch(req.torques * (2.225 / 2.0), model=m, gazes=mot.rotations)
     np.testing.assert_allclose(st.data[:, 1:7], np.asarray(b.tensions) / m.max_force, atol=1e-9)
     assert (tmp_path / "cmp" / "pseudo_inverse.sto").exists()
+
+
+def test_opensim_fields_round_trip_and_validation():
+    m = EyeModel.named("upat")
+    again = EyeModel.from_dict(m.to_dict())
+    assert again.content_hash == m.content_hash and again.joint.coordinates == m.joint.coordinates
+    left = m.mirrored()
+    assert left.joint is None and left.wrap_centre is not None
+    np.testing.assert_allclose(left.moment_matrix()[0], m.moment_matrix()[0])  # elevation column unchanged
+    d = m.to_dict()
+    del d["muscles"][2]["wrap_radius_mm"]
+    with pytest.raises(ModelError, match="muscles.SR.wrap_radius_mm"):
+        EyeModel.from_dict(d)
+    with pytest.raises(ModelError, match="wrap_centre_mm"):
+        EyeModel.default().with_wrap("opensim_sphere")
