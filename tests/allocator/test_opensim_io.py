@@ -240,3 +240,46 @@ def test_opensim_fields_round_trip_and_validation():
         EyeModel.from_dict(d)
     with pytest.raises(ModelError, match="wrap_centre_mm"):
         EyeModel.default().with_wrap("opensim_sphere")
+
+
+def _left_eye_file(path):
+    """UPAT with the right eye's muscles and wrap spheres mirrored onto its (muscle-less) left eye: ground
+    points reflected in the midsagittal plane z = −0.031 m, eye points in the eye's own z = 0 plane."""
+    import copy
+    import xml.etree.ElementTree as ET
+    tree = ET.parse(UPAT)
+    model = tree.getroot().find("Model")
+    bodies = {b.get("name"): b for b in model.iter("Body")}
+    left_wraps = copy.deepcopy(bodies["r_eye"].find("WrapObjectSet"))
+    for w in left_wraps.iter():
+        if w.get("name", "").startswith("right_eye_wrap"):
+            w.set("name", "left" + w.get("name")[5:])
+    bodies["l_eye"].append(left_wraps)
+    forces = model.find("ForceSet").find("objects")
+    for f in [f for f in forces if f.get("name", "").startswith("r_") and f.find("GeometryPath") is not None]:
+        g = copy.deepcopy(f)
+        g.set("name", "l_" + f.get("name")[2:])
+        for pt in g.iter("PathPoint"):
+            x, y, z = (float(v) for v in pt.find("location").text.split())
+            on_eye = pt.find("body").text.strip() == "r_eye"
+            pt.find("location").text = f"{x!r} {y!r} {(-z if on_eye else -0.062 - z)!r}"
+            if on_eye:
+                pt.find("body").text = "l_eye"
+        for w in g.iter("wrap_object"):
+            w.text = "left" + w.text.strip()[5:]
+        forces.append(g)
+    tree.write(path, encoding="UTF-8", xml_declaration=True)
+
+
+def test_left_eye_is_the_mirror_image(tmp_path):
+    _left_eye_file(tmp_path / "both.osim")
+    left = _load(tmp_path / "both.osim", eye="left")
+    assert left.eye == "left" and left.joint.name == "Left_Eye_Joint"
+    assert left.joint.muscle_names["LR"] == "l_Lateral_Rectus"
+    want = EyeModel.named("upat").mirrored()
+    for a in ("origin", "insertion", "pulley", "wrap_centre", "lam"):
+        np.testing.assert_allclose(getattr(left, a), getattr(want, a), rtol=0, atol=1e-12, err_msg=a)
+    # Same head axes for both eyes (x = the subject's right): the joint's axes map as for the right eye.
+    np.testing.assert_array_equal(left.joint.head_from_osim, EyeModel.named("upat").joint.head_from_osim)
+    g = {"horizontal_deg": 12, "vertical_deg": -7}
+    np.testing.assert_allclose(left.moment_matrix(g), want.moment_matrix(g), atol=1e-12)
