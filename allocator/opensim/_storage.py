@@ -14,7 +14,7 @@ Written files use OpenSim's SI units: time in s, activations dimensionless in [0
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 

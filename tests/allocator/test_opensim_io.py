@@ -15,7 +15,6 @@ from allocator.cli import main
 from allocator.opensim import (
     OsimPluginWarning,
     read_motion,
-    read_osim,
     read_storage,
     strip_plugins,
     write_storage,
