@@ -282,3 +282,12 @@ def test_left_eye_is_the_mirror_image(tmp_path):
     np.testing.assert_array_equal(left.joint.head_from_osim, EyeModel.named("upat").joint.head_from_osim)
     g = {"horizontal_deg": 12, "vertical_deg": -7}
     np.testing.assert_allclose(left.moment_matrix(g), want.moment_matrix(g), atol=1e-12)
+
+
+def test_opensim_exports_are_what_they_claim():
+    import allocator.opensim as ao
+    assert sorted(ao.__all__) == sorted(set(ao.__all__))
+    for name in ao.__all__:
+        obj = getattr(ao, name)
+        assert getattr(obj, "__module__", "allocator.opensim").startswith("allocator.opensim"), name
+    assert callable(EyeModel.from_osim) and "opensim_sphere" in __import__("allocator").WRAPS
