@@ -36,7 +36,7 @@ from .dynamics import (
     primitive_motion,
     simulate,
 )
-from .dynamics.reproduce import reproduce
+from .reproduction import reproduce
 
 __version__ = "0.1.0"
 

@@ -5,8 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 
-from ..dynamics.experiments import Setting
-from ..dynamics.reproduce import reproduce
+from ..reproduction import Setting, reproduce
 from ._common import add_model_arguments, load_model
 
 __all__ = ["register"]

@@ -5,7 +5,9 @@
 * :mod:`.allocation` — allocation with the ``physiology`` switch (length-scaled bounds, passive torque);
 * :mod:`.hold` — the tensions that hold a gaze;
 * :mod:`.trajectories`, :mod:`.integrator`, :mod:`.simulate` — I θ̈ = T for the globe;
-* :mod:`.reproduce` — the paper's claims replayed, ``report.md`` + figures + ``reproduction.json``.
+* :mod:`.plots` — the figure of a simulation (``eye-alloc simulate``).
+
+The paper audit (claims, experiments, report) is :mod:`allocator.reproduction`, not here.
 
 Units: s, rad (deg where named), mm, N, N·mm, kg·mm²; head frame (+x elevation, +y extorsion, +z
 adduction for a right eye). See :mod:`.units` for the conversions.

@@ -8,7 +8,7 @@ import pyarrow.parquet as pq
 import pytest
 
 from allocator.cli import main
-from allocator.dynamics.claims import VERDICTS
+from allocator.reproduction.claims import VERDICTS
 from allocator.dynamics.trajectories import MOTIONS
 
 

@@ -24,7 +24,7 @@ from scipy.optimize import nnls
 from .._api import allocate
 from .._groups import group_off_muscles
 from .._model import EyeModel
-from .trajectories import MOTIONS, motion_axis
+from ..dynamics.trajectories import MOTIONS, motion_axis
 
 __all__ = ["EFFECTS", "muscle_roles", "table4_group", "exhaustive_groups", "minimal_sets", "group_torque_angle"]
 

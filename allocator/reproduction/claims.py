@@ -11,8 +11,9 @@ from typing import Any
 import numpy as np
 
 from .experiments import PAPER
-from .trajectories import MOTIONS
-from .units import n_mm_to_mg_mm2_s2
+from .stable import small
+from ..dynamics.trajectories import MOTIONS
+from ..dynamics.units import n_mm_to_mg_mm2_s2
 
 __all__ = ["VERDICTS", "TABLE1", "TABLE3", "build_claims"]
 
@@ -80,7 +81,7 @@ def _table4_claims(motions: dict[str, Any]) -> list[dict[str, Any]]:
         verdict = "reproduced" if t4["status"] == "optimal" else ("refuted" if t4["status"] == "negative_tension" else "partly")
         why = (f"Eq. 9 gives {_forces(t4['forces'], t4['muscles_on'])} N per N·mm, status {t4['status']}"
                + (f" ({', '.join(t4['negative'])} must push)" if t4["negative"] else "")
-               + f", residual {t4['residual_norm_n_mm']:.1e} N·mm. Three-muscle groups that do produce "
+               + f", residual {small(t4['residual_norm_n_mm'])} N·mm. Three-muscle groups that do produce "
                f"{mo} with pulling muscles: {', '.join(prod3) or 'none'}.")
         out.append({
             "id": f"table4-{mo}",
@@ -144,8 +145,8 @@ def build_claims(exp: dict[str, Any]) -> list[dict[str, Any]]:
         "claim": "Adduction (SR+MR+IR, Figs 7-8): the muscle torques about x and y sum to zero throughout the motion",
         "paper": "x and y sums zero; positive z sum",
         "ours": f"over {add.n_steps} steps: statuses {add.status_counts()}, largest |residual| "
-                f"{np.abs(add.residual_n_mm).max():.1e} N·mm, off-axis rotation after {add.times[-1]:g} s "
-                f"{add.off_axis_angle_deg[-1]:.1e}°, on-axis {add.on_axis_deg[-1]:.6g}°",
+                f"{small(np.abs(add.residual_n_mm).max())} N·mm, off-axis rotation after {add.times[-1]:g} s "
+                f"{small(add.off_axis_angle_deg[-1])}°, on-axis {add.on_axis_deg[-1]:.6g}°",
         "verdict": "reproduced" if add_ok else "refuted",
     })
 
@@ -203,8 +204,8 @@ def build_claims(exp: dict[str, Any]) -> list[dict[str, Any]]:
         "claim": "Depression with SO+IR+MR (Figs 11-12): the y and z torque sums are zero, no residual motion",
         "paper": "y and z sums zero; no drift",
         "ours": f"statuses {three.status_counts()}, forces at t=0 {_forces(dict(zip(three.muscles, three.forces_N[0])), ['SO', 'IR', 'MR'])} N, "
-                f"largest |residual| {np.abs(three.residual_n_mm).max():.1e} N·mm, off-axis after {three.times[-1]:g} s "
-                f"{three.off_axis_angle_deg[-1]:.1e}°",
+                f"largest |residual| {small(np.abs(three.residual_n_mm).max())} N·mm, off-axis after {three.times[-1]:g} s "
+                f"{small(three.off_axis_angle_deg[-1])}°",
         "verdict": "reproduced" if three_ok else "refuted",
     })
 

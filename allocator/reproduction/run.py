@@ -12,14 +12,14 @@ import json
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from .._api import resolve_model
 from .._model import EyeModel
 from .claims import build_claims
 from .experiments import Setting, run_experiments
-from .plots import plot_curves, plot_drift, plot_groups, plot_hold, plot_simulation
+from .figures import plot_curves, plot_drift, plot_groups, plot_hold
+from ..dynamics.plots import plot_simulation
 from .report import render_report
+from .stable import stable_json
 
 __all__ = ["reproduce", "FIGURES"]
 
@@ -33,22 +33,6 @@ FIGURES = {
     "curves": "force_length_curves.png",
     "hold": "gaze_holding.png",
 }
-
-
-_TIMING_KEYS = ("solve_time_s", "solve_time_ms")
-
-
-def _jsonable(v: Any) -> Any:
-    """JSON-ready copy; timings are dropped so that reruns give identical files."""
-    if isinstance(v, np.ndarray):
-        return v.tolist()
-    if isinstance(v, dict):
-        return {str(k): _jsonable(x) for k, x in v.items() if k not in _TIMING_KEYS}
-    if isinstance(v, (list, tuple)):
-        return [_jsonable(x) for x in v]
-    if isinstance(v, np.generic):
-        return v.item()
-    return v
 
 
 def reproduce(
@@ -81,7 +65,7 @@ def reproduce(
     plot_hold(exp["hold_gazes_deg"], exp["holds"], out / FIGURES["hold"])
     meta = {"command": command, "version": __version__}
     (out / "report.md").write_text(render_report(exp, claims, FIGURES, meta))
-    (out / "reproduction.json").write_text(json.dumps(claims, indent=2, ensure_ascii=False) + "\n")
+    (out / "reproduction.json").write_text(json.dumps(stable_json(claims), indent=2, ensure_ascii=False) + "\n")
     details = {
         "setting": exp["setting"],
         "model": {"name": m.name, "eye": m.eye, "wrap": m.wrap, "content_hash": m.content_hash},
@@ -96,7 +80,7 @@ def reproduce(
         "sensitivity": exp["sensitivity"],
         "version": __version__,
     }
-    (out / "details.json").write_text(json.dumps(_jsonable(details), indent=1, ensure_ascii=False) + "\n")
+    (out / "details.json").write_text(json.dumps(stable_json(details), indent=1, ensure_ascii=False) + "\n")
     files = sorted(p.name for p in out.iterdir() if p.is_file())
     return {"claims": claims, "files": files, "summary": {k: sum(c["verdict"] == k for c in claims)
                                                           for k in ("reproduced", "partly", "refuted", "not_testable")}}

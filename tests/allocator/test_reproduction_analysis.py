@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 from allocator import EyeModel, group_off_muscles
-from allocator.dynamics.analysis import exhaustive_groups, muscle_roles, table4_group
-from allocator.dynamics.claims import _role_verdict
+from allocator.reproduction.analysis import exhaustive_groups, muscle_roles, table4_group
+from allocator.reproduction.claims import _role_verdict
 from allocator.dynamics.trajectories import MOTIONS, motion_axis
 
 

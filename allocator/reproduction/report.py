@@ -9,8 +9,9 @@ import numpy as np
 
 from .claims import TABLE1, TABLE3
 from .experiments import PAPER
-from .trajectories import MOTIONS
-from .units import N_PER_GF
+from .stable import small
+from ..dynamics.trajectories import MOTIONS
+from ..dynamics.units import N_PER_GF
 
 __all__ = ["render_report"]
 
@@ -76,7 +77,7 @@ def render_report(exp: dict[str, Any], claims: list[dict[str, Any]], figures: di
     for mo in MOTIONS:
         t4 = exp["motions"][mo]["table4"]
         rows.append([mo, "+".join(t4["muscles_on"])] + [_g(t4["forces"][m], 3) for m in muscles]
-                    + [t4["status"], f"{t4['residual_norm_n_mm']:.1e}"])
+                    + [t4["status"], small(t4['residual_norm_n_mm'])])
     out.append(_table(["motion", "Table 4 group"] + [f"F {m} (N)" for m in muscles] + ["status", "residual (N·mm)"], rows))
     out.append(f"\n![Table 4 groups]({figures['groups']})\n")
     out.append("Every 2- and 3-muscle group, by nonnegative least squares (exact when the residual is zero), and the "
@@ -95,8 +96,8 @@ def render_report(exp: dict[str, Any], claims: list[dict[str, Any]], figures: di
     out.append("\n## Dynamics: Adduction (Figs 7–8)\n")
     a = sims["adduction"]
     out.append(f"Table 4 group SR+MR+IR through Eq. 9 at every step. After {a.times[-1]:g} s: {a.on_axis_deg[-1]:.6g}° "
-               f"of adduction (planned {s['angle_deg']:g}°), off-axis {a.off_axis_angle_deg[-1]:.1e}°, largest residual "
-               f"{np.abs(a.residual_n_mm).max():.1e} N·mm.\n")
+               f"of adduction (planned {s['angle_deg']:g}°), off-axis {small(a.off_axis_angle_deg[-1])}°, largest residual "
+               f"{small(np.abs(a.residual_n_mm).max())} N·mm.\n")
     out.append(f"![Adduction]({figures['adduction']})\n")
 
     out.append("## Dynamics: Depression with two muscles (SO+IR, Figs 9–10) and three (SO+IR+MR, Figs 11–12)\n")
@@ -109,7 +110,7 @@ def render_report(exp: dict[str, Any], claims: list[dict[str, Any]], figures: di
     for key, lab in labels.items():
         r = sims[key]
         rows.append([lab, _g(float(r.planned_acceleration_rad_s2[0] @ r.axis)), f"{r.on_axis_deg[-1]:.5g}",
-                     ", ".join(f"{v:.3g}" for v in r.off_axis_deg[-1]), f"{np.abs(r.residual_n_mm).max():.2e}",
+                     ", ".join(small(v, ".3g") for v in r.off_axis_deg[-1]), small(np.abs(r.residual_n_mm).max(), ".2e"),
                      ", ".join(f"{k} {v}" for k, v in r.status_counts().items())])
     out.append(_table(["allocation", "α (rad/s²)", "depression after 0.1 s (°)", "off-axis x, y, z (°)",
                        "max residual (N·mm)", "statuses"], rows))
@@ -142,8 +143,8 @@ def render_report(exp: dict[str, Any], claims: list[dict[str, Any]], figures: di
         f"{np.abs(lq.requested_torque_n_mm[:, 2]).max():.3g} N·mm about z against {abs(tz):.3g} N·mm for inertia alone: "
         "the viscous tissue dominates by orders of magnitude (Robinson's overdamped plant). "
         f"Eq. 9 with the Table 4 group then gives statuses {lg.status_counts()}, final off-axis "
-        f"{lg.off_axis_angle_deg[-1]:.3g}°; the nonnegative QP gives {lq.status_counts()}, off-axis "
-        f"{lq.off_axis_angle_deg[-1]:.2g}°.\n")
+        f"{small(lg.off_axis_angle_deg[-1], '.3g')}°; the nonnegative QP gives {lq.status_counts()}, off-axis "
+        f"{small(lq.off_axis_angle_deg[-1], '.2g')}°.\n")
     out.append(f"![Loaded adduction]({figures['adduction_loaded']})\n")
     out.append(f"![Force-length curves]({figures['curves']})\n")
     holds = exp["holds"]

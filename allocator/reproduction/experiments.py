@@ -26,10 +26,10 @@ import numpy as np
 
 from .._model import EyeModel
 from .analysis import all_motions, muscle_roles, table4_group
-from .hold import hold
-from .simulate import SimulationResult, simulate
-from .trajectories import MOTIONS, motion_axis, primitive_motion
-from .units import N_MM_PER_MG_MM2_S2, inertial_torque_n_mm
+from ..dynamics.hold import hold
+from ..dynamics.simulate import SimulationResult, simulate
+from ..dynamics.trajectories import MOTIONS, motion_axis, primitive_motion
+from ..dynamics.units import N_MM_PER_MG_MM2_S2, inertial_torque_n_mm
 
 __all__ = ["Setting", "PAPER", "run_experiments"]
 
