@@ -83,6 +83,11 @@ class EyeModel:
 
     Arrays are in :attr:`muscles` order: ``origin``, ``insertion``, ``pulley`` (n, 3) mm (``pulley``
     equals ``origin`` where the muscle has none), ``lam`` (n,) the paper's λ, ``max_force`` (n,) N.
+
+    λᵢ is muscle i's maximum force relative to the :attr:`reference_muscle`'s (the LR in the bundled
+    models), so G is λ-scaled and activation forces F are in reference-muscle-equivalent newtons:
+    :attr:`reference_max_force` is 100 % activation for every muscle, and the default upper force bound
+    of every strategy (see :func:`allocator._bounds.default_upper`).
     """
 
     name: str
@@ -327,6 +332,22 @@ class EyeModel:
         """SHA-256 of the canonical JSON of :meth:`to_dict` (identifies the numbers, not the file)."""
         blob = json.dumps(self.to_dict(), sort_keys=True, separators=(",", ":")).encode()
         return hashlib.sha256(blob).hexdigest()
+
+    @property
+    def reference_muscle(self) -> str:
+        """The muscle whose maximum force is the unit of λ: the first with λ = 1 (the LR in the bundled
+        models, eye-geometry.md); the first muscle if no λ is 1 (a custom model with another scale)."""
+        ones = np.flatnonzero(np.abs(self.lam - 1.0) <= 1e-12)
+        return self.muscles[int(ones[0]) if ones.size else 0]
+
+    @property
+    def reference_max_force(self) -> float:
+        """The reference muscle's maximum force over its λ, N: F_max,ref / λ_ref (= F_max,ref, as λ_ref is 1
+        unless no muscle has λ = 1). With G λ-scaled, an activation force F of this size is 100 %
+        activation for every muscle (tension λᵢF = F_max,i); it is the default upper force bound. From
+        the model data (``max_force_N`` and ``lambda``): 1.471 N, the LR's, for the bundled models."""
+        k = self.muscles.index(self.reference_muscle)
+        return float(self.max_force[k] / self.lam[k])
 
     def index(self, muscle: str, field: str = "muscle") -> int:
         """Position of a muscle name in :attr:`muscles`; :class:`UnknownMuscleError` otherwise."""

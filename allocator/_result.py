@@ -12,6 +12,8 @@ Definitions (all in the head frame of eye-geometry.md):
   Σᵢ |Fᵢ| ‖gᵢ‖ (0 = no antagonism, → 1 = almost all torque cancels).
 * ``bound`` per muscle: ``lower`` / ``upper`` (within ``tolerance`` of the bound), ``free``, or
   ``below_lower`` / ``above_upper`` when a strategy without bounds (pseudo-inverse) leaves them.
+* ``upper`` (N) the upper bounds used and ``upper_source`` where they came from: the model's reference
+  muscle's maximum force (:attr:`allocator.EyeModel.reference_max_force`) unless ``options.upper``.
 """
 
 from __future__ import annotations
@@ -76,6 +78,7 @@ class BatchResult:
     switched_off: np.ndarray | None = None  # (N, n) bool
     minimal_sets: list[list[tuple[str, ...]]] | None = None
     extra: dict[str, Any] = field(default_factory=dict)
+    upper_source: str = ""  # where ``upper`` came from (model reference force or options.upper)
 
     def __post_init__(self) -> None:
         for v in self.__dict__.values():
@@ -123,6 +126,8 @@ class BatchResult:
             solve_time_s=self.solve_time_s / max(n, 1),
             switched_off=() if self.switched_off is None else pick(self.switched_off[i]),
             minimal_sets=None if self.minimal_sets is None else list(self.minimal_sets[i]),
+            upper=self.upper.copy(),
+            upper_source=self.upper_source,
         )
 
     def to_dict(self) -> dict[str, Any]:
@@ -146,6 +151,8 @@ class BatchResult:
             "co_contraction": self.co_contraction.tolist(),
             "objective": self.objective.tolist(),
             "backend": self.backend.tolist(),
+            "upper": self.upper.tolist(),
+            "upper_source": self.upper_source,
             "n_reference": self.n_reference,
             "solve_time_s": self.solve_time_s,
         }
@@ -188,6 +195,8 @@ class AllocationResult:
     solve_time_s: float
     switched_off: tuple[str, ...] = ()
     minimal_sets: list[tuple[str, ...]] | None = None
+    upper: np.ndarray | None = None  # (n,) N, the upper bounds used
+    upper_source: str = ""  # where ``upper`` came from (model reference force or options.upper)
 
     def __post_init__(self) -> None:
         for v in self.__dict__.values():
@@ -231,6 +240,8 @@ class AllocationResult:
             "tolerance": self.tolerance,
             "solve_time_s": self.solve_time_s,
             "switched_off": list(self.switched_off),
+            "upper": None if self.upper is None else dict(zip(self.muscles, self.upper.tolist())),
+            "upper_source": self.upper_source,
         }
         if self.minimal_sets is not None:
             d["minimal_sets"] = [list(s) for s in self.minimal_sets]

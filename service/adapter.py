@@ -76,6 +76,8 @@ def _gaze(gaze: BaseModel | None) -> dict[str, Any] | None:
 
 def _allocation(r: allocator.AllocationResult) -> dict[str, Any]:
     d = r.to_dict()
+    # The library's upper/upper_source (bound used and its origin) are not in the response schema yet.
+    d.pop("upper", None), d.pop("upper_source", None)
     d["solve_time_ms"] = d.pop("solve_time_s") * 1e3
     d.setdefault("minimal_sets", None)
     return d

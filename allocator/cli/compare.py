@@ -71,7 +71,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     g.add_argument("--stiffness", type=float, default=2.225,
                    help="gaze-grid: orbital stiffness K, N·mm/rad, holding torque K·θ (default 2.225, UPAT model)")
     b = p.add_argument_group("attainable set")
-    b.add_argument("--upper", type=float, default=None, help="upper force bound of the set, N (default 1.471)")
+    b.add_argument("--upper", type=float, default=None, help="upper force bound of the set, N (default: the model's reference maximum force, 1.471 for the bundled models)")
     x = p.add_argument_group("execution")
     x.add_argument("--dask", metavar="CLUSTER", default=None,
                    help="run on Dask: local, local:WORKERS or tcp://HOST:PORT (default: in-process)")

@@ -32,7 +32,7 @@ from .._errors import OptionError
 from .._model import EyeModel
 from .._options import parse_float, per_muscle
 from .._problem import build_problem
-from ..formulations.nonnegative_qp import LR_MAX_FORCE_N
+from .._bounds import upper_bounds
 
 __all__ = [
     "AttainableSet",
@@ -52,14 +52,14 @@ _PARALLEL = 1e-12
 
 def force_bounds(model: EyeModel, lower: Any = None, upper: Any = None) -> tuple[np.ndarray, np.ndarray]:
     """Force bounds (n,) N, LR-equivalent like F. Defaults: those of the bounded strategies
-    (``nonnegative_qp``, ``min_activation``): ``lower`` 0 and ``upper`` 1.471 N, the LR's maximum force,
+    (``nonnegative_qp``, ``min_activation``): ``lower`` 0 and ``upper`` the model's reference maximum force (:func:`allocator._bounds.default_upper`; the LR's 1.471 N in the bundled models),
     i.e. 0–100 % activation of every muscle (λᵢ is each muscle's maximum force over the LR's).
 
     ``lower``/``upper`` take a number, a ``{muscle: number}`` mapping or a list in ``model.muscles`` order.
     """
     nonneg = lambda f, v: parse_float(f, v, minimum=0.0)  # noqa: E731
     l = per_muscle("lower", lower, model, 0.0, nonneg)
-    u = per_muscle("upper", upper, model, LR_MAX_FORCE_N, nonneg)
+    u = upper_bounds("upper", upper, model)
     bad = np.flatnonzero(l > u)
     if bad.size:
         m = model.muscles[bad[0]]

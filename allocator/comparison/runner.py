@@ -93,7 +93,7 @@ def compare(
     strings such as ``"nonnegative_qp"``, ``"nonnegative_qp:backend=osqp"``,
     ``"pseudo_inverse:group=depression"`` (the same strategy may appear with different options), or
     ``(name, options)`` pairs. ``lower``/``upper`` (N) are the force bounds of the attainable set
-    (default 0 … 1.471 N, those of the bounded strategies; the strategies keep their own options).
+    (default 0 … the model's reference maximum force, those of the bounded strategies; the strategies keep their own options).
 
     Execution: the requests are split into ``partitions`` contiguous blocks (default 1) and every
     strategy runs one ``allocate_batch`` call per block — by default in-process. ``dask`` =

@@ -74,7 +74,7 @@ def random_requests(
     upper: Any = None,
 ) -> RequestSet:
     """``n`` seeded torques (N·mm) at one gaze: ``round(outside_fraction · n)`` outside the attainable set
-    (force bounds 0 … ``upper``, default 1.471 N), the rest uniform inside it; order shuffled."""
+    (force bounds 0 … ``upper``, default the model's reference maximum force), the rest uniform inside it; order shuffled."""
     if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
         raise OptionError("n", f"must be an integer ≥ 1, got {n!r}")
     frac = parse_float("outside_fraction", outside_fraction, minimum=0.0)

@@ -20,18 +20,16 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from .._api import resolve_model
+from .._bounds import upper_bounds, upper_source
 from .._gaze import gaze_rotations, normalise_gaze
 from .._model import EyeModel
-from .._options import parse_float, per_muscle
 from .._problem import AllocationProblem, as_torques
 from .._result import AllocationResult
-from ..formulations import get_strategy, make_strategy
+from ..formulations import make_strategy
 from .physiology import HillParameters, muscle_state, parse_physiology, rest_lengths
 from .tissue import TissueParameters
 
 __all__ = ["LoadedAllocation", "allocate_with_physiology", "allocate_at", "kinematics"]
-
-_LR_MAX_FORCE_N = 1.471
 
 
 @dataclass(frozen=True, eq=False)
@@ -68,7 +66,8 @@ class LoadedAllocation:
     the passive muscle tensions' torque (N·mm); ``active_torque``: ``torque − passive_torque``, what the
     strategy was asked for; ``allocation``: the strategy's :class:`AllocationResult` (its ``residual`` is
     the unproduced part of the net torque). ``passive_tensions``/``tensions`` (N): passive and total
-    (active λF + passive) pull per muscle; ``upper`` (N, LR-equivalent) the bounds used; ``length`` and
+    (active λF + passive) pull per muscle; ``upper`` (N, LR-equivalent) the bounds used and ``upper_source``
+    where they came from (the model's reference maximum force unless ``options.upper`` was given); ``length`` and
     ``length_change`` (mm); ``fiber_length_norm``, ``active_multiplier``, ``passive_multiplier``
     (dimensionless, NaN with physiology off).
     """
@@ -84,6 +83,7 @@ class LoadedAllocation:
     passive_tensions: np.ndarray
     tensions: np.ndarray
     upper: np.ndarray
+    upper_source: str
     length: np.ndarray
     length_change: np.ndarray
     fiber_length_norm: np.ndarray
@@ -116,6 +116,7 @@ class LoadedAllocation:
             "active_tensions": by(self.allocation.tensions),
             "passive_tensions": by(self.passive_tensions),
             "upper": by(self.upper),
+            "upper_source": self.upper_source,
             "length_mm": by(self.length),
             "length_change_mm": by(self.length_change),
             "fiber_length_norm": by(self.fiber_length_norm),
@@ -128,12 +129,6 @@ class LoadedAllocation:
             "residual_norm": self.allocation.residual_norm,
             "allocation": self.allocation.to_dict(),
         }
-
-
-def _user_upper(strategy: str, options: dict[str, Any], model: EyeModel) -> np.ndarray:
-    default = next((s.default for s in get_strategy(strategy).options_spec if s.name == "upper"), _LR_MAX_FORCE_N)
-    return per_muscle("options.upper", options.get("upper"), model, default,
-                      lambda f, v: parse_float(f, v, minimum=0.0))
 
 
 def allocate_at(
@@ -162,7 +157,8 @@ def allocate_at(
     nan = np.full(n, np.nan)
     passive_t = np.zeros(n)
     passive_torque = np.zeros(3)
-    upper = _user_upper(strategy, opts, model)
+    upper = upper_bounds("options.upper", opts.get("upper"), model)
+    source = upper_source(opts, model)
     l_norm = fa = fp = nan
     if physiology is not None:
         st = k.state
@@ -170,6 +166,7 @@ def allocate_at(
         if physiology.active:
             upper = np.minimum(upper, st.upper[0])
             opts["upper"] = upper.tolist()
+            source = f"min({source}, length-scaled active bound F_max f_L(l̃)/λ)"
         if physiology.passive:
             passive_t = st.passive_tension[0]
             passive_torque = st.passive_torque[0]
@@ -190,6 +187,7 @@ def allocate_at(
         passive_tensions=passive_t,
         tensions=np.asarray(res.tensions) + passive_t,
         upper=upper,
+        upper_source=source,
         length=k.length,
         length_change=k.length_change,
         fiber_length_norm=l_norm,

@@ -9,6 +9,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from .._bounds import upper_source
 from .._errors import OptionError
 from .._model import EyeModel
 from .._options import OptionSpec, parse_float
@@ -178,4 +179,5 @@ def finalise(
         switched_off=raw.switched_off,
         minimal_sets=raw.minimal_sets,
         extra=raw.extra or {},
+        upper_source=upper_source(strategy.options, model),
     )

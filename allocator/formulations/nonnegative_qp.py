@@ -2,8 +2,8 @@
 
     minimise Σ wᵢ Fᵢ²   subject to   G F = T,   lower ≤ F ≤ upper
 
-G is λ-scaled, so F is in LR-equivalent newtons: the default bounds 0 … 1.471 N (the LR's maximum
-force) are 0–100 % activation for every muscle, and each tension λᵢFᵢ stays within that muscle's own
+G is λ-scaled, so F is in LR-equivalent newtons: the default bounds 0 … the model's reference maximum
+force (:func:`allocator._bounds.default_upper`; the LR's 1.471 N in the bundled models) are 0–100 % activation for every muscle, and each tension λᵢFᵢ stays within that muscle's own
 maximum force. A torque outside the attainable set is not an error: the solution is lexicographic —
 first the least weighted torque error Σ aₖ (G F − T)ₖ² (``axis_weights`` a over x, y, z), then the least
 effort among those — with status ``unattainable`` and a nonzero residual.
@@ -24,6 +24,7 @@ from typing import Any
 import numpy as np
 
 from .._errors import OptionError, UnknownBackendError
+from .._bounds import UPPER_DEFAULT_DOC, upper_bounds
 from .._model import EyeModel
 from .._options import OptionSpec, axis_vector, parse_float, per_muscle
 from .._problem import AllocationProblem
@@ -35,7 +36,6 @@ from ._qp_reference import lexicographic_row
 
 __all__ = ["NonnegativeQP", "bounds_options", "resolve_bounds"]
 
-LR_MAX_FORCE_N = 1.471
 # CERTIFY_TOL (imported from the engine): relative KKT violation above which a row is not certified.
 
 
@@ -43,9 +43,8 @@ def bounds_options() -> tuple[OptionSpec, ...]:
     return (
         OptionSpec("lower", "number | {muscle: number} | list", 0.0,
                    "Lower force bound per muscle (≥ 0: muscles only pull).", "N"),
-        OptionSpec("upper", "number | {muscle: number} | list", LR_MAX_FORCE_N,
-                   "Upper force bound per muscle, LR-equivalent (default: the LR's maximum force, 100 % activation).",
-                   "N"),
+        OptionSpec("upper", "number | {muscle: number} | list", None,
+                   f"Upper force bound per muscle, LR-equivalent ({UPPER_DEFAULT_DOC}).", "N"),
         OptionSpec("weights", "number | {muscle: number} | list", 1.0, "Effort weights wᵢ in Σ wᵢFᵢ² (> 0).", "1/N²"),
         OptionSpec("axis_weights", "number | {x, y, z} | [x, y, z]", 1.0,
                    "Weights aₖ of the torque error Σ aₖ(GF − T)ₖ² used when T is unattainable (> 0).", "1/(N·mm)²"),
@@ -56,7 +55,7 @@ def resolve_bounds(strategy: Strategy, model: EyeModel) -> dict[str, Any]:
     nonneg = lambda f, v: parse_float(f, v, minimum=0.0)  # noqa: E731
     pos = lambda f, v: parse_float(f, v, minimum=0.0, strict=True)  # noqa: E731
     lower = per_muscle("options.lower", strategy.option("lower"), model, 0.0, nonneg)
-    upper = per_muscle("options.upper", strategy.option("upper"), model, LR_MAX_FORCE_N, nonneg)
+    upper = upper_bounds("options.upper", strategy.option("upper"), model)
     bad = np.flatnonzero(lower > upper)
     if bad.size:
         m = model.muscles[bad[0]]

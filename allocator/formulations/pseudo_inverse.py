@@ -26,14 +26,13 @@ import numpy as np
 
 from .._errors import OptionError
 from .._groups import GROUPS, group_off_muscles
+from .._bounds import UPPER_DEFAULT_DOC, upper_bounds
 from .._model import EyeModel
 from .._options import OptionSpec, muscle_list, parse_bool, parse_choice, parse_float, per_muscle
 from .._problem import AllocationProblem
 from ._base import TOLERANCE_SPEC, RawSolution, Strategy, torque_scale
 
 __all__ = ["PseudoInverse"]
-
-LR_MAX_FORCE_N = 1.471
 
 
 class PseudoInverse(Strategy):
@@ -53,8 +52,8 @@ class PseudoInverse(Strategy):
         OptionSpec("alpha", "list of numbers", None, "Right-hand side of A F = α (default zeros).", "N"),
         OptionSpec("redistribute", "bool", False,
                    "Switch off the most negative muscle and solve again until all forces are ≥ 0."),
-        OptionSpec("upper", "number | {muscle: number} | list", LR_MAX_FORCE_N,
-                   "Force above which the status is above_maximum (default: LR maximum force).", "N"),
+        OptionSpec("upper", "number | {muscle: number} | list", None,
+                   f"Force above which the status is above_maximum ({UPPER_DEFAULT_DOC}).", "N"),
         TOLERANCE_SPEC,
     )
 
@@ -97,8 +96,7 @@ class PseudoInverse(Strategy):
             "epsilon": per_muscle("options.epsilon", self.option("epsilon"), model, 0.0),
             "redistribute": parse_bool("options.redistribute", self.option("redistribute")),
             "lower": np.zeros(n),
-            "upper": per_muscle("options.upper", self.option("upper"), model, LR_MAX_FORCE_N,
-                                lambda f, v: parse_float(f, v, minimum=0.0, strict=True)),
+            "upper": upper_bounds("options.upper", self.option("upper"), model, positive=True),
             "weights": np.ones(n),
         }
 

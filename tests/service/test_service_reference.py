@@ -18,7 +18,8 @@ def test_strategies_lists_options_with_types_defaults_units(client):
     assert [s.name for s in body.strategies] == ["pseudo_inverse", "nonnegative_qp", "min_activation"]
     qp = next(s for s in body.strategies if s.name == "nonnegative_qp")
     upper = next(o for o in qp.options if o.name == "upper")
-    assert (upper.default, upper.unit) == (1.471, "N")
+    # The default is the model's reference maximum force (EyeModel.reference_max_force), so none is listed.
+    assert (upper.default, upper.unit) == (None, "N") and "reference maximum force" in upper.doc
     backend = next(o for o in qp.options if o.name == "backend")
     assert backend.choices == list(allocator.backends()) == body.backends
     assert {g.name: g.muscles_off for g in body.groups} == {
