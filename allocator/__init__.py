@@ -2,9 +2,24 @@
 
 Units: mm, N, N·mm; head-fixed frame of eye-geometry.md (x temporal for the right eye, y anterior,
 z superior; +x elevation, +y extorsion, +z adduction for the right eye).
+
+Public API, two tiers (each public module has its own ``__all__``; names starting with ``_`` and
+modules starting with ``_`` are private and may change without notice):
+
+* tier 1, here: what a user calls — :func:`allocate`, :func:`allocate_batch`, :func:`strategies`,
+  :func:`backends`, :class:`EyeModel`, :func:`bundled_models`, :func:`compare`,
+  :func:`attainable_set`, :func:`simulate` (with :func:`primitive_motion`/:func:`gaze_profile`),
+  :func:`hold`, :func:`allocate_with_physiology`, :func:`reproduce`, the result types, the
+  :data:`STATUSES` and :data:`GROUPS` choices, and the typed errors;
+* tier 2, public submodules for building on the library: :mod:`allocator.model` (model constants,
+  ``resolve_model``, the model-derived default bound), :mod:`allocator.geometry` (gazes, muscle paths),
+  :mod:`allocator.problem` (``build_problem``, strategy specs), :mod:`allocator.certify`
+  (``kkt_violation``), :mod:`allocator.groups` (Table 4 groups), :mod:`allocator.solvers` (QP backends),
+  :mod:`allocator.formulations` (the strategy registry and base class), :mod:`allocator.comparison`,
+  :mod:`allocator.dynamics` (physics), :mod:`allocator.reproduction` (the paper audit).
 """
 
-from ._api import allocate, allocate_batch, backends, parse_strategy_spec, resolve_model, strategies
+from ._api import allocate, allocate_batch, backends, strategies
 from ._errors import (
     AllocatorError,
     GazeError,
@@ -16,20 +31,14 @@ from ._errors import (
     UnknownMuscleError,
     UnknownStrategyError,
 )
-from ._gaze import gaze_rotations, listing_rotation_matrices
-from ._groups import GROUPS, group_constraints, group_off_muscles
-from ._model import HUMAN_MUSCLES, WRAPS, EyeModel, bundled_models
-from ._problem import AllocationProblem, build_problem
+from ._groups import GROUPS
+from ._model import EyeModel, bundled_models
 from ._result import STATUSES, AllocationResult, BatchResult
-from ._certify import kkt_violation
-from .comparison import AttainableSet, Comparison, attainable_margins, attainable_set, compare
+from .comparison import AttainableSet, Comparison, attainable_set, compare
 from .dynamics import (
-    HillParameters,
     LoadedAllocation,
     SimulationResult,
-    TissueParameters,
     Trajectory,
-    acceleration_profile,
     allocate_with_physiology,
     gaze_profile,
     hold,
@@ -41,52 +50,43 @@ from .reproduction import reproduce
 __version__ = "0.1.0"
 
 __all__ = [
-    "HillParameters",
-    "LoadedAllocation",
-    "SimulationResult",
-    "TissueParameters",
-    "Trajectory",
-    "acceleration_profile",
-    "allocate_with_physiology",
-    "gaze_profile",
-    "hold",
-    "primitive_motion",
-    "simulate",
-    "reproduce",
-    "AllocationProblem",
-    "AllocationResult",
-    "AllocatorError",
-    "AttainableSet",
-    "BatchResult",
-    "Comparison",
-    "EyeModel",
+    # allocation
+    "allocate",
+    "allocate_batch",
+    "strategies",
+    "backends",
+    "STATUSES",
     "GROUPS",
+    "AllocationResult",
+    "BatchResult",
+    # the eye model
+    "EyeModel",
+    "bundled_models",
+    # comparison of strategies
+    "compare",
+    "attainable_set",
+    "Comparison",
+    "AttainableSet",
+    # dynamics: simulation, gaze holding, physiology
+    "simulate",
+    "hold",
+    "allocate_with_physiology",
+    "primitive_motion",
+    "gaze_profile",
+    "Trajectory",
+    "SimulationResult",
+    "LoadedAllocation",
+    # the paper audit
+    "reproduce",
+    # errors
+    "AllocatorError",
     "GazeError",
-    "HUMAN_MUSCLES",
     "ModelError",
     "OptionError",
-    "STATUSES",
     "SolverError",
     "TorqueError",
     "UnknownBackendError",
     "UnknownMuscleError",
     "UnknownStrategyError",
-    "WRAPS",
     "__version__",
-    "allocate",
-    "allocate_batch",
-    "attainable_margins",
-    "attainable_set",
-    "backends",
-    "build_problem",
-    "bundled_models",
-    "compare",
-    "gaze_rotations",
-    "group_constraints",
-    "group_off_muscles",
-    "kkt_violation",
-    "listing_rotation_matrices",
-    "parse_strategy_spec",
-    "resolve_model",
-    "strategies",
 ]

@@ -5,7 +5,7 @@
   G F + s = T, l ≤ F ≤ u, then phase 2 with T replaced by the least-residual torque G F;
 * ``quadprog``, ``clarabel``, ``osqp`` through qpsolvers and ``cvxpy`` (+ Clarabel, a parametrised
   DPP problem compiled once): the project's own per-row backends
-  (:func:`allocator.formulations._qp_backends.solve_row_with`), the same lexicographic sequence.
+  (:func:`allocator.solvers.solve_row_with`), the same lexicographic sequence.
 
 Each returns forces (N, n) for requests (N, 3) with one G (3, n) or per-request G (N, 3, n).
 """
@@ -16,7 +16,7 @@ from ctypes import c_int
 
 import numpy as np
 
-from allocator.formulations._qp_backends import solve_row_with
+from allocator.solvers import solve_row_with
 
 
 def daqp_rows(G: np.ndarray, T: np.ndarray, w: np.ndarray, l: np.ndarray, u: np.ndarray, a: np.ndarray,

@@ -43,7 +43,7 @@ SUBSAMPLE = {"daqp": 2000, "quadprog": 2000, "clarabel": 500, "osqp": 500, "cvxp
 
 def _engine_timings(model, W, sizes, log) -> dict:
     from allocator import allocate_batch
-    from allocator._problem import build_problem
+    from allocator.problem import build_problem
     from allocator.formulations import make_strategy
 
     strat = make_strategy("nonnegative_qp", {})
@@ -152,7 +152,7 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
 
     from allocator import EyeModel, __version__
-    from allocator.formulations._qp_engine import worker_count
+    from allocator.solvers import worker_count
 
     def log(msg: str) -> None:
         print(msg, file=sys.stderr, flush=True)

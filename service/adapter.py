@@ -15,6 +15,9 @@ from pydantic_core import to_json
 
 import allocator
 from allocator import AllocatorError, EyeModel, ModelError
+from allocator.groups import group_off_muscles
+from allocator.model import resolve_model
+from allocator.solvers import ALL_BACKENDS
 
 from .schemas.common import FRAME, FickGaze
 from .schemas.eye_model import InlineEyeModel
@@ -34,7 +37,7 @@ __all__ = [
 @lru_cache(maxsize=16)
 def _cached_model(name: str, eye: str | None) -> EyeModel:
     # EyeModel is immutable and a pure function of (name, eye): caching it keeps the app stateless.
-    return allocator.resolve_model(name, eye)
+    return resolve_model(name, eye)
 
 
 def _inline_model(spec: InlineEyeModel, eye: str | None) -> EyeModel:
@@ -43,7 +46,7 @@ def _inline_model(spec: InlineEyeModel, eye: str | None) -> EyeModel:
         m = EyeModel.from_dict(spec.model_dump(by_alias=True, exclude_none=True))
     except ModelError as exc:
         raise _renamed(exc, "", "model.") from None
-    return allocator.resolve_model(m, eye)
+    return resolve_model(m, eye)
 
 
 @contextmanager
@@ -246,13 +249,12 @@ def describe_strategies() -> dict[str, Any]:
     return {
         "strategies": allocator.strategies(),
         "backends": list(allocator.backends()),
-        "groups": [{"name": g, "muscles_off": list(allocator.group_off_muscles(g))} for g in allocator.GROUPS],
+        "groups": [{"name": g, "muscles_off": list(group_off_muscles(g))} for g in allocator.GROUPS],
     }
 
 
 def readiness(default_model: str) -> dict[str, Any]:
     """GET /readyz: the default model loads, the default strategy solves a small torque, backends import."""
-    from allocator.formulations._qp_backends import ALL_BACKENDS
 
     problems: list[str] = []
     name = content_hash = None

@@ -5,8 +5,8 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from .._api import _parse_value
-from .._errors import OptionError
+from .. import OptionError
+from ..problem import parse_option_value
 
 __all__ = ["parse_options", "add_model_arguments", "add_gaze_argument"]
 
@@ -19,7 +19,7 @@ def parse_options(pairs: list[str] | None) -> dict[str, Any]:
         key, sep, val = p.partition("=")
         if not sep or not key.strip():
             raise OptionError("--option", f"expected key=value, got {p!r}")
-        out[key.strip()] = _parse_value(val)
+        out[key.strip()] = parse_option_value(val)
     return out
 
 
@@ -38,8 +38,7 @@ def add_gaze_argument(p: argparse.ArgumentParser) -> None:
 def load_model(name: str | None, eye: str | None):
     from pathlib import Path
 
-    from .._api import resolve_model
-    from .._model import EyeModel
+    from ..model import EyeModel, resolve_model
 
     if name is not None and (name.endswith(".json") or Path(name).exists()):
         return resolve_model(EyeModel.from_file(name), eye)

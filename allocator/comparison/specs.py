@@ -45,7 +45,7 @@ def _value_text(v: Any) -> str:
 
 
 def format_strategy_spec(name: str, options: Mapping[str, Any]) -> str:
-    """The spec text that :func:`allocator.parse_strategy_spec` parses back to ``(name, options)``."""
+    """The spec text that :func:`allocator.problem.parse_strategy_spec` parses back to ``(name, options)``."""
     if not options:
         return name
     return name + ":" + ",".join(f"{k}={_value_text(v)}" for k, v in options.items())

@@ -5,7 +5,7 @@ At rest (ω = 0, ω̇ = 0) the torques on the globe balance:
     G F_active + T_pm + T_tissue = 0,   T_tissue = −k φ          (N·mm, head frame)
 
 φ is the rotation vector (rad) of the gaze's orientation from primary position — for Fick angles the
-Listing's-law orientation of :func:`allocator.gaze_rotations` — k the tissue stiffness (:mod:`.tissue`)
+Listing's-law orientation of :func:`allocator.geometry.gaze_rotations` — k the tissue stiffness (:mod:`.tissue`)
 and T_pm the passive muscle tensions' torque (:mod:`.physiology`). The muscles must therefore produce
 the net torque ``k φ`` (the hold torque); with physiology on, the strategy allocates the active part
 ``k φ − T_pm`` under length-scaled upper bounds. With tissue and physiology both off nothing loads the

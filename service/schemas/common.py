@@ -14,7 +14,8 @@ from typing import Annotated, Any, Literal, Union
 from pydantic import BaseModel, ConfigDict, Discriminator, Field, Tag, field_validator
 from pydantic_core import PydanticCustomError
 
-from allocator import HUMAN_MUSCLES, bundled_models
+from allocator import bundled_models
+from allocator.model import HUMAN_MUSCLES
 
 __all__ = [
     "GAZE_LIMIT_DEG",

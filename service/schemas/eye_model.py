@@ -17,7 +17,8 @@ from typing import Annotated, Literal
 
 from pydantic import Field, field_validator
 
-from allocator import WRAPS, bundled_models
+from allocator import bundled_models
+from allocator.model import WRAPS
 
 from .common import FRAME, Eye, ModelName, RequestModel, finite, tagged_union
 

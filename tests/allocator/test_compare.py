@@ -9,7 +9,8 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 import allocator
-from allocator import OptionError, UnknownStrategyError, allocate, gaze_rotations
+from allocator import OptionError, UnknownStrategyError, allocate
+from allocator.geometry import gaze_rotations
 from allocator.comparison import (
     Comparison,
     RequestSet,
@@ -181,7 +182,7 @@ def test_dask_local_cluster_equals_in_process_run(model):
 @pytest.mark.parametrize("options", [{"group": "depression"}, {"muscles_off": ["SO", "IR"], "redistribute": True},
                                      {"weights": {"SO": 2.0}, "upper": 1.2}, {"backend": "osqp", "tolerance": 1e-8}])
 def test_formatted_specs_parse_back(options):
-    from allocator import parse_strategy_spec
+    from allocator.problem import parse_strategy_spec
     from allocator.comparison import format_strategy_spec
 
     assert parse_strategy_spec(format_strategy_spec("x", options)) == ("x", options)

@@ -124,7 +124,7 @@ def test_gaze_profile_is_tracked(model):
     r = simulate(traj)
     assert r.tracking_error_deg.max() < 0.01
     end = Rotation.from_matrix(r.rotation[-1])
-    from allocator import listing_rotation_matrices
+    from allocator.geometry import listing_rotation_matrices
 
     target = Rotation.from_matrix(listing_rotation_matrices(np.array([10.0]), np.array([0.0]))[0])
     assert np.degrees((end * target.inv()).magnitude()) < 0.01

@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from allocator import OptionError, gaze_rotations
+from allocator import OptionError
+from allocator.geometry import gaze_rotations
 from allocator.dynamics import TissueParameters, hold
 from allocator.dynamics.tissue import parse_tissue
 

@@ -8,7 +8,7 @@ rank; the exact line search against a fine grid; the free-set tables against ``n
 import numpy as np
 import pytest
 
-from allocator import gaze_rotations
+from allocator.geometry import gaze_rotations
 from allocator.formulations._qp_dual import SharedGeometry, _direction_from_J, exact_step
 from allocator.formulations._qp_zonotope import Zonotope
 from tests.allocator.kkt_reference import lp_attainable

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 import allocator as al
+from allocator.problem import parse_strategy_spec
 from allocator import (
     GazeError,
     ModelError,
@@ -78,14 +79,14 @@ def test_batch_errors():
 
 
 def test_strategy_spec_parsing():
-    assert al.parse_strategy_spec("nonnegative_qp") == ("nonnegative_qp", {})
-    assert al.parse_strategy_spec("nonnegative_qp:backend=osqp") == ("nonnegative_qp", {"backend": "osqp"})
-    name, opts = al.parse_strategy_spec('pseudo_inverse:muscles_off=SO,IR,redistribute=true,epsilon={"LR":0.1}')
+    assert parse_strategy_spec("nonnegative_qp") == ("nonnegative_qp", {})
+    assert parse_strategy_spec("nonnegative_qp:backend=osqp") == ("nonnegative_qp", {"backend": "osqp"})
+    name, opts = parse_strategy_spec('pseudo_inverse:muscles_off=SO,IR,redistribute=true,epsilon={"LR":0.1}')
     assert name == "pseudo_inverse"
     assert opts == {"muscles_off": ["SO", "IR"], "redistribute": True, "epsilon": {"LR": 0.1}}
-    assert al.parse_strategy_spec("nonnegative_qp:upper=1.2,weights=[1,1,1,1,2,2]")[1] == {
+    assert parse_strategy_spec("nonnegative_qp:upper=1.2,weights=[1,1,1,1,2,2]")[1] == {
         "upper": 1.2, "weights": [1, 1, 1, 1, 2, 2]}
     with pytest.raises(OptionError, match="key=value"):
-        al.parse_strategy_spec("nonnegative_qp:osqp")
+        parse_strategy_spec("nonnegative_qp:osqp")
     with pytest.raises(OptionError):
-        al.parse_strategy_spec("")
+        parse_strategy_spec("")

@@ -6,7 +6,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
-from allocator import GazeError, gaze_rotations, listing_rotation_matrices
+from allocator import GazeError
+from allocator.geometry import gaze_rotations, listing_rotation_matrices
 
 # Paper Table 1 (right eye): each muscle's three effects, as signs of (x elevation, y extorsion, z adduction).
 TABLE1 = {

@@ -7,7 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from allocator import HUMAN_MUSCLES, EyeModel, ModelError, UnknownMuscleError, bundled_models
+from allocator import EyeModel, ModelError, UnknownMuscleError, bundled_models
+from allocator.model import HUMAN_MUSCLES
 
 
 def test_bundled_sets_and_default(model):

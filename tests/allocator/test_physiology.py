@@ -3,7 +3,8 @@
 import numpy as np
 import pytest
 
-from allocator import EyeModel, OptionError, allocate, gaze_rotations, listing_rotation_matrices
+from allocator import EyeModel, OptionError, allocate
+from allocator.geometry import gaze_rotations, listing_rotation_matrices
 from allocator._errors import ModelError
 from allocator.dynamics import (
     HillParameters,

@@ -3,7 +3,8 @@
 import numpy as np
 import pytest
 
-from allocator import GROUPS, allocate, allocate_batch, group_constraints, group_off_muscles
+from allocator import GROUPS, allocate, allocate_batch
+from allocator.groups import group_constraints, group_off_muscles
 from allocator._groups import paper_table4
 
 PRIMITIVES = {

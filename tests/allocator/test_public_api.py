@@ -1,6 +1,7 @@
 """The package exports what it claims, and the strategy catalogue is complete."""
 
 import allocator
+import allocator.model
 
 
 def test_all_exports_exist_and_are_public():
@@ -26,7 +27,7 @@ def test_strategy_catalogue():
 def test_result_to_dict_is_keyed_by_muscle_name():
     r = allocator.allocate([0, 0, 5.0])
     d = r.to_dict()
-    assert set(d["forces"]) == set(allocator.HUMAN_MUSCLES) == set(d["tensions"])
+    assert set(d["forces"]) == set(allocator.model.HUMAN_MUSCLES) == set(d["tensions"])
     assert d["status"] == "optimal" and len(d["residual_torque"]) == 3
     import json
 

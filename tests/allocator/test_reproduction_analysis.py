@@ -3,7 +3,8 @@
 import numpy as np
 import pytest
 
-from allocator import EyeModel, group_off_muscles
+from allocator import EyeModel
+from allocator.groups import group_off_muscles
 from allocator.reproduction.analysis import exhaustive_groups, muscle_roles, table4_group
 from allocator.reproduction.claims import _role_verdict
 from allocator.dynamics.trajectories import MOTIONS, motion_axis

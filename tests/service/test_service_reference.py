@@ -6,6 +6,8 @@ import numpy as np
 import pytest
 
 import allocator
+from allocator.groups import group_off_muscles
+from allocator.model import resolve_model
 from service import adapter
 from service.schemas.model import ModelResponse
 from service.schemas.strategies import StrategiesResponse
@@ -23,7 +25,7 @@ def test_strategies_lists_options_with_types_defaults_units(client):
     backend = next(o for o in qp.options if o.name == "backend")
     assert backend.choices == list(allocator.backends()) == body.backends
     assert {g.name: g.muscles_off for g in body.groups} == {
-        g: list(allocator.group_off_muscles(g)) for g in allocator.GROUPS}
+        g: list(group_off_muscles(g)) for g in allocator.GROUPS}
 
 
 def test_model_at_primary_position(client):
@@ -42,7 +44,7 @@ def test_model_at_primary_position(client):
 def test_model_at_a_gaze_for_the_left_eye(client):
     r = client.get("/v1/model", params={"horizontal_deg": 20, "vertical_deg": -5, "eye": "left", "model": "volkmann"})
     body = ModelResponse.model_validate(r.json())
-    m = allocator.resolve_model("volkmann", "left")
+    m = resolve_model("volkmann", "left")
     gaze = {"horizontal_deg": 20.0, "vertical_deg": -5.0}
     assert body.eye == "left" and body.gaze == gaze
     assert np.allclose(body.moment_matrix, m.moment_matrix(gaze))

@@ -1,0 +1,22 @@
+"""The eye model, public tier 2: the model class, its file-schema constants and model resolution.
+
+:class:`EyeModel` and :func:`bundled_models` are also at the top level (:mod:`allocator`).
+:attr:`EyeModel.reference_max_force` is the default upper force bound of every strategy
+(:func:`allocator.model.default_upper`). Units: mm, N; head frame of eye-geometry.md.
+"""
+
+from ._api import resolve_model
+from ._bounds import UPPER_DEFAULT_DOC, default_upper, upper_bounds, upper_source
+from ._model import HUMAN_MUSCLES, WRAPS, EyeModel, bundled_models
+
+__all__ = [
+    "EyeModel",
+    "HUMAN_MUSCLES",
+    "UPPER_DEFAULT_DOC",
+    "WRAPS",
+    "bundled_models",
+    "default_upper",
+    "resolve_model",
+    "upper_bounds",
+    "upper_source",
+]
