@@ -6,8 +6,16 @@ reads the CLI/compare syntax ``"name:key=value,key=value"``; :func:`parse_option
 value (JSON when it parses, a comma list, else the string).
 """
 
-from ._api import _parse_value as parse_option_value
-from ._api import parse_strategy_spec
+from typing import Any
+
+from ._api import _parse_value, parse_strategy_spec
 from ._problem import AllocationProblem, as_torques, build_problem
 
 __all__ = ["AllocationProblem", "as_torques", "build_problem", "parse_option_value", "parse_strategy_spec"]
+
+
+def parse_option_value(text: str) -> Any:
+    """One option value from text, as the CLI's ``-o key=value`` and strategy specs read it: JSON when
+    it parses (``1.0``, ``{"SO": 2}``), a comma list of such values (``SO,IR``), ``true``/``false`` in
+    any case, else the text itself."""
+    return _parse_value(text)

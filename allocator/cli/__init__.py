@@ -8,7 +8,7 @@ import importlib
 import sys
 from collections.abc import Sequence
 
-from .._errors import AllocatorError
+from .. import AllocatorError
 
 __all__ = ["main", "build_parser"]
 

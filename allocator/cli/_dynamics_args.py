@@ -6,7 +6,7 @@ import argparse
 import json
 from typing import Any
 
-from .._errors import OptionError
+from .. import OptionError
 
 __all__ = ["add_load_arguments", "parse_switch"]
 

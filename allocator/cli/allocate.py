@@ -8,7 +8,7 @@ import json
 from rich.console import Console
 from rich.table import Table
 
-from .._api import allocate
+from .. import allocate
 from ._common import add_gaze_argument, add_model_arguments, load_model, parse_options
 
 __all__ = ["register"]

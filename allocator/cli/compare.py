@@ -12,7 +12,7 @@ from rich import box
 from rich.console import Console
 from rich.table import Table
 
-from .._errors import OptionError
+from .. import OptionError
 from ..comparison import (
     DEFAULT_STRATEGIES,
     INPUT_FORMATS,

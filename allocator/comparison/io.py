@@ -28,6 +28,7 @@ from .requests import GAZE_COLUMNS, LABEL_COLUMN, REQUEST_COLUMNS, RequestSet
 
 __all__ = ["RequestFileError", "read_requests", "write_comparison", "INPUT_FORMATS", "file_sha256"]
 
+#: Request-file formats read by :func:`read_requests` (by file extension).
 INPUT_FORMATS = ("csv", "jsonl", "parquet")
 _EXTENSIONS = {".csv": "csv", ".jsonl": "jsonl", ".ndjson": "jsonl", ".parquet": "parquet", ".pq": "parquet"}
 _KNOWN = REQUEST_COLUMNS + GAZE_COLUMNS + (LABEL_COLUMN,)

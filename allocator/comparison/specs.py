@@ -15,6 +15,7 @@ from ..formulations import make_strategy
 
 __all__ = ["StrategySpec", "parse_strategies", "format_strategy_spec", "DEFAULT_STRATEGIES"]
 
+#: The strategies compared when none are named.
 DEFAULT_STRATEGIES = ("pseudo_inverse", "nonnegative_qp", "min_activation")
 
 

@@ -32,6 +32,7 @@ from .requests import RequestSet
 __all__ = ["SUITES", "primitive_requests", "random_requests", "gaze_grid_requests", "suite_requests",
            "ORBITAL_STIFFNESS_NMM_PER_RAD"]
 
+#: Built-in request suites (:func:`suite_requests`).
 SUITES = ("primitives", "random", "gaze-grid")
 #: Passive orbital elastic coefficient, N·mm/rad (UPAT eye model: 2.225e-3 N·m/rad).
 ORBITAL_STIFFNESS_NMM_PER_RAD = 2.225

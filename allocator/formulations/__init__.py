@@ -12,14 +12,17 @@ from .pseudo_inverse import PseudoInverse
 
 __all__ = ["STRATEGIES", "Strategy", "RawSolution", "get_strategy", "make_strategy"]
 
+#: The strategy registry: name → :class:`Strategy` subclass.
 STRATEGIES: dict[str, type[Strategy]] = {cls.name: cls for cls in (PseudoInverse, NonnegativeQP, MinActivation)}
 
 
 def get_strategy(name: str) -> type[Strategy]:
+    """The strategy class registered as ``name``; :class:`UnknownStrategyError` listing the choices otherwise."""
     if not isinstance(name, str) or name not in STRATEGIES:
         raise UnknownStrategyError("strategy", f"unknown strategy {name!r}", choices=STRATEGIES)
     return STRATEGIES[name]
 
 
 def make_strategy(name: str, options: dict[str, Any]) -> Strategy:
+    """An instance of strategy ``name`` holding ``options`` (checked against its option names)."""
     return get_strategy(name)(**options)

@@ -23,6 +23,7 @@ from .stable import stable_json
 
 __all__ = ["reproduce", "FIGURES"]
 
+#: Figure key → PNG file name written into the output directory.
 FIGURES = {
     "groups": "table4_groups.png",
     "adduction": "adduction.png",
