@@ -9,6 +9,21 @@
 
 The paper audit (claims, experiments, report) is :mod:`allocator.reproduction`, not here.
 
+Defaults of the loads (physiology = Hill-type muscle curves, tissue = passive orbital tissue) differ on
+purpose, and each function states its own:
+
+* :func:`simulate` — both **off**: it is the paper's plant I θ̈ = T (sections III–IV), which the
+  reproduction and ``eye-alloc simulate`` replay; the loads change the answer by orders of magnitude
+  (the viscous tissue dominates), so a user opts in with ``physiology=True``/``tissue=True``;
+* :func:`hold` — both **on**: with neither, nothing loads a still eye, the hold torque is zero and
+  every strategy returns F = 0, so the only meaningful hold is a loaded one;
+* :func:`allocate_with_physiology` — physiology **on** (turning it on is the function's purpose; off
+  it is :func:`allocator.allocate`); it has no tissue switch, because a static allocation's tissue
+  torque is the hold torque, which is :func:`hold`'s job.
+
+When on, all three use the same parameters: :class:`HillParameters` () (Thelen 2003) and the UPAT
+tissue coefficients (:class:`TissueParameters`).
+
 Units: s, rad (deg where named), mm, N, N·mm, kg·mm²; head frame (+x elevation, +y extorsion, +z
 adduction for a right eye). See :mod:`.units` for the conversions.
 """
