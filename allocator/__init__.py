@@ -8,7 +8,7 @@ modules starting with ``_`` are private and may change without notice):
 
 * tier 1, here: what a user calls — :func:`allocate`, :func:`allocate_batch`, :func:`strategies`,
   :func:`backends`, :class:`EyeModel`, :func:`bundled_models`, :func:`compare`,
-  :func:`attainable_set`, :func:`simulate` (with :func:`primitive_motion`/:func:`gaze_profile`),
+  :func:`attainable_set`, :func:`attainable_margins`, :func:`simulate` (with :func:`primitive_motion`/:func:`gaze_profile`),
   :func:`hold`, :func:`allocate_with_physiology`, :func:`reproduce`, the result types, the
   :data:`STATUSES` and :data:`GROUPS` choices, and the typed errors;
 * tier 2, public submodules for building on the library: :mod:`allocator.model` (model constants,
@@ -34,7 +34,7 @@ from ._errors import (
 from ._groups import GROUPS
 from ._model import EyeModel, bundled_models
 from ._result import STATUSES, AllocationResult, BatchResult
-from .comparison import AttainableSet, Comparison, attainable_set, compare
+from .comparison import AttainableSet, Comparison, attainable_margins, attainable_set, compare
 from .dynamics import (
     LoadedAllocation,
     SimulationResult,
@@ -65,6 +65,7 @@ __all__ = [
     # comparison of strategies
     "compare",
     "attainable_set",
+    "attainable_margins",
     "Comparison",
     "AttainableSet",
     # dynamics: simulation, gaze holding, physiology
