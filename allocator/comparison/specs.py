@@ -15,6 +15,7 @@ from ..formulations import make_strategy
 
 __all__ = ["StrategySpec", "parse_strategies", "format_strategy_spec", "DEFAULT_STRATEGIES"]
 
+#: The strategies compared when none are named.
 DEFAULT_STRATEGIES = ("pseudo_inverse", "nonnegative_qp", "min_activation")
 
 
@@ -45,7 +46,7 @@ def _value_text(v: Any) -> str:
 
 
 def format_strategy_spec(name: str, options: Mapping[str, Any]) -> str:
-    """The spec text that :func:`allocator.parse_strategy_spec` parses back to ``(name, options)``."""
+    """The spec text that :func:`allocator.problem.parse_strategy_spec` parses back to ``(name, options)``."""
     if not options:
         return name
     return name + ":" + ",".join(f"{k}={_value_text(v)}" for k, v in options.items())

@@ -32,6 +32,7 @@ from .requests import RequestSet
 __all__ = ["SUITES", "primitive_requests", "random_requests", "gaze_grid_requests", "suite_requests",
            "ORBITAL_STIFFNESS_NMM_PER_RAD"]
 
+#: Built-in request suites (:func:`suite_requests`).
 SUITES = ("primitives", "random", "gaze-grid")
 #: Passive orbital elastic coefficient, N·mm/rad (UPAT eye model: 2.225e-3 N·m/rad).
 ORBITAL_STIFFNESS_NMM_PER_RAD = 2.225
@@ -74,7 +75,7 @@ def random_requests(
     upper: Any = None,
 ) -> RequestSet:
     """``n`` seeded torques (N·mm) at one gaze: ``round(outside_fraction · n)`` outside the attainable set
-    (force bounds 0 … ``upper``, default 1.471 N), the rest uniform inside it; order shuffled."""
+    (force bounds 0 … ``upper``, default the model's reference maximum force), the rest uniform inside it; order shuffled."""
     if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
         raise OptionError("n", f"must be an integer ≥ 1, got {n!r}")
     frac = parse_float("outside_fraction", outside_fraction, minimum=0.0)

@@ -79,12 +79,14 @@ def unregister_strategy(name: str) -> type[Strategy]:
 
 
 def get_strategy(name: str) -> type[Strategy]:
+    """The strategy class registered as ``name``; :class:`UnknownStrategyError` listing the choices otherwise."""
     if not isinstance(name, str) or name not in STRATEGIES:
         raise UnknownStrategyError("strategy", f"unknown strategy {name!r}", choices=STRATEGIES)
     return STRATEGIES[name]
 
 
 def make_strategy(name: str, options: dict[str, Any]) -> Strategy:
+    """An instance of strategy ``name`` holding ``options`` (checked against its option names)."""
     return get_strategy(name)(**options)
 
 

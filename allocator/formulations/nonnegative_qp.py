@@ -2,8 +2,8 @@
 
     minimise Σ wᵢ Fᵢ²   subject to   G F = T,   lower ≤ F ≤ upper
 
-G is λ-scaled, so F is in LR-equivalent newtons: the default bounds 0 … 1.471 N (the LR's maximum
-force) are 0–100 % activation for every muscle, and each tension λᵢFᵢ stays within that muscle's own
+G is λ-scaled, so F is in LR-equivalent newtons: the default bounds 0 … the model's reference maximum
+force (:func:`allocator._bounds.default_upper`; the LR's 1.471 N in the bundled models) are 0–100 % activation for every muscle, and each tension λᵢFᵢ stays within that muscle's own
 maximum force. A torque outside the attainable set is not an error: the solution is lexicographic —
 first the least weighted torque error Σ aₖ (G F − T)ₖ² (``axis_weights`` a over x, y, z), then the least
 effort among those — with status ``unattainable`` and a nonzero residual.
@@ -24,6 +24,7 @@ from typing import Any
 import numpy as np
 
 from .._errors import OptionError, UnknownBackendError
+from .._bounds import UPPER_DEFAULT_DOC, upper_bounds
 from .._model import EyeModel
 from .._options import FORCE_LIMIT_N, PER_MUSCLE, WEIGHT_MAX, WEIGHT_MIN, OptionSpec, axis_vector, parse_float, per_muscle
 from .._problem import AllocationProblem
@@ -35,7 +36,6 @@ from ._qp_reference import lexicographic_row
 
 __all__ = ["NonnegativeQP", "bounds_options", "resolve_bounds"]
 
-LR_MAX_FORCE_N = 1.471
 # CERTIFY_TOL (imported from the engine): relative KKT violation above which a row is not certified.
 
 
@@ -43,9 +43,9 @@ def bounds_options() -> tuple[OptionSpec, ...]:
     return (
         OptionSpec("lower", PER_MUSCLE, 0.0, "Lower force bound per muscle (≥ 0: muscles only pull).", "N",
                    kind="per_muscle", ge=0.0, le=FORCE_LIMIT_N),
-        OptionSpec("upper", PER_MUSCLE, LR_MAX_FORCE_N,
-                   "Upper force bound per muscle, LR-equivalent (default: the LR's maximum force, 100 % activation).",
-                   "N", kind="per_muscle", ge=0.0, le=FORCE_LIMIT_N),
+        OptionSpec("upper", PER_MUSCLE, None,
+                   f"Upper force bound per muscle, LR-equivalent ({UPPER_DEFAULT_DOC}).",
+                   "N", kind="per_muscle", ge=0.0, le=FORCE_LIMIT_N, nullable=True),
         OptionSpec("weights", PER_MUSCLE, 1.0, "Effort weights wᵢ in Σ wᵢFᵢ².", "1/N²",
                    kind="per_muscle", ge=WEIGHT_MIN, le=WEIGHT_MAX),
         OptionSpec("axis_weights", "number | {x, y, z} | [x, y, z]", 1.0,
@@ -58,7 +58,7 @@ def resolve_bounds(strategy: Strategy, model: EyeModel) -> dict[str, Any]:
     nonneg = lambda f, v: parse_float(f, v, minimum=0.0)  # noqa: E731
     pos = lambda f, v: parse_float(f, v, minimum=0.0, strict=True)  # noqa: E731
     lower = per_muscle("options.lower", strategy.option("lower"), model, 0.0, nonneg)
-    upper = per_muscle("options.upper", strategy.option("upper"), model, LR_MAX_FORCE_N, nonneg)
+    upper = upper_bounds("options.upper", strategy.option("upper"), model)
     bad = np.flatnonzero(lower > upper)
     if bad.size:
         m = model.muscles[bad[0]]

@@ -17,7 +17,7 @@ from typing import Annotated, Any, Literal
 
 from pydantic import Field, StrictBool, create_model
 
-from allocator import HUMAN_MUSCLES
+from allocator.model import HUMAN_MUSCLES
 from allocator.formulations import OptionSpec, Strategy
 
 from .common import MuscleName, RequestModel, finite, tagged_union
