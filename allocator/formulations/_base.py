@@ -18,6 +18,7 @@ from .._result import BOUND_CODES, BatchResult
 
 __all__ = ["Strategy", "RawSolution", "TOLERANCE_SPEC", "torque_scale"]
 
+#: The ``tolerance`` option every strategy declares (the base class reads it), in N.
 TOLERANCE_SPEC = OptionSpec(
     "tolerance",
     "float",

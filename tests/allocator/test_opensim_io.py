@@ -191,7 +191,7 @@ def _listing_motion(path, n=9):
     (add_abd about superior, then sup_inf about the turned temporal axis, then inc_exc about anterior)."""
     from scipy.spatial.transform import Rotation
 
-    from allocator import listing_rotation_matrices
+    from allocator.geometry import listing_rotation_matrices
     h, v = np.linspace(-20, 20, n), np.linspace(10, -15, n)
     q = Rotation.from_matrix(listing_rotation_matrices(h, v)).as_euler("ZXY", degrees=True)
     t = np.linspace(0, 0.08, n)
@@ -290,4 +290,4 @@ def test_opensim_exports_are_what_they_claim():
     for name in ao.__all__:
         obj = getattr(ao, name)
         assert getattr(obj, "__module__", "allocator.opensim").startswith("allocator.opensim"), name
-    assert callable(EyeModel.from_osim) and "opensim_sphere" in __import__("allocator").WRAPS
+    assert callable(EyeModel.from_osim) and "opensim_sphere" in __import__("allocator.model").model.WRAPS
