@@ -9,10 +9,11 @@ from ._base import RawSolution, Strategy
 from .min_activation import MinActivation
 from .nonnegative_qp import NonnegativeQP
 from .pseudo_inverse import PseudoInverse
+from .recruitment import Recruitment
 
 __all__ = ["STRATEGIES", "Strategy", "RawSolution", "get_strategy", "make_strategy"]
 
-STRATEGIES: dict[str, type[Strategy]] = {cls.name: cls for cls in (PseudoInverse, NonnegativeQP, MinActivation)}
+STRATEGIES: dict[str, type[Strategy]] = {cls.name: cls for cls in (PseudoInverse, NonnegativeQP, MinActivation, Recruitment)}
 
 
 def get_strategy(name: str) -> type[Strategy]:

@@ -1,0 +1,309 @@
+"""Muscle-recruitment criteria (static optimisation) as one strategy.
+
+Per request, with G (3, n) the λ-scaled moment matrix (mm), T the torque (N·mm, head frame) and
+F the activation forces (LR-equivalent N, as every strategy):
+
+    minimise φ(a)   subject to   G F = T,   lower ≤ a ≤ upper,   a = c ⊙ F
+
+* ``normalise="max_force"`` (default): cᵢ = λᵢ / F_maxᵢ (1/N, from the model's ``lambda`` and
+  ``max_force_N``), so aᵢ = λᵢFᵢ / F_maxᵢ is the activation 0…1 of muscle i (tension over its own
+  maximum force); ``"none"``: c = 1, aᵢ = Fᵢ (N).
+* ``criterion="polynomial"``: φ = Σ wᵢ aᵢᵖ, 1 < p ≤ 10 (OpenSim Static Optimization; p = 3 after
+  Crowninshield & Brand 1981, AnyBody's default);
+  ``"min_max"``: φ = maxᵢ wᵢaᵢ (Rasmussen, Damsgaard & Voigt 2001: maximal endurance), ties broken
+  by the least Σ aᵢ² among the min–max solutions; ``"linear"``: φ = Σ wᵢaᵢ (CASPR's 1-norm tension
+  distribution), ties broken the same way.
+
+With ``criterion="polynomial", p=2`` this is ``nonnegative_qp`` with weights wᵢcᵢ² and force bounds
+lower/c … upper/c. An unattainable torque is a result: the least weighted torque error
+Σ aₖ(G F − T)ₖ² (``axis_weights``) first, then the criterion among those forces; status
+``unattainable``.
+
+Backends: ``active_set`` (default) — batched exact paths, every row certified by its optimality
+conditions: the polynomial criterion by Newton's method on its smooth 3-D dual
+(:mod:`._recruitment_poly`), ``linear``/``min_max`` by vertex enumeration over the muscles
+(:mod:`._recruitment_lp`); unattainable rows by the QP engine's exact lexicographic phase 1 when
+its least-residual face fixes the forces uniquely (then every criterion agrees). Rows none of this
+certifies are re-solved by the cvxpy reference (:mod:`._recruitment_reference`) and counted in
+``n_reference``. ``cvxpy``: the reference for every row.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Any
+
+import numpy as np
+
+from .._errors import OptionError, UnknownBackendError
+from .._model import EyeModel
+from .._options import OptionSpec, axis_vector, parse_choice, parse_float, per_muscle
+from .._problem import AllocationProblem
+from ._base import TOLERANCE_SPEC, RawSolution, Strategy
+from ._qp_engine import solve_exact
+from ._recruitment_lp import lp_rows
+from ._recruitment_poly import polynomial_kkt, polynomial_rows
+from ._recruitment_reference import cvxpy_available, reference_row
+
+__all__ = ["Recruitment", "CRITERIA", "NORMALISATIONS", "BACKENDS"]
+
+CRITERIA = ("polynomial", "min_max", "linear")
+NORMALISATIONS = ("max_force", "none")
+BACKENDS = ("active_set", "cvxpy")
+P_MIN, P_MAX = 1.0, 10.0
+#: Relative optimality-condition violation up to which a row is certified.
+CERTIFY_TOL = 1e-7
+#: Rows per chunk (the LP enumeration holds every candidate of a chunk in memory).
+_CHUNK = {"polynomial": 8192, "linear": 2048, "min_max": 1024}
+
+_FIELDS = {f.name for f in dataclasses.fields(OptionSpec)}
+
+
+def _spec(name, type_, default, doc, unit="", choices=None, **extra) -> OptionSpec:
+    """An OptionSpec with its kind and limits where this version of OptionSpec holds them (the
+    limits are also in the text and checked in :meth:`Recruitment.resolve`)."""
+    kw = {"choices": tuple(choices) if choices is not None else None, **extra}
+    return OptionSpec(name, type_, default, doc, unit, **{k: v for k, v in kw.items() if k in _FIELDS})
+
+
+_PER_MUSCLE = "number | {muscle: number} | list"
+OPTIONS = (
+    _spec("criterion", "string", "polynomial",
+          "Recruitment criterion: polynomial Σ wᵢaᵢᵖ; min_max maxᵢ wᵢaᵢ (then least Σ aᵢ²); "
+          "linear Σ wᵢaᵢ (then least Σ aᵢ²).", choices=CRITERIA, kind="choice"),
+    _spec("p", "number", 3.0, "Exponent of the polynomial criterion, 1 < p ≤ 10 (ignored by the others).",
+          kind="number", gt=P_MIN, le=P_MAX),
+    _spec("normalise", "string", "max_force",
+          "max_force: aᵢ = λᵢFᵢ/F_maxᵢ, the activation 0…1 from the model's λ and maximum forces; "
+          "none: aᵢ = Fᵢ (N).", choices=NORMALISATIONS, kind="choice"),
+    _spec("weights", _PER_MUSCLE, 1.0, "Criterion weights wᵢ per muscle (> 0).", "1",
+          kind="per_muscle", gt=0.0),
+    _spec("lower", _PER_MUSCLE, 0.0,
+          "Lower bound per muscle on aᵢ (≥ 0): activation when normalised, N when normalise=none.",
+          "activation (N when normalise=none)", kind="per_muscle", ge=0.0),
+    _spec("upper", _PER_MUSCLE, None,
+          "Upper bound per muscle on aᵢ (≥ lower). Default: each muscle's own maximum — activation 1 "
+          "when normalised, F_maxᵢ/λᵢ N (LR-equivalent) when normalise=none.",
+          "activation (N when normalise=none)", kind="per_muscle", ge=0.0, nullable=True),
+    _spec("axis_weights", "number | {x, y, z} | [x, y, z]", 1.0,
+          "Weights aₖ of the torque error Σ aₖ(GF − T)ₖ² minimised first when T is unattainable (> 0).",
+          "1/(N·mm)²", kind="axes", gt=0.0),
+    _spec("backend", "string", "active_set",
+          "active_set: batched exact paths with certification (reference fallback); cvxpy: the cvxpy + "
+          "Clarabel reference for every row.", choices=BACKENDS, kind="choice"),
+    TOLERANCE_SPEC,
+)
+
+
+class Recruitment(Strategy):
+    name = "recruitment"
+    description = (
+        "Muscle-recruitment criteria of static optimisation: polynomial Σ wᵢaᵢᵖ (default p = 3), "
+        "min_max maxᵢ wᵢaᵢ or linear Σ wᵢaᵢ (ties: least Σ aᵢ²), over activations aᵢ = λᵢFᵢ/F_maxᵢ; "
+        "unattainable torques get the least torque error first (status 'unattainable')."
+    )
+    options_spec = OPTIONS
+
+    def resolve(self, model: EyeModel) -> dict[str, Any]:
+        criterion = parse_choice("options.criterion", self.option("criterion"), CRITERIA)
+        p = parse_float("options.p", self.option("p"))
+        if not (P_MIN < p <= P_MAX):
+            raise OptionError("options.p", f"must be > {P_MIN:g} and ≤ {P_MAX:g}, got {p:g}")
+        normalise = parse_choice("options.normalise", self.option("normalise"), NORMALISATIONS)
+        backend = self.option("backend")
+        if backend not in BACKENDS:
+            raise UnknownBackendError("options.backend", f"unknown backend {backend!r}", choices=self.available_backends())
+        if backend not in self.available_backends():
+            raise UnknownBackendError("options.backend", f"backend {backend!r} is not installed", choices=self.available_backends())
+        # c (1/N): a = c F. Default upper bound: every muscle's own maximum (a = 1 when normalised).
+        c = np.asarray(model.lam, dtype=float) / np.asarray(model.max_force, dtype=float)
+        if normalise == "none":
+            c = np.ones(model.n_muscles)
+        own_max = np.asarray(model.max_force, dtype=float) / np.asarray(model.lam, dtype=float) * c
+        nonneg = lambda f, v: parse_float(f, v, minimum=0.0)  # noqa: E731
+        pos = lambda f, v: parse_float(f, v, minimum=0.0, strict=True)  # noqa: E731
+        lower = per_muscle("options.lower", self.option("lower"), model, 0.0, nonneg)
+        upper_opt = self.option("upper")
+        upper = own_max.copy() if upper_opt is None else per_muscle("options.upper", upper_opt, model, np.nan, nonneg)
+        upper = np.where(np.isnan(upper), own_max, upper)  # muscles a mapping leaves out: their own maximum
+        bad = np.flatnonzero(lower > upper)
+        if bad.size:
+            m = model.muscles[bad[0]]
+            raise OptionError(f"options.lower.{m}", f"lower bound {lower[bad[0]]:g} exceeds upper bound {upper[bad[0]]:g}")
+        weights = per_muscle("options.weights", self.option("weights"), model, 1.0, pos)
+        return {
+            "criterion": criterion,
+            "p": p,
+            "normalise": normalise,
+            "c": c,
+            "a_lower": lower,
+            "a_upper": upper,
+            "criterion_weights": weights,
+            # In force units, for the shared diagnostics (bounds, objective Σ wF² of the p = 2 case).
+            "lower": lower / c,
+            "upper": upper / c,
+            "weights": weights * c * c,
+            "axis_weights": axis_vector("options.axis_weights", self.option("axis_weights")),
+            "backend": backend,
+        }
+
+    @staticmethod
+    def available_backends() -> tuple[str, ...]:
+        return BACKENDS if cvxpy_available() else ("active_set",)
+
+    def solve(self, problem: AllocationProblem, resolved: dict[str, Any]) -> RawSolution:
+        return solve_recruitment(problem.G, problem.torques, resolved, self.tolerance())
+
+
+def _filled(N: int, value: str) -> np.ndarray:
+    out = np.empty(N, dtype=object)
+    out.fill(value)
+    return out
+
+
+def solve_recruitment(G: np.ndarray, T: np.ndarray, r: dict[str, Any], tol: float) -> RawSolution:
+    """All rows: G (N|1, 3, n) mm, T (N, 3) N·mm. Returns forces F = a / c (N)."""
+    N, n = T.shape[0], G.shape[2]
+    crit, p, c = r["criterion"], r["p"], r["c"]
+    w, l, u, axw = r["criterion_weights"], r["a_lower"], r["a_upper"], r["axis_weights"]
+    H = G / c[None, None, :]  # activation units: H a = G F
+    scale = 1.0 + np.linalg.norm(T, axis=1)
+    tol_abs = tol * scale
+    A = np.full((N, n), np.nan)
+    cert = np.full(N, np.nan)
+    status = _filled(N, "optimal")
+    labels = _filled(N, f"active_set:{crit}")
+    open_rows = np.ones(N, dtype=bool)
+    if r["backend"] == "active_set":
+        solved = _batched(crit, p, H, T, w, l, u, tol, tol_abs, A, cert)
+        open_rows = ~solved
+        rows = np.flatnonzero(open_rows)
+        if rows.size:
+            done = _unattainable(H, T, rows, w, l, u, axw, tol, tol_abs, A, cert)
+            status[done] = "unattainable"
+            labels[done] = "active_set:lexicographic"
+            open_rows[done] = False
+    n_ref = int(open_rows.sum())
+    for i in np.flatnonzero(open_rows):
+        Hi = H[0] if H.shape[0] == 1 else H[i]
+        x, att, how = reference_row(crit, p, Hi, T[i], w, l, u, axw, float(tol_abs[i]))
+        labels[i] = how if r["backend"] == "active_set" else how.replace("reference:", "")
+        if x is None:
+            status[i] = "solver_error"
+            A[i] = np.clip(np.nan_to_num(A[i]), l, u)
+            continue
+        A[i] = x
+        cert[i] = _row_certificate(crit, p, Hi, T[i], x, w, l, u, axw, att, tol)
+        status[i] = ("optimal" if att else "unattainable") if cert[i] <= CERTIFY_TOL * 100 else "solver_error"
+    F = A / c[None, :]
+    value = _criterion_value(crit, p, A, w)
+    return RawSolution(forces=F, status=status, backend=labels, certificate=cert, n_reference=n_ref,
+                       extra={"activation": A, "criterion_value": value, "criterion": crit})
+
+
+def _criterion_value(crit: str, p: float, A: np.ndarray, w: np.ndarray) -> np.ndarray:
+    if crit == "polynomial":
+        return np.sum(w * np.power(np.maximum(A, 0.0), p), axis=1)
+    if crit == "linear":
+        return A @ w
+    return np.max(w * A, axis=1)
+
+
+def _batched(crit, p, H, T, w, l, u, tol, tol_abs, A, cert) -> np.ndarray:
+    """The batched exact path on every row; fills A, cert for certified rows, returns that mask."""
+    N = T.shape[0]
+    shared = H.shape[0] == 1
+    ok = np.zeros(N, dtype=bool)
+    step = _CHUNK[crit]
+    for s in range(0, N, step):
+        e = min(N, s + step)
+        Tc = np.ascontiguousarray(T[s:e].T)
+        Hc = H[0] if shared else np.ascontiguousarray(np.transpose(H[s:e], (1, 2, 0)))
+        if crit == "polynomial":
+            # Newton aims at tol·‖T‖ (scale-free) and accepts tol·(1 + ‖T‖) at its iteration limit.
+            target = tol * np.linalg.norm(T[s:e], axis=1) + 1e-14 * (1.0 + np.linalg.norm(T[s:e], axis=1))
+            a, _res, conv, _out = polynomial_rows(Hc, Tc, w, l, u, p, target, tol_abs[s:e])
+            good = conv
+            a = a.T
+            if good.any():
+                g = np.flatnonzero(good)
+                kc = polynomial_kkt(H if shared else H[s:e][g], T[s:e][g], a[g], w, l, u, p, tol=max(tol, 1e-9))
+                good[g] = kc <= CERTIFY_TOL
+                cert[s + g] = kc
+        else:
+            a, val, cr, amb = lp_rows(crit, Hc, Tc, w, l, u)
+            a = a.T
+            good = np.isfinite(val) & ~amb & (cr <= CERTIFY_TOL)
+            if good.any():
+                g = np.flatnonzero(good)
+                a[g] = np.clip(a[g], l, u)  # rounding of the exact vertex solve only (ftol 1e-10)
+                Hg = H if shared else H[s:e][g]
+                res = np.linalg.norm(np.einsum("Nik,Nk->Ni", np.broadcast_to(Hg, (g.size,) + H.shape[1:]), a[g]) - T[s:e][g], axis=1)
+                good[g] = res <= tol_abs[s:e][g]
+                cert[s + g] = np.maximum(cr[g], res / (1.0 + np.linalg.norm(T[s:e][g], axis=1)))
+        A[s:e][good] = a[good]
+        ok[s:e] = good
+    cert[~ok] = np.nan
+    return ok
+
+
+def _unattainable(H, T, rows, w, l, u, axw, tol, tol_abs, A, cert) -> np.ndarray:
+    """Rows the batched path left open: the QP engine's exact lexicographic phase 1 (through
+    ``solve_exact``: forces, attainable, solved). A row it proves unattainable whose least-residual
+    face leaves at most two undetermined muscles with independent columns has one least-residual
+    force vector, the answer for every criterion. Returns the rows accepted (indices)."""
+    Hr = H if H.shape[0] == 1 else H[rows]
+    eng = solve_exact(Hr, T[rows], np.ones(w.size), l, u, axw, tol_abs[rows], tol=tol)
+    cand = np.flatnonzero(eng.solved & ~eng.attainable)
+    if cand.size == 0:
+        return rows[:0]
+    X = eng.forces[cand]
+    Hc = np.broadcast_to(Hr, (rows.size,) + Hr.shape[1:])[cand]
+    Tc = T[rows[cand]]
+    d = axw * (np.einsum("Nik,Nk->Ni", Hc, X) - Tc)
+    g = np.einsum("Nik,Ni->Nk", Hc, d)
+    gscale = np.linalg.norm(Hc, axis=1) * np.linalg.norm(d, axis=1)[:, None]
+    span = u - l
+    inside = (X > l + 1e-9 * (1 + span)) & (X < u - 1e-9 * (1 + span))
+    und = (span > 0) & ((np.abs(g) <= 1e-9 * np.maximum(gscale, 1e-300)) | inside)
+    k = und.sum(axis=1)
+    # At most two undetermined columns, independent: the Gram determinant test.
+    HR = np.where(und[:, None, :], Hc, 0.0)
+    gram = np.einsum("Nai,Naj->Nij", HR, HR)
+    ev = np.linalg.eigvalsh(gram)  # ascending; the k largest must be clearly nonzero
+    top = np.maximum(ev[:, -1], 1e-300)
+    kth = np.take_along_axis(ev, np.clip(ev.shape[1] - k, 0, ev.shape[1] - 1)[:, None], axis=1)[:, 0]
+    unique = (k <= 2) & ((k == 0) | (kth > 1e-12 * top))
+    # Phase-1 optimality: gᵢ = 0 on undetermined muscles, ≥ 0 at lower, ≤ 0 at upper.
+    at_l = ~und & (np.abs(X - l) <= np.abs(X - u)) & (span > 0)
+    at_u = ~und & ~at_l & (span > 0)
+    gs = 1.0 + np.max(np.linalg.norm(Hc, axis=1), axis=1) * np.linalg.norm(d, axis=1)
+    v = np.maximum.reduce([np.max(np.where(und, np.abs(g), 0.0), axis=1), np.max(np.where(at_l, -g, 0.0), axis=1),
+                           np.max(np.where(at_u, g, 0.0), axis=1)]) / gs
+    box = np.max(np.maximum(l - X, 0) + np.maximum(X - u, 0), axis=1) / (1.0 + np.max(u))
+    good = unique & (v <= CERTIFY_TOL) & (box <= CERTIFY_TOL)
+    acc = rows[cand[good]]
+    A[acc] = X[good]
+    cert[acc] = np.maximum(v[good], box[good])
+    return acc
+
+
+def _row_certificate(crit, p, H, T, x, w, l, u, axw, attainable, tol) -> float:
+    """Certificate of a reference row: KKT (polynomial), primal feasibility and torque (others;
+    their optimality rests on the solver's own certificate), or phase-1 conditions (unattainable)."""
+    resid = float(np.linalg.norm(H @ x - T)) / (1.0 + float(np.linalg.norm(T)))
+    box = float(np.max(np.maximum(l - x, 0) + np.maximum(x - u, 0))) / (1.0 + float(np.max(u)))
+    if not attainable:
+        d = axw * (H @ x - T)
+        g = H.T @ d
+        gs = 1.0 + float(np.linalg.norm(H, axis=0).max() * np.linalg.norm(d))
+        span = u - l
+        at_l = (x - l <= 1e-9 * (1 + span)) & (span > 0)
+        at_u = (u - x <= 1e-9 * (1 + span)) & ~at_l & (span > 0)
+        free = ~at_l & ~at_u & (span > 0)
+        v = max(float(np.max(np.abs(g[free]), initial=0.0)), float(np.max(-g[at_l], initial=0.0)),
+                float(np.max(g[at_u], initial=0.0))) / gs
+        return max(v, box)
+    if crit == "polynomial":
+        return float(polynomial_kkt(H[None], T[None], x[None], w, l, u, p, tol=max(tol, 1e-9))[0])
+    return max(resid, box)
