@@ -80,8 +80,10 @@ def _problems(name: str, p: float, k: int, r: int):
     return made
 
 
-def _phase2(name, p, H, rhs, w, l, u):
-    """The criterion (and tie-break) on the muscles of H (3, k) with H x = rhs. Returns x or None."""
+def _phase2(name, p, H, rhs, w, l, u, floor=0.0):
+    """The criterion (and tie-break) on the muscles of H (3, k) with H x = rhs. Returns x or None.
+    ``floor``: for ``min_max``, the largest wᵢxᵢ of the muscles fixed outside H — the maximum over
+    every muscle is max(φ*, floor), and the tie-break's cap is that."""
     import cvxpy as cp
 
     Q = orth(H, rcond=1e-10)
@@ -96,7 +98,7 @@ def _phase2(name, p, H, rhs, w, l, u):
             return None
         if tie is None:
             return np.asarray(x.value, dtype=float)
-        phi = float(main.value)
+        phi = max(float(main.value), floor) if name == "min_max" else float(main.value)
         cap.value = max(phi, 0.0) * (1.0 + _SLACK) + 1e-12
         tie.solve(solver=cp.CLARABEL, **_SETTINGS)
         if x.value is None or tie.status not in ("optimal", "optimal_inaccurate"):
@@ -133,7 +135,8 @@ def reference_row(
     idx = np.flatnonzero(R)
     rest = np.flatnonzero(~R)
     rhs = tau - H[:, rest] @ x[rest]
-    xr = _phase2(name, p, H[:, idx], rhs, w[idx], l[idx], u[idx])
+    floor = float(np.max(w[rest] * x[rest], initial=0.0))
+    xr = _phase2(name, p, H[:, idx], rhs, w[idx], l[idx], u[idx], floor)
     if xr is None:
         return None, attainable, "reference:cvxpy-failed"
     # Clarabel is an interior-point method: its iterate may sit a rounding error outside the box.
