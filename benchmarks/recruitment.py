@@ -1,0 +1,118 @@
+"""``python -m benchmarks.recruitment [--quick] [--n N]`` — the recruitment strategy, side by side.
+
+One run, one seeded set of N requests with a gaze per row (Fick angles uniform in ±30°, attainable
+torques from random activations, as users send a gaze per sample). For each criterion:
+
+* batched: ``allocate_batch(T, gazes=..., strategy="recruitment", criterion=...)`` end to end
+  (validation, G per row, solve, certification, every diagnostic), per request;
+* baseline: cvxpy + Clarabel through cvxpy's own API, one call per request, with a parametrised
+  (DPP) problem compiled once — for ``polynomial`` the criterion problem; for ``min_max`` and
+  ``linear`` the LP alone (one solve: the baseline at its cheapest — the tie-break the batched path
+  also delivers would be a second solve), on the first ``--calls`` requests.
+
+The figure of merit is the ratio of per-request times measured in this same run. ``section()`` is
+what ``benchmarks/run.py`` can import to add these rows to its report.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+import warnings
+
+import numpy as np
+
+from allocator import EyeModel, allocate_batch
+
+__all__ = ["section", "markdown", "main", "TARGETS"]
+
+#: Issue 14's targets: batched per-request speed-up over cvxpy + Clarabel per call.
+TARGETS = {"polynomial": 100.0, "min_max": 20.0, "linear": 20.0}
+
+
+def _workload(model: EyeModel, N: int, seed: int = 14):
+    rng = np.random.default_rng(seed)
+    gz = rng.uniform(-30.0, 30.0, size=(N, 2))
+    c = model.lam / model.max_force
+    H = model.moment_matrix(gz) / c[None, None, :]
+    a = rng.uniform(0.0, 1.0, size=(N, 6)) * (rng.uniform(size=(N, 6)) < 0.75)
+    return gz, H, np.einsum("Nij,Nj->Ni", H, a)
+
+
+def _cvxpy_problem(criterion: str, p: float):
+    import cvxpy as cp
+
+    x = cp.Variable(6)
+    H, T = cp.Parameter((3, 6)), cp.Parameter(3)
+    cons = [H @ x == T, x >= 0, x <= 1]
+    obj = {"polynomial": lambda: cp.sum(cp.power(x, p)), "linear": lambda: cp.sum(x),
+           "min_max": lambda: cp.max(x)}[criterion]()
+    return cp.Problem(cp.Minimize(obj), cons), H, T, x
+
+
+def _time_cvxpy(criterion, p, H, T, calls):
+    import cvxpy as cp
+
+    prob, Hp, Tp, x = _cvxpy_problem(criterion, p)
+    Hp.value, Tp.value = H[0], T[0]
+    prob.solve(solver=cp.CLARABEL)  # compile once (DPP), outside the timing
+    t0 = time.perf_counter()
+    sols = []
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        for i in range(calls):
+            Hp.value, Tp.value = H[i], T[i]
+            prob.solve(solver=cp.CLARABEL)
+            sols.append(None if x.value is None else np.array(x.value))
+    return (time.perf_counter() - t0) / calls, sols
+
+
+def section(N: int = 20_000, calls: int = 200, p: float = 3.0, log=print) -> dict:
+    """Run every criterion; returns {criterion: {batched_us, cvxpy_us, ratio, target, n_reference,
+    statuses, max_diff_vs_cvxpy}} (per-request microseconds)."""
+    model = EyeModel.default()
+    gz, H, T = _workload(model, N)
+    c = model.lam / model.max_force
+    out = {}
+    for criterion in ("polynomial", "min_max", "linear"):
+        allocate_batch(T[:50], gazes=gz[:50], strategy="recruitment", criterion=criterion, p=p)  # warm imports/caches
+        t0 = time.perf_counter()
+        r = allocate_batch(T, gazes=gz, strategy="recruitment", criterion=criterion, p=p)
+        batched = (time.perf_counter() - t0) / N
+        per_call, sols = _time_cvxpy(criterion, p, H, T, calls)
+        A = r.forces[:calls] * c
+        diffs = [np.abs(A[i] - s).max() for i, s in enumerate(sols) if s is not None]
+        out[criterion] = {
+            "N": N, "calls": calls, "p": p if criterion == "polynomial" else None,
+            "batched_us": batched * 1e6, "cvxpy_us": per_call * 1e6, "ratio": per_call / batched,
+            "target": TARGETS[criterion], "n_reference": int(r.n_reference),
+            "statuses": {k: int(v) for k, v in zip(*np.unique(r.status.astype(str), return_counts=True))},
+            "max_diff_vs_cvxpy": float(max(diffs)) if diffs else float("nan"),
+        }
+        log(f"{criterion}: batched {batched * 1e6:.1f} µs/request, cvxpy+Clarabel {per_call * 1e6:.0f} µs/call, "
+            f"ratio {per_call / batched:.0f}× (target {TARGETS[criterion]:.0f}×), reference rows {r.n_reference}")
+    return out
+
+
+def markdown(res: dict) -> str:
+    lines = ["| criterion | N (gaze per row) | batched µs/request | cvxpy + Clarabel µs/call | ratio | target | "
+             "reference rows | max |Δa| vs cvxpy |", "|---|---|---|---|---|---|---|---|"]
+    for k, v in res.items():
+        name = f"{k} (p = {v['p']:g})" if v["p"] else k
+        lines.append(f"| {name} | {v['N']} | {v['batched_us']:.1f} | {v['cvxpy_us']:.0f} | {v['ratio']:.0f}× | "
+                     f"≥ {v['target']:.0f}× | {v['n_reference']} | {v['max_diff_vs_cvxpy']:.1e} |")
+    return "\n".join(lines)
+
+
+def main(argv=None) -> None:
+    ap = argparse.ArgumentParser(prog="python -m benchmarks.recruitment", description=__doc__.splitlines()[0])
+    ap.add_argument("--n", type=int, default=20_000, help="batched requests (default 2·10⁴)")
+    ap.add_argument("--calls", type=int, default=200, help="cvxpy calls timed per criterion")
+    ap.add_argument("--quick", action="store_true", help="N = 2000, 50 calls")
+    a = ap.parse_args(argv)
+    N, calls = (2000, 50) if a.quick else (a.n, a.calls)
+    print(markdown(section(N, calls)))
+
+
+if __name__ == "__main__":
+    main()
