@@ -104,12 +104,41 @@ def markdown(res: dict) -> str:
     return "\n".join(lines)
 
 
+CRITERIA_TABLE = (("polynomial p=2", {"p": 2.0}), ("polynomial p=3", {}), ("min_max", {"criterion": "min_max"}),
+                  ("linear", {"criterion": "linear"}))
+
+
+def primitives_table(magnitude: float = 1.0) -> str:
+    """docs/criteria.md's table: the six primitive motions (``primitive_requests``, ``magnitude``
+    N·mm, primary gaze) under each criterion — active muscles (a > 10⁻⁶), the largest activation
+    and the co-contraction (N·mm, and as the index co / Σ|F|‖g‖)."""
+    from allocator.comparison import primitive_requests
+
+    req = primitive_requests(magnitude)
+    rows = ["| motion | criterion | active muscles | max activation | co-contraction N·mm (index) | status |",
+            "|---|---|---|---|---|---|"]
+    model = EyeModel.default()
+    for name, opts in CRITERIA_TABLE:
+        r = allocate_batch(req.torques, strategy="recruitment", **opts)
+        A = r.extra["activation"]
+        for i, label in enumerate(req.labels):
+            act = [m for m, a in zip(model.muscles, A[i]) if a > 1e-6]
+            rows.append(f"| {label} | {name} | {', '.join(act)} | {A[i].max():.4f} | "
+                        f"{r.co_contraction[i]:.3f} ({r.co_contraction_index[i]:.2f}) | {r.status[i]} |")
+    rows.sort(key=lambda line: (line.split("|")[1] if line.startswith("| ") and "---" not in line and "motion" not in line else ""))
+    return "\n".join(rows)
+
+
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(prog="python -m benchmarks.recruitment", description=__doc__.splitlines()[0])
     ap.add_argument("--n", type=int, default=20_000, help="batched requests (default 2·10⁴)")
     ap.add_argument("--calls", type=int, default=200, help="cvxpy calls timed per criterion")
     ap.add_argument("--quick", action="store_true", help="N = 2000, 50 calls")
+    ap.add_argument("--table", action="store_true", help="print docs/criteria.md's primitive-motion table and stop")
     a = ap.parse_args(argv)
+    if a.table:
+        print(primitives_table())
+        return
     N, calls = (2000, 50) if a.quick else (a.n, a.calls)
     print(markdown(section(N, calls)))
 

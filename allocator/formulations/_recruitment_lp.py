@@ -231,8 +231,8 @@ def _min_max_fast(H, T, w, l, u, ftol):
             a[f[0]], a[f[1]], a[R] = x[0], x[1], aR
             # ν = (h_f1 × h_f2)/det must point along sgn·nrm (Σ_cap μ = 1 > 0): det·sgn > 0.
             feas = ok & (sgn * det > 0) & np.any(cap, axis=0) & strict
-            feas &= np.all(a >= (l - ftol)[:, None], axis=0) & np.all(a <= (u + ftol)[:, None], axis=0)
-            feas &= np.all(w[:, None] * a <= t[None] + ftol * np.max(w), axis=0)
+            feas = feas & np.all(a >= (l - ftol)[:, None], axis=0) & np.all(a <= (u + ftol)[:, None], axis=0)
+            feas = feas & np.all(w[:, None] * a <= t[None] + ftol * np.max(w), axis=0)
             good = np.broadcast_to(feas, (m,)) & ~found
             if good.any():
                 g = np.flatnonzero(good)

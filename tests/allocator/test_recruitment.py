@@ -159,6 +159,19 @@ def test_lp_criteria_against_highs(model, seeded, criterion, weights):
     assert r.n_reference == 0
 
 
+@pytest.mark.parametrize("criterion", ["linear", "min_max"])
+def test_lp_criteria_shared_gaze_against_highs(model, criterion):
+    gaze = {"horizontal_deg": -12.0, "vertical_deg": 8.0}
+    H, c = act_matrix(model, [gaze])
+    rng = np.random.default_rng(8)
+    T = np.einsum("ij,Nj->Ni", H[0], rng.uniform(0, 1, size=(25, 6)) * (rng.uniform(size=(25, 6)) < 0.7))
+    r = allocate_batch(T, gazes=gaze, strategy="recruitment", criterion=criterion)
+    assert (r.status == "optimal").all()
+    for i in range(25):
+        value, x = highs_lp(criterion, H[0], T[i], np.ones(6), np.zeros(6), np.ones(6))
+        np.testing.assert_allclose(r.extra["activation"][i], x, atol=1e-6)
+
+
 def test_lp_batched_matches_cvxpy_reference(model, seeded):
     gz, H, c, T = seeded
     for criterion in ("linear", "min_max"):
