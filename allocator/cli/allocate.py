@@ -8,7 +8,8 @@ import json
 from rich.console import Console
 from rich.table import Table
 
-from .._api import allocate
+from .._api import allocate, parse_strategy_spec
+from ..formulations import STRATEGIES
 from ._common import add_gaze_argument, add_model_arguments, load_model, parse_options
 
 __all__ = ["register"]
@@ -19,7 +20,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                        description="Allocate one torque (N·mm, head frame) and print tensions, residual and status.")
     p.add_argument("--torque", nargs=3, type=float, required=True, metavar=("X", "Y", "Z"),
                    help="torque in N·mm: x (+ elevation), y (+ extorsion), z (+ adduction) for a right eye")
-    p.add_argument("--strategy", default="nonnegative_qp", help="pseudo_inverse | nonnegative_qp | min_activation")
+    p.add_argument("--strategy", default="nonnegative_qp",
+                   help=f"{' | '.join(STRATEGIES)}, optionally with options: name:key=value,key=value")
     p.add_argument("--option", "-o", action="append", metavar="KEY=VALUE", help="strategy option (repeatable)")
     add_gaze_argument(p)
     add_model_arguments(p)
@@ -30,7 +32,8 @@ def register(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     model = load_model(args.model, args.eye)
     gaze = None if args.gaze is None else {"horizontal_deg": args.gaze[0], "vertical_deg": args.gaze[1]}
-    r = allocate(args.torque, strategy=args.strategy, model=model, gaze=gaze, **parse_options(args.option))
+    name, spec_options = parse_strategy_spec(args.strategy)
+    r = allocate(args.torque, strategy=name, model=model, gaze=gaze, **{**spec_options, **parse_options(args.option)})
     if args.json:
         print(json.dumps(r.to_dict(), indent=2))
         return 0
