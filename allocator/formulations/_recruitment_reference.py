@@ -22,6 +22,7 @@ of φ*; it bounds the criterion's excess over its optimum by 1e-10 relative.
 from __future__ import annotations
 
 import threading
+from functools import lru_cache
 from typing import Any
 
 import numpy as np
@@ -37,6 +38,7 @@ _SETTINGS = {"tol_feas": 1e-11, "tol_gap_abs": 1e-11, "tol_gap_rel": 1e-11, "max
 _SLACK = 1e-10
 
 
+@lru_cache(maxsize=1)
 def cvxpy_available() -> bool:
     try:
         import cvxpy as cp
