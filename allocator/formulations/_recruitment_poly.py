@@ -28,7 +28,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["polynomial_rows", "polynomial_kkt"]
+__all__ = ["polynomial_rows", "polynomial_kkt", "polynomial_kkt_with"]
 
 _ARMIJO = 1e-4
 _MAX_HALVINGS = 60
@@ -52,23 +52,50 @@ def _Ha(H: np.ndarray, a: np.ndarray) -> np.ndarray:
     return out
 
 
+def _pow(x: np.ndarray, e: float) -> np.ndarray:
+    """xᵉ for x ≥ 0; the exponents of p = 2, 3, 4 by sqrt and products (np.power with a float
+    exponent is several times slower, and these are the common criteria)."""
+    if e == 1.0:
+        return x
+    if e == 0.5:
+        return np.sqrt(x)
+    if e == 2.0:
+        return x * x
+    if e == 3.0:
+        return x * x * x
+    if e == 4.0:
+        y = x * x
+        return y * y
+    if e == 1.0 / 3.0:
+        return np.cbrt(x)
+    return np.power(x, e)
+
+
 def _recover(s: np.ndarray, wp: np.ndarray, q: float, l: np.ndarray, u: np.ndarray) -> np.ndarray:
     """a(s) = clip((s₊ / (p w))^q, l, u) with q = 1/(p − 1)."""
-    return np.clip(np.power(np.maximum(s, 0.0) / wp, q), l, u)
+    return np.clip(_pow(np.maximum(s, 0.0) / wp, q), l, u)
 
 
 def _dual(nu, T, s, a, w, p):
     """D(ν) = ν·T − Σ (sᵢaᵢ − wᵢaᵢᵖ) per column (a = a(s))."""
-    return np.einsum("am,am->m", nu, T) - np.sum(s * a - w * np.power(a, p), axis=0)
+    return np.einsum("am,am->m", nu, T) - np.sum(s * a - w * _pow(a, p), axis=0)
 
 
-def _J6(H: np.ndarray, k: np.ndarray) -> np.ndarray:
-    """The six entries of J = Σᵢ kᵢ hᵢhᵢᵀ per column: H (3, n) or (3, n, m), k (n, m) → (6, m)."""
-    pairs = ((0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2))
-    if H.ndim == 2:
-        HH = np.stack([H[x] * H[y] for x, y in pairs])  # (6, n)
+_PAIRS = ((0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2))
+
+
+def _outer(H: np.ndarray) -> np.ndarray:
+    """The products h_x h_y of the six entries of hᵢhᵢᵀ: (6, n) or (6, n, m)."""
+    return np.stack([H[x] * H[y] for x, y in _PAIRS])
+
+
+def _J6(H: np.ndarray, k: np.ndarray, HH: np.ndarray | None = None) -> np.ndarray:
+    """The six entries of J = Σᵢ kᵢ hᵢhᵢᵀ per column: H (3, n) or (3, n, m), k (n, m) → (6, m);
+    ``HH`` the precomputed :func:`_outer` of H."""
+    HH = _outer(H) if HH is None else HH
+    if HH.ndim == 2:
         return HH @ k
-    return np.stack([np.einsum("nm,nm->m", H[x] * H[y], k) for x, y in pairs])
+    return np.einsum("knm,nm->km", HH, k)
 
 
 def _solve_sym(J6: np.ndarray, r: np.ndarray) -> np.ndarray:
@@ -124,13 +151,14 @@ def polynomial_rows(
     accept: np.ndarray,
     *,
     max_iter: int | None = None,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Solve the polynomial criterion for one chunk of rows.
 
     H (3, n) shared or (3, n, m) per row (mm per unit of a), T (3, m) N·mm, w (n,) > 0, l, u (n,)
     with 0 ≤ l ≤ u, p in (1, 10]. ``target`` (m,) N·mm: the residual Newton aims at; ``accept``
     (m,) N·mm: the residual accepted after ``max_iter`` iterations (and the separation margin).
-    Returns a (n, m), ‖T − H a‖ (m,) N·mm, converged (m,) bool, proven unattainable (m,) bool."""
+    Returns a (n, m), ‖T − H a‖ (m,) N·mm, converged (m,) bool, proven unattainable (m,) bool and
+    the multiplier ν (3, m) with a = a(ν) (the certificate's multiplier)."""
     n, m = H.shape[1], T.shape[1]
     if max_iter is None:
         # The dual grows like |ν|^{p/(p−1)}, close to linear for large p, where Newton needs
@@ -140,12 +168,14 @@ def polynomial_rows(
     wc, lc, uc = w[:, None], l[:, None], u[:, None]
     wp = p * wc
     A = np.empty((n, m))
+    NU = np.empty((3, m))
     res = np.empty(m)
     conv = np.zeros(m, dtype=bool)
     outside = np.zeros(m, dtype=bool)
     idx = np.arange(m)
     nu, tr_ref = _start(H, T, w, p)
     Hk = H
+    HH = _outer(H)
     Tk, tgt2, acc = T, target * target, accept
     s = _s(Hk, nu)
     a = _recover(s, wp, q, lc, uc)
@@ -160,25 +190,29 @@ def polynomial_rows(
         out = ~ok & (sep > acc * np.sqrt(np.einsum("am,am->m", nu, nu)))
         leave = ok | out
         if it >= max_iter or leave.all():
-            A[:, idx], res[idx] = a, np.sqrt(rn2)
+            A[:, idx], res[idx], NU[:, idx] = a, np.sqrt(rn2), nu
             conv[idx] = ok | (np.sqrt(rn2) <= acc)
             outside[idx] = out & ~conv[idx]
-            return A, res, conv, outside
-        if leave.any():
+            return A, res, conv, outside, NU
+        nleave = int(np.count_nonzero(leave))
+        # Finished rows leave in batches (compaction copies every state array); until then they
+        # wait, frozen (zero step).
+        waiting = leave if 0 < nleave * 8 < leave.size else None
+        if waiting is None and nleave:
             kd = np.flatnonzero(leave)
             done = idx[kd]
-            A[:, done], res[done] = a[:, kd], np.sqrt(rn2[kd])
+            A[:, done], res[done], NU[:, done] = a[:, kd], np.sqrt(rn2[kd]), nu[:, kd]
             conv[done], outside[done] = ok[kd], out[kd]
             keep = np.flatnonzero(~leave)
             idx, tgt2, acc, tr_ref = idx[keep], tgt2[keep], acc[keep], tr_ref[keep]
             nu, s, a, r, rn2, d0, Tk = (x[..., keep] for x in (nu, s, a, r, rn2, d0, Tk))
             if Hk.ndim == 3:
-                Hk = Hk[:, :, keep]
+                Hk, HH = Hk[:, :, keep], HH[:, :, keep]
         it += 1
         free = (a > lc) & (a < uc) & (s > 0)
         with np.errstate(divide="ignore", invalid="ignore"):
             k = np.where(free, q * a / np.where(free, s, 1.0), 0.0)
-        J = _J6(Hk, k)
+        J = _J6(Hk, k, HH)
         # Relative regularisation: scale from the curvature of the whole muscle set at this ν.
         tr = J[0] + J[3] + J[5]
         mu = _REG * (tr + tr_ref) + 1e-300
@@ -186,25 +220,66 @@ def polynomial_rows(
         step = _solve_sym(J, r)
         slope = np.einsum("am,am->m", r, step)  # ∇D·Δ = r·Δ ≥ 0
         t = np.ones(nu.shape[1])
-        pending = np.ones(nu.shape[1], dtype=bool)
+        pending = np.ones(nu.shape[1], dtype=bool) if waiting is None else ~waiting
         nu1, s1, a1, d1 = nu.copy(), s.copy(), a.copy(), d0.copy()
-        for _ in range(_MAX_HALVINGS):
-            j = np.flatnonzero(pending)
-            if j.size == 0:
-                break
-            nj = nu[:, j] + t[j] * step[:, j]
-            Hj = Hk if Hk.ndim == 2 else Hk[:, :, j]
-            sj = _s(Hj, nj)
-            aj = _recover(sj, wp, q, lc, uc)
-            dj = _dual(nj, Tk[:, j], sj, aj, wc, p)
-            good = dj >= d0[j] + _ARMIJO * t[j] * slope[j] - 1e-14 * (np.abs(d0[j]) + 1.0)
+        for rnd in range(_MAX_HALVINGS):
+            if rnd == 0 and waiting is None:
+                # Every row tries the full step: no gathers (Hk per row is the largest array).
+                j = np.arange(pending.size)
+                nj = nu + step
+                sj = _s(Hk, nj)
+                aj = _recover(sj, wp, q, lc, uc)
+                dj = _dual(nj, Tk, sj, aj, wc, p)
+                good = dj >= d0 + _ARMIJO * slope - 1e-14 * (np.abs(d0) + 1.0)
+                if good.all():
+                    nu1, s1, a1, d1 = nj, sj, aj, dj
+                    pending[:] = False
+                    break
+            else:
+                j = np.flatnonzero(pending)
+                if j.size == 0:
+                    break
+                nj = nu[:, j] + t[j] * step[:, j]
+                Hj = Hk if Hk.ndim == 2 else Hk[:, :, j]
+                sj = _s(Hj, nj)
+                aj = _recover(sj, wp, q, lc, uc)
+                dj = _dual(nj, Tk[:, j], sj, aj, wc, p)
+                good = dj >= d0[j] + _ARMIJO * t[j] * slope[j] - 1e-14 * (np.abs(d0[j]) + 1.0)
             g = j[good]
             nu1[:, g], s1[:, g], a1[:, g], d1[g] = nj[:, good], sj[:, good], aj[:, good], dj[good]
             pending[g] = False
-            t[j[~good]] *= 0.5
+            # Back-tracking by the maximiser of the quadratic through φ(0), φ'(0) and φ(t), kept in
+            # [t/10, t/2]: far-too-long steps (null directions) shrink tenfold per round.
+            b = ~good
+            tj = t[j[b]]
+            curv = (dj[b] - d0[j[b]] - slope[j[b]] * tj) / (tj * tj)  # < 0 for a failed trial
+            with np.errstate(divide="ignore", invalid="ignore"):
+                tq = np.where(curv < 0, -slope[j[b]] / (2.0 * curv), 0.5 * tj)
+            t[j[b]] = np.clip(np.nan_to_num(tq, nan=0.5 * tj[0] if tj.size else 0.0), 0.1 * tj, 0.5 * tj)
         nu, s, a, d0 = nu1, s1, a1, d1
         r = Tk - _Ha(Hk, a)
         rn2 = np.einsum("am,am->m", r, r)
+
+
+def polynomial_kkt_with(H, T, a, nu, w, l, u, p, tol=1e-9) -> np.ndarray:
+    """Relative KKT violation of activations a (n, m) with a given multiplier ν (3, m), rows last:
+    H (3, n) or (3, n, m), T (3, m). The same conditions and scales as :func:`polynomial_kkt`, with
+    ν supplied (the solver's) instead of searched for: a violation near zero is a certificate (an
+    explicit multiplier satisfying every condition), a large one only says this ν does not prove it."""
+    lc, uc = l[:, None], u[:, None]
+    grad = p * w[:, None] * _pow(np.maximum(a, 0.0), p - 1.0)
+    g = grad - _s(H, nu)
+    span = np.maximum(u - l, 0.0)[:, None]
+    pinned = span <= tol * (1.0 + np.abs(uc))
+    at_l = ((a - lc) <= tol * (1.0 + span)) & ~pinned
+    at_u = ((uc - a) <= tol * (1.0 + span)) & ~at_l & ~pinned
+    free = ~(at_l | at_u | pinned)
+    v = np.maximum.reduce([np.max(np.where(free, np.abs(g), 0.0), axis=0), np.max(np.where(at_l, -g, 0.0), axis=0),
+                           np.max(np.where(at_u, g, 0.0), axis=0)]) / (1.0 + np.max(np.abs(grad), axis=0))
+    r = _Ha(H, a) - T
+    resid = np.sqrt(np.einsum("am,am->m", r, r)) / (1.0 + np.sqrt(np.einsum("am,am->m", T, T)))
+    box = np.max(np.maximum(lc - a, 0.0) + np.maximum(a - uc, 0.0), axis=0) / (1.0 + np.max(u))
+    return np.maximum.reduce([resid, box, v])
 
 
 def polynomial_kkt(H, T, a, w, l, u, p, tol=1e-9):

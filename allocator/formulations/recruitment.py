@@ -42,7 +42,7 @@ from .._problem import AllocationProblem
 from ._base import TOLERANCE_SPEC, RawSolution, Strategy
 from ._qp_engine import solve_exact
 from ._recruitment_lp import lp_rows
-from ._recruitment_poly import polynomial_kkt, polynomial_rows
+from ._recruitment_poly import polynomial_kkt, polynomial_kkt_with, polynomial_rows
 from ._recruitment_reference import cvxpy_available, reference_row
 
 __all__ = ["Recruitment", "CRITERIA", "NORMALISATIONS", "BACKENDS"]
@@ -222,14 +222,15 @@ def _batched(crit, p, H, T, w, l, u, tol, tol_abs, A, cert) -> np.ndarray:
         if crit == "polynomial":
             # Newton aims at tol·‖T‖ (scale-free) and accepts tol·(1 + ‖T‖) at its iteration limit.
             target = tol * np.linalg.norm(T[s:e], axis=1) + 1e-14 * (1.0 + np.linalg.norm(T[s:e], axis=1))
-            a, _res, conv, _out = polynomial_rows(Hc, Tc, w, l, u, p, target, tol_abs[s:e])
+            a, _res, conv, _out, nu = polynomial_rows(Hc, Tc, w, l, u, p, target, tol_abs[s:e])
             good = conv
-            a = a.T
             if good.any():
                 g = np.flatnonzero(good)
-                kc = polynomial_kkt(H if shared else H[s:e][g], T[s:e][g], a[g], w, l, u, p, tol=max(tol, 1e-9))
+                kc = polynomial_kkt_with(Hc if shared else Hc[:, :, g], Tc[:, g], a[:, g], nu[:, g], w, l, u, p,
+                                         tol=max(tol, 1e-9))
                 good[g] = kc <= CERTIFY_TOL
                 cert[s + g] = kc
+            a = a.T
         else:
             a, val, cr, amb = lp_rows(crit, Hc, Tc, w, l, u)
             a = a.T
