@@ -28,7 +28,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["polynomial_rows", "polynomial_kkt", "polynomial_kkt_with"]
+__all__ = ["polynomial_rows", "polynomial_kkt", "polynomial_kkt_with", "polish_multiplier", "primal_polish"]
 
 _ARMIJO = 1e-4
 _MAX_HALVINGS = 60
@@ -151,12 +151,14 @@ def polynomial_rows(
     accept: np.ndarray,
     *,
     max_iter: int | None = None,
+    nu0: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Solve the polynomial criterion for one chunk of rows.
 
     H (3, n) shared or (3, n, m) per row (mm per unit of a), T (3, m) N·mm, w (n,) > 0, l, u (n,)
     with 0 ≤ l ≤ u, p in (1, 10]. ``target`` (m,) N·mm: the residual Newton aims at; ``accept``
     (m,) N·mm: the residual accepted after ``max_iter`` iterations (and the separation margin).
+    ``nu0`` (3, m): a starting multiplier (default: fitted to the unbounded p = 2 solution).
     Returns a (n, m), ‖T − H a‖ (m,) N·mm, converged (m,) bool, proven unattainable (m,) bool and
     the multiplier ν (3, m) with a = a(ν) (the certificate's multiplier)."""
     n, m = H.shape[1], T.shape[1]
@@ -174,6 +176,8 @@ def polynomial_rows(
     outside = np.zeros(m, dtype=bool)
     idx = np.arange(m)
     nu, tr_ref = _start(H, T, w, p)
+    if nu0 is not None:
+        nu = np.array(nu0, dtype=float)
     Hk = H
     HH = _outer(H)
     Tk, tgt2, acc = T, target * target, accept
@@ -259,6 +263,58 @@ def polynomial_rows(
         nu, s, a, d0 = nu1, s1, a1, d1
         r = Tk - _Ha(Hk, a)
         rn2 = np.einsum("am,am->m", r, r)
+
+
+def primal_polish(H: np.ndarray, T: np.ndarray, x: np.ndarray, w: np.ndarray, l: np.ndarray, u: np.ndarray,
+                  p: float, iters: int = 30) -> np.ndarray | None:
+    """Newton on the KKT equations of one row restricted to the support of another solver's answer x
+    (n,): unknowns a_S (muscles clearly inside their box) and ν, equations p wᵢaᵢᵖ⁻¹ = hᵢ·ν (i ∈ S)
+    and H_S a_S = T − H_rest x_rest (the others at the bound x is closest to). In the primal the
+    criterion is flat near aᵢ = 0 where the dual is steep, so this converges where dual Newton
+    struggles (large p, activations of 10⁻⁴). Returns the activations or None."""
+    n = x.size
+    span = u - l
+    S = (x > l + 1e-6 * (1 + span)) & (x < u - 1e-6 * (1 + span))
+    a = np.where(S, x, np.where(x - l <= u - x, l, u))
+    k = int(S.sum())
+    if k == 0:
+        return a
+    HS = H[:, S]
+    rhs = T - H[:, ~S] @ a[~S]
+    y = a[S].copy()
+    nu = np.linalg.lstsq(HS.T, p * w[S] * _pow(y, p - 1.0), rcond=None)[0]
+    for _ in range(iters):
+        F1 = p * w[S] * _pow(np.maximum(y, 0.0), p - 1.0) - HS.T @ nu
+        F2 = HS @ y - rhs
+        if np.max(np.abs(F2)) <= 1e-14 * (1 + np.abs(rhs).max()) and np.max(np.abs(F1)) <= 1e-13 * (1 + np.abs(HS.T @ nu).max()):
+            break
+        Jm = np.zeros((k + 3, k + 3))
+        Jm[:k, :k] = np.diag(p * (p - 1.0) * w[S] * _pow(np.maximum(y, 0.0), p - 2.0))
+        Jm[:k, k:] = -HS.T
+        Jm[k:, :k] = HS
+        try:
+            d = np.linalg.lstsq(Jm, -np.concatenate([F1, F2]), rcond=None)[0]
+        except np.linalg.LinAlgError:
+            return None
+        t = 1.0
+        while np.any(y + t * d[:k] < 0) and t > 1e-12:  # stay in the domain a ≥ 0
+            t *= 0.5
+        y, nu = y + t * d[:k], nu + t * d[k:]
+    if np.any(y < l[S] - 1e-12) or np.any(y > u[S] + 1e-12):
+        return None
+    a[S] = np.clip(y, l[S], u[S])
+    return a
+
+
+def polish_multiplier(H: np.ndarray, a: np.ndarray, w: np.ndarray, l: np.ndarray, u: np.ndarray, p: float) -> np.ndarray:
+    """The multiplier that makes activations a (n,) of one row (H (3, n)) stationary, fitted by
+    least squares on its clearly free muscles: a start for Newton from another solver's answer."""
+    span = u - l
+    free = (a > l + 1e-6 * (1 + span)) & (a < u - 1e-6 * (1 + span))
+    wt = free.astype(float) + 1e-9
+    g = p * w * _pow(np.maximum(a, 0.0), p - 1.0)
+    M = (H * wt) @ H.T
+    return np.linalg.lstsq(M, (H * wt) @ g, rcond=None)[0]
 
 
 def polynomial_kkt_with(H, T, a, nu, w, l, u, p, tol=1e-9) -> np.ndarray:

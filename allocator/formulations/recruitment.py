@@ -42,7 +42,7 @@ from .._problem import AllocationProblem
 from ._base import TOLERANCE_SPEC, RawSolution, Strategy
 from ._qp_engine import solve_exact
 from ._recruitment_lp import lp_rows
-from ._recruitment_poly import polynomial_kkt, polynomial_kkt_with, polynomial_rows
+from ._recruitment_poly import polynomial_kkt, polynomial_kkt_with, polynomial_rows, primal_polish
 from ._recruitment_reference import cvxpy_available, reference_row
 
 __all__ = ["Recruitment", "CRITERIA", "NORMALISATIONS", "BACKENDS"]
@@ -194,6 +194,15 @@ def solve_recruitment(G: np.ndarray, T: np.ndarray, r: dict[str, Any], tol: floa
             continue
         A[i] = x
         cert[i] = _row_certificate(crit, p, Hi, T[i], x, w, l, u, axw, att, tol)
+        if crit == "polynomial" and att and cert[i] > CERTIFY_TOL:
+            # An interior-point answer is accurate to its own tolerance only (activations of 1e-8
+            # that should be 0): Newton on the KKT equations of its support finishes the job.
+            ap = primal_polish(Hi, T[i], x, w, l, u, p)
+            if ap is not None:
+                c2 = _row_certificate(crit, p, Hi, T[i], ap, w, l, u, axw, att, tol)
+                if c2 < cert[i]:
+                    A[i], cert[i] = ap, c2
+                    labels[i] = labels[i] + "+newton"
         status[i] = ("optimal" if att else "unattainable") if cert[i] <= CERTIFY_TOL * 100 else "solver_error"
     F = A / c[None, :]
     value = _criterion_value(crit, p, A, w)

@@ -283,3 +283,47 @@ def test_batch_equals_single_and_normalise_none(model, seeded):
     assert (n.status == "optimal").all()
     np.testing.assert_allclose(n.extra["activation"], n.forces, atol=0)
     np.testing.assert_allclose(n.upper, model.max_force / model.lam)
+
+
+# ------------------------------------------------------------------------------------------ more solvers
+def test_polynomial_against_cvxpy_scs(model, seeded):
+    cp = pytest.importorskip("cvxpy")
+    if "SCS" not in cp.installed_solvers():
+        pytest.skip("SCS not installed")
+    gz, H, c, T = seeded
+    r = allocate_batch(T[:10], gazes=gz[:10], strategy="recruitment", weights=[1, 2, 1, 1, 0.5, 1], lower={"MR": 0.02})
+    A = r.extra["activation"]
+    w = np.array([1, 2, 1, 1, 0.5, 1.0])
+    l = np.zeros(6)
+    l[model.index("MR")] = 0.02
+    for i in range(10):
+        x = cp.Variable(6)
+        prob = cp.Problem(cp.Minimize(cp.sum(cp.multiply(w, cp.power(x, 3)))), [H[i] @ x == T[i], x >= l, x <= 1])
+        prob.solve(solver=cp.SCS, eps_abs=1e-10, eps_rel=1e-10, max_iters=200000)
+        assert prob.status in ("optimal", "optimal_inaccurate")
+        np.testing.assert_allclose(A[i], x.value, atol=1e-4)
+        assert np.sum(w * A[i] ** 3) <= prob.value * (1 + 1e-6) + 1e-9
+
+
+def test_rows_the_batched_path_leaves_open_go_to_the_reference_and_are_counted(model, seeded, monkeypatch):
+    import allocator.formulations.recruitment as rec
+
+    gz, H, c, T = seeded
+    exact = allocate_batch(T[:6], gazes=gz[:6], strategy="recruitment")
+    assert exact.n_reference == 0
+    real = rec.polynomial_rows
+    monkeypatch.setattr(rec, "polynomial_rows", lambda *a, **k: real(*a, **{**k, "max_iter": 0}))
+    r = allocate_batch(T[:6], gazes=gz[:6], strategy="recruitment")
+    assert r.n_reference == 6 and all(b == "reference:cvxpy" for b in r.backend)
+    assert (r.status == "optimal").all() and np.all(r.certificate <= 1e-5)
+    np.testing.assert_allclose(r.forces, exact.forces, atol=5e-5)
+
+
+def test_larger_exponent_is_certified_or_referenced(model, seeded):
+    gz, H, c, T = seeded
+    r = allocate_batch(T[:20], gazes=gz[:20], strategy="recruitment", p=5)
+    assert (r.status == "optimal").all()
+    A = r.extra["activation"]
+    for i in range(0, 20, 4):
+        x = slsqp_polynomial(H[i], T[i], np.ones(6), np.zeros(6), np.ones(6), 5.0, np.clip(A[i] + 0.05, 0, 1))
+        assert np.sum(A[i] ** 5) <= np.sum(x**5) * (1 + 1e-6) + 1e-12
