@@ -327,3 +327,21 @@ def test_larger_exponent_is_certified_or_referenced(model, seeded):
     for i in range(0, 20, 4):
         x = slsqp_polynomial(H[i], T[i], np.ones(6), np.zeros(6), np.ones(6), 5.0, np.clip(A[i] + 0.05, 0, 1))
         assert np.sum(A[i] ** 5) <= np.sum(x**5) * (1 + 1e-6) + 1e-12
+
+
+# ------------------------------------------------------------------------------------------ CLI
+def test_cli_allocate_and_compare_take_the_strategy_spec(tmp_path, capsys):
+    import json
+
+    from allocator.cli import main
+
+    assert main(["allocate", "--torque", "0", "0", "1", "--strategy", "recruitment:criterion=min_max", "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["strategy"] == "recruitment" and d["options"] == {"criterion": "min_max"} and d["status"] == "optimal"
+    assert main(["allocate", "--torque", "0", "0", "1", "--strategy", "recruitment:criterion=cubic"]) == 2
+    assert "valid choices: polynomial, min_max, linear" in capsys.readouterr().err
+    out = tmp_path / "cmp"
+    assert main(["compare", "--suite", "primitives", "--strategies", "recruitment", "recruitment:criterion=linear",
+                 "--out", str(out)]) == 0
+    summary = (out / "summary.md").read_text()
+    assert "`recruitment`" in summary and "`recruitment:criterion=linear`" in summary
