@@ -12,7 +12,7 @@ def test_all_exports_exist_and_are_public():
 
 def test_strategy_catalogue():
     cat = {s["name"]: s for s in allocator.strategies()}
-    assert set(cat) == {"pseudo_inverse", "nonnegative_qp", "min_activation"}
+    assert set(cat) == {"pseudo_inverse", "nonnegative_qp", "min_activation", "recruitment"}
     for s in cat.values():
         assert s["description"]
         for o in s["options"]:
