@@ -15,7 +15,7 @@ def test_strategies_lists_options_with_types_defaults_units(client):
     r = client.get("/v1/strategies")
     assert r.status_code == 200
     body = StrategiesResponse.model_validate(r.json())
-    assert [s.name for s in body.strategies] == ["pseudo_inverse", "nonnegative_qp", "min_activation"]
+    assert [s.name for s in body.strategies] == ["pseudo_inverse", "nonnegative_qp", "min_activation", "recruitment"]
     qp = next(s for s in body.strategies if s.name == "nonnegative_qp")
     upper = next(o for o in qp.options if o.name == "upper")
     assert (upper.default, upper.unit) == (1.471, "N")
