@@ -55,6 +55,8 @@ P_MIN, P_MAX = 1.0, 10.0
 CERTIFY_TOL = 1e-7
 #: Rows per chunk (the LP enumeration holds every candidate of a chunk in memory).
 _CHUNK = {"polynomial": 8192, "linear": 2048, "min_max": 1024}
+#: At most this many rows per chunk get the per-row primal polish (the rest go to the reference).
+_MAX_POLISH = 256
 
 _FIELDS = {f.name for f in dataclasses.fields(OptionSpec)}
 
@@ -174,8 +176,10 @@ def solve_recruitment(G: np.ndarray, T: np.ndarray, r: dict[str, Any], tol: floa
     status = _filled(N, "optimal")
     labels = _filled(N, f"active_set:{crit}")
     open_rows = np.ones(N, dtype=bool)
+    polished: list[int] = []
     if r["backend"] == "active_set":
-        solved = _batched(crit, p, H, T, w, l, u, tol, tol_abs, A, cert)
+        solved = _batched(crit, p, H, T, w, l, u, tol, tol_abs, A, cert, polished)
+        labels[polished] = "active_set:polynomial+primal_newton"
         open_rows = ~solved
         rows = np.flatnonzero(open_rows)
         if rows.size:
@@ -183,7 +187,8 @@ def solve_recruitment(G: np.ndarray, T: np.ndarray, r: dict[str, Any], tol: floa
             status[done] = "unattainable"
             labels[done] = "active_set:lexicographic"
             open_rows[done] = False
-    n_ref = int(open_rows.sum())
+    # Rows finished one at a time (the primal polish) count with the reference rows.
+    n_ref = int(open_rows.sum()) + len(polished)
     for i in np.flatnonzero(open_rows):
         Hi = H[0] if H.shape[0] == 1 else H[i]
         x, att, how = reference_row(crit, p, Hi, T[i], w, l, u, axw, float(tol_abs[i]))
@@ -218,8 +223,9 @@ def _criterion_value(crit: str, p: float, A: np.ndarray, w: np.ndarray) -> np.nd
     return np.max(w * A, axis=1)
 
 
-def _batched(crit, p, H, T, w, l, u, tol, tol_abs, A, cert) -> np.ndarray:
-    """The batched exact path on every row; fills A, cert for certified rows, returns that mask."""
+def _batched(crit, p, H, T, w, l, u, tol, tol_abs, A, cert, polished: list) -> np.ndarray:
+    """The batched exact path on every row; fills A, cert for certified rows, returns that mask
+    (``polished`` collects the rows finished by the per-row primal polish)."""
     N = T.shape[0]
     shared = H.shape[0] == 1
     ok = np.zeros(N, dtype=bool)
@@ -240,6 +246,17 @@ def _batched(crit, p, H, T, w, l, u, tol, tol_abs, A, cert) -> np.ndarray:
                 good[g] = kc <= CERTIFY_TOL
                 cert[s + g] = kc
             a = a.T
+            # Rare rows Newton left open (large p, an activation near 0 where the dual is steep) and
+            # did not prove unattainable: Newton on the KKT equations of the iterate's support.
+            for j in np.flatnonzero(~good & ~_out)[:_MAX_POLISH]:
+                Hj = H[0] if shared else H[s + j]
+                ap = primal_polish(Hj, T[s + j], a[j], w, l, u, p)
+                if ap is None:
+                    continue
+                kc = float(polynomial_kkt(Hj[None], T[s + j][None], ap[None], w, l, u, p, tol=max(tol, 1e-9))[0])
+                if kc <= CERTIFY_TOL:
+                    a[j], good[j], cert[s + j] = ap, True, kc
+                    polished.append(s + j)
         else:
             a, val, cr, amb = lp_rows(crit, Hc, Tc, w, l, u)
             a = a.T
