@@ -223,23 +223,31 @@ def polynomial_rows(
         J = J + mu[None] * np.array([1, 0, 0, 1, 0, 1.0])[:, None]
         step = _solve_sym(J, r)
         slope = np.einsum("am,am->m", r, step)  # ∇D·Δ = r·Δ ≥ 0
+        if waiting is not None:
+            step[:, waiting] = 0.0  # finished rows waiting for the next compaction stay put
+            slope[waiting] = 0.0
         t = np.ones(nu.shape[1])
-        pending = np.ones(nu.shape[1], dtype=bool) if waiting is None else ~waiting
-        nu1, s1, a1, d1 = nu.copy(), s.copy(), a.copy(), d0.copy()
+        # Round 0: every row tries the full step on the full arrays (no gathers: Hk per row is the
+        # largest array); the rows that fail back-track on gathered subsets.
+        nj = nu + step
+        sj = _s(Hk, nj)
+        aj = _recover(sj, wp, q, lc, uc)
+        dj = _dual(nj, Tk, sj, aj, wc, p)
+        good = dj >= d0 + _ARMIJO * slope - 1e-14 * (np.abs(d0) + 1.0)
+        if waiting is not None:
+            good |= waiting
+        if good.all():
+            nu, s, a, d0 = nj, sj, aj, dj
+            r = Tk - _Ha(Hk, a)
+            rn2 = np.einsum("am,am->m", r, r)
+            continue
+        gm = good[None]
+        nu1, s1, a1, d1 = np.where(gm, nj, nu), np.where(gm, sj, s), np.where(gm, aj, a), np.where(good, dj, d0)
+        pending = ~good
+        j = np.flatnonzero(pending)
+        dj, good = dj[j], np.zeros(j.size, dtype=bool)
         for rnd in range(_MAX_HALVINGS):
-            if rnd == 0 and waiting is None:
-                # Every row tries the full step: no gathers (Hk per row is the largest array).
-                j = np.arange(pending.size)
-                nj = nu + step
-                sj = _s(Hk, nj)
-                aj = _recover(sj, wp, q, lc, uc)
-                dj = _dual(nj, Tk, sj, aj, wc, p)
-                good = dj >= d0 + _ARMIJO * slope - 1e-14 * (np.abs(d0) + 1.0)
-                if good.all():
-                    nu1, s1, a1, d1 = nj, sj, aj, dj
-                    pending[:] = False
-                    break
-            else:
+            if rnd > 0:
                 j = np.flatnonzero(pending)
                 if j.size == 0:
                     break
@@ -249,9 +257,9 @@ def polynomial_rows(
                 aj = _recover(sj, wp, q, lc, uc)
                 dj = _dual(nj, Tk[:, j], sj, aj, wc, p)
                 good = dj >= d0[j] + _ARMIJO * t[j] * slope[j] - 1e-14 * (np.abs(d0[j]) + 1.0)
-            g = j[good]
-            nu1[:, g], s1[:, g], a1[:, g], d1[g] = nj[:, good], sj[:, good], aj[:, good], dj[good]
-            pending[g] = False
+                g = j[good]
+                nu1[:, g], s1[:, g], a1[:, g], d1[g] = nj[:, good], sj[:, good], aj[:, good], dj[good]
+                pending[g] = False
             # Back-tracking by the maximiser of the quadratic through φ(0), φ'(0) and φ(t), kept in
             # [t/10, t/2]: far-too-long steps (null directions) shrink tenfold per round.
             b = ~good
