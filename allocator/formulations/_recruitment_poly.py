@@ -190,8 +190,12 @@ def polynomial_rows(
     while True:
         ok = rn2 <= tgt2
         # Support function of the attainable set: h(ν) = Σ max(lᵢsᵢ, uᵢsᵢ).
-        sep = np.einsum("am,am->m", nu, Tk) - np.sum(np.maximum(lc * s, uc * s), axis=0)
-        out = ~ok & (sep > acc * np.sqrt(np.einsum("am,am->m", nu, nu)))
+        if it % 3 == 0 or it >= max_iter:
+            # (every third iteration: unattainable rows are the exception, attainable ones pay it)
+            sep = np.einsum("am,am->m", nu, Tk) - np.sum(np.maximum(lc * s, uc * s), axis=0)
+            out = ~ok & (sep > acc * np.sqrt(np.einsum("am,am->m", nu, nu)))
+        else:
+            out = np.zeros_like(ok)
         leave = ok | out
         if it >= max_iter or leave.all():
             A[:, idx], res[idx], NU[:, idx] = a, np.sqrt(rn2), nu
