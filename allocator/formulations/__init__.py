@@ -18,6 +18,7 @@ from ._base import TOLERANCE_SPEC, RawSolution, Strategy
 from .min_activation import MinActivation
 from .nonnegative_qp import NonnegativeQP
 from .pseudo_inverse import PseudoInverse
+from .recruitment import Recruitment
 
 __all__ = [
     "DEFAULT_STRATEGY",
@@ -90,5 +91,5 @@ def make_strategy(name: str, options: dict[str, Any]) -> Strategy:
     return get_strategy(name)(**options)
 
 
-for _cls in (PseudoInverse, NonnegativeQP, MinActivation):
+for _cls in (PseudoInverse, NonnegativeQP, MinActivation, Recruitment):
     register_strategy(_cls)

@@ -119,7 +119,7 @@ def test_the_scan_finds_private_imports(tmp_path):
 
 def test_strategy_catalogue():
     cat = {s["name"]: s for s in allocator.strategies()}
-    assert set(cat) == {"pseudo_inverse", "nonnegative_qp", "min_activation"}
+    assert set(cat) == {"pseudo_inverse", "nonnegative_qp", "min_activation", "recruitment"}
     for s in cat.values():
         assert s["description"]
         for o in s["options"]:
