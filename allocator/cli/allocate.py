@@ -9,7 +9,7 @@ from rich.console import Console
 from rich.table import Table
 
 from .. import allocate
-from .._api import parse_strategy_spec
+from ..problem import parse_strategy_spec
 from ..formulations import STRATEGIES
 from ._common import add_gaze_argument, add_model_arguments, load_model, parse_options
 

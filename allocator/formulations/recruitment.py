@@ -66,7 +66,7 @@ OPTIONS = (
     OptionSpec("normalise", "string", "max_force",
           "max_force: aᵢ = λᵢFᵢ/F_maxᵢ, the activation 0…1 from the model's λ and maximum forces; "
           "none: aᵢ = Fᵢ (N).", choices=NORMALISATIONS, kind="choice"),
-    OptionSpec("weights", PER_MUSCLE, 1.0, "Criterion weights wᵢ per muscle.", "1",
+    OptionSpec("weights", PER_MUSCLE, 1.0, "Criterion weights wᵢ per muscle (relative).", "dimensionless",
           kind="per_muscle", ge=WEIGHT_MIN, le=WEIGHT_MAX),
     OptionSpec("lower", PER_MUSCLE, 0.0,
           "Lower bound per muscle on aᵢ (≥ 0): activation when normalised, N when normalise=none.",

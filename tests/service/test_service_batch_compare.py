@@ -94,8 +94,11 @@ def test_batch_of_the_default_limit(client, calls):
 def test_compare_defaults_to_every_strategy(client, calls):
     r = client.post("/v1/compare", json={"torques": [[1.0, 0.0, 0.0], [0.0, 0.0, -1.0]]})
     body = CompareResponse.model_validate(r.json())
-    assert [e.label for e in body.results] == ["pseudo_inverse", "nonnegative_qp", "min_activation"]
-    assert calls["allocate_batch"] == 3 and calls["allocate"] == 0
+    from allocator.formulations import STRATEGIES
+
+    assert [e.label for e in body.results] == list(STRATEGIES)
+    assert "recruitment" in STRATEGIES and len(STRATEGIES) >= 4
+    assert calls["allocate_batch"] == len(STRATEGIES) and calls["allocate"] == 0
     for entry in body.results:
         assert len(entry.allocations) == 2
         lib = allocator.allocate([1.0, 0.0, 0.0], strategy=entry.strategy)

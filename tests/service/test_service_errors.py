@@ -79,7 +79,9 @@ def test_schema_errors_name_the_field_in_a_sentence(client, body, field, words):
 
 def test_unknown_strategy_lists_choices(client):
     out = error(client.post("/v1/allocate", json={"torque": [1, 0, 0], "strategy": "x"}), 422)
-    assert out["detail"][0]["choices"] == ["pseudo_inverse", "nonnegative_qp", "min_activation"]
+    from allocator.formulations import STRATEGIES
+
+    assert out["detail"][0]["choices"] == list(STRATEGIES)
 
 
 def test_malformed_and_missing_body(client):

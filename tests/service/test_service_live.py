@@ -8,6 +8,7 @@ import pytest
 import schemathesis
 from schemathesis.config import SchemathesisConfig
 
+from allocator.formulations import STRATEGIES
 from service.schemas.batch import BatchResponse
 from service.schemas.compare import CompareResponse
 
@@ -42,7 +43,7 @@ def test_compare(http):
     r = http.post("/v1/compare", json={"torques": [[1.0, 0.0, 1.0]]})
     assert r.status_code == 200, r.text
     body = CompareResponse.model_validate(r.json())
-    assert [e.label for e in body.results] == ["pseudo_inverse", "nonnegative_qp", "min_activation"]
+    assert [e.label for e in body.results] == list(STRATEGIES)
     qp, minact = body.results[1].allocations[0], body.results[2].allocations[0]
     assert len(minact.active) <= len(qp.active)
 
