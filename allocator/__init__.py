@@ -17,6 +17,7 @@ from ._errors import (
     UnknownStrategyError,
 )
 from ._gaze import gaze_rotations, listing_rotation_matrices
+from ._limits import GAZE_LIMIT_DEG, GAZE_LIMIT_REASON
 from ._groups import GROUPS, group_constraints, group_off_muscles
 from ._model import HUMAN_MUSCLES, WRAPS, EyeModel, bundled_models
 from ._problem import AllocationProblem, build_problem
@@ -60,6 +61,8 @@ __all__ = [
     "BatchResult",
     "Comparison",
     "EyeModel",
+    "GAZE_LIMIT_DEG",
+    "GAZE_LIMIT_REASON",
     "GROUPS",
     "GazeError",
     "HUMAN_MUSCLES",

@@ -25,11 +25,12 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from ._errors import GazeError
+from ._limits import GAZE_LIMIT_DEG, GAZE_LIMIT_REASON
 
 __all__ = ["gaze_rotations", "listing_rotation_matrices", "normalise_gaze", "MAX_FICK_DEG"]
 
-#: Library limit on Fick angles (degrees). The service applies a tighter, physiological limit.
-MAX_FICK_DEG = 80.0
+#: Limit on Fick angles and rotation angles (degrees): the one set of limits in ``_limits.py``.
+MAX_FICK_DEG = GAZE_LIMIT_DEG
 _FICK_KEYS = ("horizontal_deg", "vertical_deg")
 _FORMS = ("horizontal_deg/vertical_deg", "rotation_vector_deg", "matrix")
 _MIRROR = np.diag([-1.0, 1.0, 1.0])
@@ -75,13 +76,25 @@ def _check_fick(field: str, h: np.ndarray, v: np.ndarray) -> None:
     for name, a in (("horizontal_deg", h), ("vertical_deg", v)):
         _check_finite(f"{field}.{name}", a)
         if np.any(np.abs(a) > MAX_FICK_DEG):
-            raise GazeError(f"{field}.{name}", f"must lie within ±{MAX_FICK_DEG:g} degrees")
+            raise GazeError(f"{field}.{name}", f"must lie within ±{MAX_FICK_DEG:g} degrees ({GAZE_LIMIT_REASON})")
 
 
 def _check_rotation_matrix(field: str, m: np.ndarray) -> None:
     err = np.abs(np.einsum("...ji,...jk->...ik", m, m) - np.eye(3)).max(axis=(-2, -1))
     if np.any(err > 1e-6) or np.any(np.linalg.det(m) < 0):
         raise GazeError(field, "must be a rotation matrix (orthonormal to 1e-6, determinant +1)")
+
+
+def _matrix_angle_deg(m: np.ndarray) -> np.ndarray:
+    """Rotation angle(s) of rotation matrices (..., 3, 3), degrees: cos θ = (tr R − 1) / 2."""
+    return np.degrees(np.arccos(np.clip((np.trace(m, axis1=-2, axis2=-1) - 1.0) / 2.0, -1.0, 1.0)))
+
+
+def _check_angle(field: str, angle_deg: Any) -> None:
+    # 1e-9 so that a matrix built from an angle at the limit is not refused for rounding.
+    worst = float(np.max(angle_deg))
+    if worst > GAZE_LIMIT_DEG + 1e-9:
+        raise GazeError(field, f"the rotation angle is {worst:.4g}°; {GAZE_LIMIT_REASON}")
 
 
 def normalise_gaze(gaze: Any, field: str = "gaze") -> dict[str, Any] | None:
@@ -100,12 +113,12 @@ def normalise_gaze(gaze: Any, field: str = "gaze") -> dict[str, Any] | None:
         return {"horizontal_deg": float(h), "vertical_deg": float(v)}
     if keys == {"rotation_vector_deg"}:
         r = _as_float_array(f"{field}.rotation_vector_deg", gaze["rotation_vector_deg"], (3,))
-        if np.linalg.norm(r) > 180.0:
-            raise GazeError(f"{field}.rotation_vector_deg", "the rotation angle must be at most 180 degrees")
+        _check_angle(f"{field}.rotation_vector_deg", np.linalg.norm(r))
         return {"rotation_vector_deg": [float(x) for x in r]}
     if keys == {"matrix"}:
         m = _as_float_array(f"{field}.matrix", gaze["matrix"], (3, 3))
         _check_rotation_matrix(f"{field}.matrix", m)
+        _check_angle(f"{field}.matrix", _matrix_angle_deg(m))
         return {"matrix": m.tolist()}
     unknown = sorted(keys - set(_FICK_KEYS) - {"rotation_vector_deg", "matrix"})
     what = f"unknown key(s) {unknown}" if unknown else f"mixes or lacks forms (keys {sorted(keys)})"
@@ -145,6 +158,7 @@ def gaze_rotations(gaze: Any, eye: str = "right", field: str = "gaze") -> tuple[
             return (_MIRROR @ m @ _MIRROR if eye == "left" else m), True
         if arr.ndim == 3 and arr.shape[1:] == (3, 3):
             _check_rotation_matrix(field, arr)
+            _check_angle(field, _matrix_angle_deg(arr))
             return arr.copy(), True
         raise GazeError(field, f"an array of gazes must have shape (N, 2) or (N, 3, 3), got {arr.shape}")
     if isinstance(gaze, Sequence):

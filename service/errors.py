@@ -19,7 +19,7 @@ from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
-from allocator import AllocatorError
+from allocator import GAZE_LIMIT_REASON, AllocatorError
 
 from .schemas.common import DISCRIMINATOR_TAGS, GAZE_LIMIT_DEG, TORQUE_LIMIT_NMM
 from .schemas.options import STRATEGY_NAMES
@@ -122,7 +122,7 @@ def _hint(path: str) -> str:
     if root in ("torque", "torques"):
         return f" (N·mm; each torque component must lie within ±{TORQUE_LIMIT_NMM:g} N·mm)"
     if root in ("gaze", "gazes", "gazes_deg", "horizontal_deg", "vertical_deg"):
-        return f" (degrees; gaze is limited to ±{GAZE_LIMIT_DEG:g}°)"
+        return f" (degrees; {GAZE_LIMIT_REASON})"
     return ""
 
 

@@ -3,7 +3,7 @@
 Request file schema (every format): columns ``torque_x, torque_y, torque_z`` (N·mm, head frame: +x
 elevation, +y extorsion, +z adduction for a right eye), optionally ``gaze_horizontal_deg,
 gaze_vertical_deg`` (Fick degrees, + adduction / + elevation, Listing torsion; both or neither; within
-±80°) and ``label`` (text). No other columns. Numbers must be finite. Rows are numbered from 1 in error
+±50°, ``allocator.GAZE_LIMIT_DEG``) and ``label`` (text). No other columns. Numbers must be finite. Rows are numbered from 1 in error
 messages (CSV: the header is line 1, so row r is on line r + 1).
 
 A malformed file raises :class:`RequestFileError` naming the row and column, before anything is written.
@@ -23,6 +23,7 @@ import numpy as np
 
 from .._errors import AllocatorError
 from .._gaze import MAX_FICK_DEG
+from .._limits import GAZE_LIMIT_REASON
 from .comparison import Comparison
 from .requests import GAZE_COLUMNS, LABEL_COLUMN, REQUEST_COLUMNS, RequestSet
 
@@ -96,7 +97,7 @@ def _number(path: Path, value: Any, row: int, column: str, line: int | None, *, 
     if not math.isfinite(x):
         raise RequestFileError(path, f"must be finite, got {value!r}", row=row, column=column, line=line)
     if column in GAZE_COLUMNS and abs(x) > MAX_FICK_DEG:
-        raise RequestFileError(path, f"{x:g}° is outside ±{MAX_FICK_DEG:g}°", row=row, column=column, line=line)
+        raise RequestFileError(path, f"{x:g}° is outside ±{MAX_FICK_DEG:g}° ({GAZE_LIMIT_REASON})", row=row, column=column, line=line)
     return x
 
 

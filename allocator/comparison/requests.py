@@ -10,6 +10,7 @@ import numpy as np
 
 from .._errors import GazeError, TorqueError
 from .._gaze import MAX_FICK_DEG
+from .._limits import GAZE_LIMIT_REASON
 from .._problem import as_torques
 
 __all__ = ["RequestSet", "as_request_set", "REQUEST_COLUMNS", "GAZE_COLUMNS", "LABEL_COLUMN"]
@@ -49,7 +50,7 @@ class RequestSet:
                 raise GazeError(f"requests.gazes[{int(np.argwhere(~np.isfinite(g))[0, 0])}]", "must be finite numbers")
             if np.any(np.abs(g) > MAX_FICK_DEG):
                 raise GazeError(f"requests.gazes[{int(np.argwhere(np.abs(g) > MAX_FICK_DEG)[0, 0])}]",
-                                f"must lie within ±{MAX_FICK_DEG:g} degrees")
+                                f"must lie within ±{MAX_FICK_DEG:g} degrees ({GAZE_LIMIT_REASON})")
             object.__setattr__(self, "gazes", g)
         if self.labels is not None:
             if len(self.labels) != t.shape[0]:

@@ -14,6 +14,7 @@ from typing import Annotated, Any, Literal, Union
 from pydantic import BaseModel, ConfigDict, Discriminator, Field, Tag, field_validator
 from pydantic_core import PydanticCustomError
 
+import allocator
 from allocator import HUMAN_MUSCLES, bundled_models
 
 __all__ = [
@@ -39,8 +40,9 @@ __all__ = [
 #: produce at most about 85 N·mm (Σᵢ ‖gᵢ‖ × 1.471 N at primary position); a request ten times that
 #: is a unit mistake (N·m, or mN·mm) rather than a torque to allocate.
 TORQUE_LIMIT_NMM = 1000.0
-#: Physiological gaze range, degrees: each Fick angle, and the rotation angle of an explicit rotation.
-GAZE_LIMIT_DEG = 50.0
+#: Gaze range, degrees: each Fick angle, and the rotation angle of an explicit rotation. The library's
+#: one limit (and its reason), so the service, the CLI and the library agree.
+GAZE_LIMIT_DEG = allocator.GAZE_LIMIT_DEG
 
 FRAME = "head frame (x temporal for the right eye, y anterior, z superior)"
 TORQUE_FRAME = f"N·mm, {FRAME}; +x elevation, +y extorsion, +z adduction for a right eye"
@@ -96,7 +98,7 @@ GazeAngle = finite(ge=-GAZE_LIMIT_DEG, le=GAZE_LIMIT_DEG)
 
 def _angle_error(angle: float) -> PydanticCustomError:
     return PydanticCustomError(
-        "gaze_range", f"the rotation angle is {angle:.4g}°; the service accepts at most {GAZE_LIMIT_DEG:g}°"
+        "gaze_range", f"the rotation angle is {angle:.4g}°; {allocator.GAZE_LIMIT_REASON}"
     )
 
 

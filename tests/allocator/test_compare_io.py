@@ -82,7 +82,7 @@ CSV_CASES = [
     (H + ["torque_w"], [[1, 2, 3, 4]], None, "'torque_w'", "unknown column"),
     (H + ["gaze_horizontal_deg"], [[1, 2, 3, 4]], None, "gaze_vertical_deg", "both gaze columns"),
     (H + ["gaze_horizontal_deg", "gaze_vertical_deg"], [[1, 2, 3, 0, 0], [1, 2, 3, 95, 0]], 2,
-     "gaze_horizontal_deg", "outside ±80"),
+     "gaze_horizontal_deg", "outside ±50"),
     (H, [], None, None, "no request rows"),
 ]
 

@@ -37,7 +37,7 @@ def test_vectorised_G_equals_per_gaze_formula(model, wrap):
     m = model.with_wrap(wrap)
     rng = np.random.default_rng(41)
     gz = rng.uniform(-50, 50, size=(300, 2))
-    gz[0] = [-60, 0]  # LR does not wrap in strong abduction
+    gz[0] = [-50, 0]  # LR does not wrap in strong abduction (at the gaze limit)
     Gs = m.moment_matrix(gz)
     R, _ = gaze_rotations(gz, m.eye)
     for k in range(0, 300, 7):

@@ -113,11 +113,11 @@ def test_left_eye_gaze_keeps_anatomical_meaning(model):
 def test_wrap_rule_transition_is_continuous(model):
     # In abduction the LR shortens until its insertion passes the tangent point and it stops wrapping;
     # moment and length must not jump where the rule switches.
-    hs = np.linspace(-60, -20, 4001)
+    hs = np.linspace(-50, -20, 3001)
     paths = model.paths(np.stack([hs, np.zeros_like(hs)], axis=1))
     lr = model.index("LR")
     wraps = paths.wraps[:, lr]
-    assert not wraps[0] and wraps[-1], "LR should not wrap at 60° abduction and wrap at 20°"
+    assert not wraps[0] and wraps[-1], "LR should not wrap at 50° abduction (the gaze limit) and wrap at 20°"
     k = int(np.flatnonzero(np.diff(wraps.astype(int)))[0])
     step = np.radians(hs[1] - hs[0])
     jump_G = np.abs(paths.moment[k + 1, lr] - paths.moment[k, lr]).max()
