@@ -94,7 +94,7 @@ def _check_angle(field: str, angle_deg: Any) -> None:
     # 1e-9 so that a matrix built from an angle at the limit is not refused for rounding.
     worst = float(np.max(angle_deg))
     if worst > GAZE_LIMIT_DEG + 1e-9:
-        raise GazeError(field, f"the rotation angle is {worst:.4g}°; {GAZE_LIMIT_REASON}")
+        raise GazeError(field, f"the rotation angle is {worst:.4g}°, at most {GAZE_LIMIT_DEG:g}° is accepted: {GAZE_LIMIT_REASON}")
 
 
 def normalise_gaze(gaze: Any, field: str = "gaze") -> dict[str, Any] | None:

@@ -98,7 +98,7 @@ GazeAngle = finite(ge=-GAZE_LIMIT_DEG, le=GAZE_LIMIT_DEG)
 
 def _angle_error(angle: float) -> PydanticCustomError:
     return PydanticCustomError(
-        "gaze_range", f"the rotation angle is {angle:.4g}°; {allocator.GAZE_LIMIT_REASON}"
+        "gaze_range", f"the rotation angle is {angle:.4g}°, at most {GAZE_LIMIT_DEG:g}° is accepted: {allocator.GAZE_LIMIT_REASON}"
     )
 
 
