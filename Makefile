@@ -21,8 +21,9 @@ install: $(STAMP)
 test: $(STAMP)
 	$(BIN)/python -m pytest
 
+# python -m service checks every variable first: a bad one (PORT=abc) stops with one line naming it.
 serve: $(STAMP)
-	$(BIN)/python -m uvicorn service.app:create_app --factory --host $(HOST) --port $(PORT) --workers $(WORKERS)
+	$(BIN)/python -m service
 
 # Response examples are re-run through the app first, so the spec's examples are real outputs.
 openapi: $(STAMP)

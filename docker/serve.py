@@ -82,16 +82,13 @@ def uvicorn_argv() -> list[str]:
 
     from service.settings import Settings
 
+    from service.settings_errors import describe
+
     try:
         settings = Settings()
     except ValidationError as exc:
-        # Field names are the variable names in lower case; report them as the user spells them.
-        # Secrets are never echoed into the logs.
-        problems = "; ".join(
-            f"{name}={'<hidden>' if 'TOKEN' in name else repr(e.get('input'))}: {e['msg']}"
-            for e in exc.errors()
-            for name in [".".join(str(p) for p in e["loc"]).upper()]
-        )
+        # One line naming each variable as the user spells it, with its accepted range; secrets hidden.
+        problems = describe(exc, Settings)
         _fail(f"invalid environment: {problems}")
     return [
         sys.executable, "-m", "uvicorn", "--factory", APP,
