@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
 from collections.abc import Sequence
 
@@ -12,7 +13,7 @@ from .._errors import AllocatorError
 
 __all__ = ["main", "build_parser"]
 
-_SUBCOMMANDS = ("allocate", "compare", "hold", "simulate", "reproduce")
+_SUBCOMMANDS = ("allocate", "compare", "hold", "simulate", "reproduce", "strategies")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -30,14 +31,27 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+#: Exit status when the reader of stdout went away (``eye-alloc ... | head``): 128 + SIGPIPE, as a
+#: shell reports a process killed by SIGPIPE.
+EXIT_BROKEN_PIPE = 141
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
-        return int(args.func(args) or 0)
+        code = int(args.func(args) or 0)
+        sys.stdout.flush()
+        return code
     except AllocatorError as exc:
         print(f"eye-alloc: error: {exc}", file=sys.stderr)
         return 2
+    except BrokenPipeError:
+        # The reader closed the pipe: stop quietly. Point stdout at /dev/null so the interpreter's
+        # final flush does not raise again ("Exception ignored ... BrokenPipeError").
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return EXIT_BROKEN_PIPE
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -3,12 +3,12 @@
 from __future__ import annotations
 
 import argparse
-import json
 
 from rich.console import Console
 from rich.table import Table
 
 from .._api import allocate
+from ._json import dumps
 from ._common import add_gaze_argument, add_model_arguments, load_model, parse_options
 
 __all__ = ["register"]
@@ -20,7 +20,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--torque", nargs=3, type=float, required=True, metavar=("X", "Y", "Z"),
                    help="torque in N·mm: x (+ elevation), y (+ extorsion), z (+ adduction) for a right eye")
     p.add_argument("--strategy", default="nonnegative_qp", help="pseudo_inverse | nonnegative_qp | min_activation")
-    p.add_argument("--option", "-o", action="append", metavar="KEY=VALUE", help="strategy option (repeatable)")
+    p.add_argument("--option", "-o", action="append", metavar="KEY=VALUE", help="strategy option (repeatable); "
+                   "every strategy's options, with type, default and unit: eye-alloc strategies")
     add_gaze_argument(p)
     add_model_arguments(p)
     p.add_argument("--json", action="store_true", help="print the result as JSON")
@@ -32,7 +33,7 @@ def run(args: argparse.Namespace) -> int:
     gaze = None if args.gaze is None else {"horizontal_deg": args.gaze[0], "vertical_deg": args.gaze[1]}
     r = allocate(args.torque, strategy=args.strategy, model=model, gaze=gaze, **parse_options(args.option))
     if args.json:
-        print(json.dumps(r.to_dict(), indent=2))
+        print(dumps(r.to_dict(), indent=2))
         return 0
     console = Console()
     t = Table(title=f"{r.strategy} · model {r.model} ({r.eye} eye) · backend {r.backend}")

@@ -3,12 +3,12 @@
 from __future__ import annotations
 
 import argparse
-import json
 
 from rich.console import Console
 from rich.table import Table
 
 from ..dynamics.hold import hold
+from ._json import dumps
 from ._common import add_model_arguments, load_model, parse_options
 from ._dynamics_args import add_load_arguments, parse_switch
 
@@ -22,7 +22,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--gaze", nargs=2, type=float, metavar=("H", "V"), required=True,
                    help="Fick gaze in degrees: horizontal (+ adduction) then vertical (+ elevation)")
     p.add_argument("--strategy", default="nonnegative_qp", help="pseudo_inverse | nonnegative_qp | min_activation")
-    p.add_argument("--option", "-o", action="append", metavar="KEY=VALUE", help="strategy option (repeatable)")
+    p.add_argument("--option", "-o", action="append", metavar="KEY=VALUE", help="strategy option (repeatable); "
+                   "every strategy's options, with type, default and unit: eye-alloc strategies")
     add_load_arguments(p, physiology_default="on", tissue_default="on")
     add_model_arguments(p)
     p.add_argument("--json", action="store_true", help="print the result as JSON")
@@ -35,7 +36,7 @@ def run(args: argparse.Namespace) -> int:
     r = hold(gaze, strategy=args.strategy, model=model, physiology=parse_switch(args.physiology, "--physiology"),
              tissue=parse_switch(args.tissue, "--tissue"), **parse_options(args.option))
     if args.json:
-        print(json.dumps(r.to_dict(), indent=2))
+        print(dumps(r.to_dict(), indent=2))
         return 0
     console = Console()
     t = Table(title=f"hold gaze h={args.gaze[0]:g}°, v={args.gaze[1]:g}° · {r.allocation.strategy} · model {r.allocation.model}")

@@ -3,10 +3,10 @@
 from __future__ import annotations
 
 import argparse
-import json
 
 from ..dynamics.experiments import Setting
 from ..dynamics.reproduce import reproduce
+from ._json import dumps
 from ._common import add_model_arguments, load_model
 
 __all__ = ["register"]
@@ -38,6 +38,6 @@ def run(args: argparse.Namespace) -> int:
     if not args.quick and args.dt != 1e-3:
         cmd += f" --dt {args.dt:g}"
     result = reproduce(args.out, model=model, setting=setting, command=cmd)
-    print(json.dumps({"out": args.out, "files": result["files"], "verdicts": result["summary"],
+    print(dumps({"out": args.out, "files": result["files"], "verdicts": result["summary"],
                       "claims": [{"id": c["id"], "verdict": c["verdict"]} for c in result["claims"]]}, indent=2))
     return 0

@@ -3,12 +3,12 @@
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 
 from ..dynamics.plots import plot_simulation
 from ..dynamics.simulate import FORMATS, simulate
 from ..dynamics.trajectories import MOTIONS, load_profile, primitive_motion
+from ._json import dumps
 from ._common import add_model_arguments, load_model, parse_options
 from ._dynamics_args import add_load_arguments, parse_switch
 
@@ -30,7 +30,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--duration", type=float, default=0.1, help="duration (s; default 0.1, the paper's)")
     p.add_argument("--dt", type=float, default=1e-3, help="time step (s; default 0.001)")
     p.add_argument("--strategy", default="nonnegative_qp", help="pseudo_inverse | nonnegative_qp | min_activation")
-    p.add_argument("--option", "-o", action="append", metavar="KEY=VALUE", help="strategy option (repeatable)")
+    p.add_argument("--option", "-o", action="append", metavar="KEY=VALUE", help="strategy option (repeatable); "
+                   "every strategy's options, with type, default and unit: eye-alloc strategies")
     add_load_arguments(p, physiology_default="off", tissue_default="off")
     add_model_arguments(p)
     p.add_argument("--out", required=True, metavar="FILE", help="output table, .parquet or .csv")
@@ -55,5 +56,8 @@ def run(args: argparse.Namespace) -> int:
     if not args.no_plot:
         png = Path(args.plot) if args.plot else Path(args.out).with_suffix(".png")
         summary["plot"] = str(plot_simulation(r, png))
-    print(json.dumps(summary, indent=2))
+    # A gaze or acceleration profile has no single intended axis: on/off-axis angles are undefined.
+    no_axis = "undefined: the trajectory has no single intended axis (a profile, not a primitive motion)"
+    print(dumps(summary, reasons={k: no_axis for k in ("final_on_axis_deg", "final_off_axis_deg",
+                                                          "final_off_axis_angle_deg")}))
     return 0
