@@ -51,11 +51,11 @@ def test_option_help_points_to_strategies():
 
 
 def test_head_gets_no_broken_pipe_traceback():
-    # Read one line and close the pipe, as `| head -1` does.
-    for args in (["strategies"], ["strategies", "--json"]):
+    # The reader is gone before the first write (as `| head -0`; `| head` is the same once its lines
+    # are read), so every write fails with EPIPE, whatever the pipe buffer size.
+    for args in (["strategies"], ["strategies", "--json"], ["allocate", "--torque", "1", "0", "0", "--json"]):
         proc = subprocess.Popen([sys.executable, "-m", "allocator.cli", *args], cwd=ROOT, stdout=subprocess.PIPE,
                                 stderr=subprocess.PIPE)
-        proc.stdout.readline()
         proc.stdout.close()
         err = proc.stderr.read().decode()
         proc.wait(timeout=120)
