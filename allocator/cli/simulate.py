@@ -7,7 +7,7 @@ from pathlib import Path
 
 from ..dynamics.plots import plot_simulation
 from ..dynamics.simulate import FORMATS, simulate
-from ..dynamics.trajectories import MOTIONS, load_profile, primitive_motion
+from ..dynamics.trajectories import INTERPOLATIONS, MOTIONS, load_profile, primitive_motion
 from ._json import dumps
 from ._common import add_model_arguments, load_model, parse_options
 from ._dynamics_args import add_load_arguments, parse_switch
@@ -24,6 +24,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     src.add_argument("--motion", choices=MOTIONS, help="primitive motion (paper section IV-B)")
     src.add_argument("--profile", metavar="FILE", help="CSV/Parquet with t_s and horizontal_deg, vertical_deg "
                                                        "(gaze) or alpha_x/y/z_rad_s2 (acceleration)")
+    p.add_argument("--interpolation", choices=INTERPOLATIONS, default=INTERPOLATIONS[0],
+                   help="gaze-profile interpolation: pchip (default; shape-preserving, at rest at the first and "
+                        "last key, no overshoot, held segments held) or spline (C² rotation spline, overshoots)")
     p.add_argument("--angle-deg", type=float, default=10.0, help="rotation reached at the end (deg; default 10)")
     p.add_argument("--acceleration", type=float, default=None, metavar="RAD_S2",
                    help="angular acceleration (rad/s²), instead of --angle-deg")
@@ -47,7 +50,7 @@ def run(args: argparse.Namespace) -> int:
         traj = primitive_motion(args.motion, angle_deg=args.angle_deg, acceleration_rad_s2=args.acceleration,
                                 duration_s=args.duration, dt_s=args.dt, eye=model.eye)
     else:
-        traj = load_profile(args.profile, dt_s=args.dt, eye=model.eye)
+        traj = load_profile(args.profile, dt_s=args.dt, eye=model.eye, interpolation=args.interpolation)
     r = simulate(traj, strategy=args.strategy, model=model, physiology=parse_switch(args.physiology, "--physiology"),
                  tissue=parse_switch(args.tissue, "--tissue"), **parse_options(args.option))
     out = r.write(args.out, args.format)

@@ -12,9 +12,24 @@ Constructors:
   the acceleration; give ``angle_deg`` (the rotation reached at the end, α = 2θ/T²) or
   ``acceleration_rad_s2``.
 * :func:`acceleration_profile` — user-given α samples.
-* :func:`gaze_profile` — user-given Fick gazes (Listing's law) at times; a rotation spline (scipy
-  :class:`~scipy.spatial.transform.RotationSpline`) gives ω(t), and α_k = (ω(t_{k+1}) − ω(t_k))/Δt so
-  that the held accelerations reproduce the spline's angular velocity at every step boundary.
+* :func:`gaze_profile` — user-given gazes (Fick angles, Listing's law; or rotation matrices) at key
+  times, interpolated to an orientation R(t) with angular velocity ω(t); α_k = (ω(t_{k+1}) − ω(t_k))/Δt
+  so that the held accelerations reproduce ω at every step boundary. Two interpolations
+  (``interpolation=``):
+
+  - ``"pchip"`` (default): shape-preserving. Each component of the rotation vector r(t) (head frame,
+    degrees; R = exp([r]×)) is a piecewise cubic Hermite curve through the keys whose interior slopes
+    are Fritsch–Carlson's (scipy :class:`~scipy.interpolate.PchipInterpolator`) and whose end slopes
+    are zero. So the eye is at rest at the first and last key (ω = 0 there); between two equal keys
+    it stays exactly still (a held segment is held); between keys each component moves monotonically
+    and never beyond them (no overshoot). Listing's law holds along the whole path, not just at the
+    keys: Listing rotation vectors lie in the head's x–z plane, and so does any blend of them. The
+    price is that α jumps at the keys (ω is only C¹ in r, α piecewise continuous): the trajectory of a
+    real saccade, which starts and stops at rest, rather than of a smooth pursuit.
+  - ``"spline"``: the rotation spline of scipy (:class:`~scipy.spatial.transform.RotationSpline`),
+    C² (continuous α), but it overshoots between keys, e.g. to 10.9° on the profile
+    ``0,0,0 / 0.05,5,2 / 0.1,10,4 / 0.2,10,4`` (t_s, h°, v°) whose largest key is 10°, and starts and
+    ends moving.
 * :func:`load_profile` — either profile from a CSV/Parquet file.
 """
 
@@ -25,6 +40,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from scipy.interpolate import CubicHermiteSpline, PchipInterpolator
 from scipy.spatial.transform import Rotation, RotationSpline
 
 from .._errors import GazeError, OptionError
@@ -39,7 +55,11 @@ __all__ = [
     "acceleration_profile",
     "gaze_profile",
     "load_profile",
+    "INTERPOLATIONS",
 ]
+
+#: Gaze-profile interpolations (see the module docstring); the first is the default.
+INTERPOLATIONS = ("pchip", "spline")
 
 #: The six primitive motions (the paper's Table 4 groups).
 MOTIONS = GROUPS
@@ -192,9 +212,47 @@ def acceleration_profile(
                       description=f"user acceleration profile, {acc.shape[0]} steps")
 
 
-def gaze_profile(times_s: Any, gazes: Any, *, dt_s: float = 1e-3, eye: str = "right", name: str = "gaze_profile") -> Trajectory:
+def _skew(r: np.ndarray) -> np.ndarray:
+    """[r]× for r (N, 3): (N, 3, 3)."""
+    K = np.zeros(r.shape[:-1] + (3, 3))
+    K[..., 0, 1], K[..., 0, 2], K[..., 1, 2] = -r[..., 2], r[..., 1], -r[..., 0]
+    return K - np.swapaxes(K, -1, -2)
+
+
+def space_angular_velocity(rotvec_rad: np.ndarray, rate_rad_s: np.ndarray) -> np.ndarray:
+    """ω (N, 3) rad/s, head frame, of R(t) = exp([r(t)]×) moving with ṙ: ω = J(r) ṙ, with the left
+    Jacobian of SO(3) J(r) = I + (1 − cos θ)/θ² [r]× + (θ − sin θ)/θ³ [r]×², θ = |r| (J = I at r = 0)."""
+    theta = np.linalg.norm(rotvec_rad, axis=-1)[..., None, None]
+    small = theta < 1e-8
+    t = np.where(small, 1.0, theta)
+    # Series limits 1/2 and 1/6 at θ → 0 (to O(θ²)).
+    c1 = np.where(small, 0.5, (1.0 - np.cos(t)) / t**2)
+    c2 = np.where(small, 1.0 / 6.0, (t - np.sin(t)) / t**3)
+    K = _skew(rotvec_rad)
+    J = np.eye(3) + c1 * K + c2 * (K @ K)
+    return np.einsum("nij,nj->ni", J, rate_rad_s)
+
+
+def _pchip_at_rest(t_key: np.ndarray, y: np.ndarray) -> CubicHermiteSpline:
+    """Fritsch–Carlson slopes inside, zero slopes at both ends: monotone between keys, flat where
+    two keys are equal, at rest at the ends (see the module docstring)."""
+    slopes = PchipInterpolator(t_key, y, axis=0).derivative()(t_key)
+    slopes[0] = 0.0
+    slopes[-1] = 0.0
+    return CubicHermiteSpline(t_key, y, slopes, axis=0)
+
+
+def gaze_profile(times_s: Any, gazes: Any, *, dt_s: float = 1e-3, eye: str = "right", name: str = "gaze_profile",
+                 interpolation: str = "pchip") -> Trajectory:
     """User-given gazes at key times: ``gazes`` (M, 2) Fick ``[horizontal_deg, vertical_deg]``
-    (Listing's law) or (M, 3, 3) rotation matrices, ``times_s`` (M,) increasing, M ≥ 2."""
+    (Listing's law) or (M, 3, 3) rotation matrices, ``times_s`` (M,) increasing, M ≥ 2.
+
+    ``interpolation``: ``"pchip"`` (default; shape-preserving, at rest at the first and last key, no
+    overshoot, held segments held) or ``"spline"`` (scipy's C² rotation spline); see the module
+    docstring for the maths and the trade-off.
+    """
+    if interpolation not in INTERPOLATIONS:
+        raise OptionError("interpolation", f"unknown interpolation {interpolation!r}", choices=INTERPOLATIONS)
     t_key = np.asarray(times_s, dtype=float)
     if t_key.ndim != 1 or t_key.size < 2 or np.any(np.diff(t_key) <= 0) or not np.isfinite(t_key).all():
         raise GazeError("times_s", "must be at least two strictly increasing finite times (s)")
@@ -204,17 +262,25 @@ def gaze_profile(times_s: Any, gazes: Any, *, dt_s: float = 1e-3, eye: str = "ri
     span = t_key[-1] - t_key[0]
     n = max(1, int(np.floor(span / dt_s + 1e-9)))
     times = t_key[0] + dt_s * np.arange(n + 1)
-    spline = RotationSpline(t_key, Rotation.from_matrix(rot))
-    planned = spline(times)
-    # RotationSpline's rates are in the body frame; the dynamics works in the head (space) frame.
-    omega = planned.apply(spline(times, 1))
+    if interpolation == "spline":
+        spline = RotationSpline(t_key, Rotation.from_matrix(rot))
+        planned = spline(times)
+        # RotationSpline's rates are in the body frame; the dynamics works in the head (space) frame.
+        omega = planned.apply(spline(times, 1))
+    else:
+        # Rotation vectors are unambiguous here: every gaze is within the gaze limit (< 180°).
+        curve = _pchip_at_rest(t_key, Rotation.from_matrix(rot).as_rotvec())
+        r = curve(times)
+        planned = Rotation.from_rotvec(r)
+        omega = space_angular_velocity(r, curve.derivative()(times))
     acc = np.diff(omega, axis=0) / dt_s
     return Trajectory(name=name, times=times, acceleration=acc, rotation0=planned[0].as_matrix(), omega0=omega[0],
                       planned=planned.as_matrix(),
-                      description=f"gaze profile through {t_key.size} key gazes, {n} steps of {dt_s:g} s")
+                      description=f"gaze profile through {t_key.size} key gazes ({interpolation} interpolation), "
+                                  f"{n} steps of {dt_s:g} s")
 
 
-def load_profile(path: str | Path, *, dt_s: float = 1e-3, eye: str = "right") -> Trajectory:
+def load_profile(path: str | Path, *, dt_s: float = 1e-3, eye: str = "right", interpolation: str = "pchip") -> Trajectory:
     """Read a profile table (``.csv`` or ``.parquet``) with a ``t_s`` column and either
     ``horizontal_deg, vertical_deg`` (gaze profile) or ``alpha_x_rad_s2, alpha_y_rad_s2, alpha_z_rad_s2``
     (acceleration held from each row's time to the next; the last row's acceleration is unused)."""
@@ -233,7 +299,7 @@ def load_profile(path: str | Path, *, dt_s: float = 1e-3, eye: str = "right") ->
         raise OptionError("profile", "needs a t_s column (s)", choices=("t_s",))
     if {"horizontal_deg", "vertical_deg"} <= set(cols):
         return gaze_profile(cols["t_s"], np.stack([cols["horizontal_deg"], cols["vertical_deg"]], axis=1),
-                            dt_s=dt_s, eye=eye, name=p.stem)
+                            dt_s=dt_s, eye=eye, name=p.stem, interpolation=interpolation)
     acc_cols = ("alpha_x_rad_s2", "alpha_y_rad_s2", "alpha_z_rad_s2")
     if set(acc_cols) <= set(cols):
         acc = np.stack([cols[c] for c in acc_cols], axis=1)[:-1]
