@@ -4,7 +4,9 @@ With physiology on (see :mod:`.physiology`), at the globe's current orientation
 
 * each muscle's upper bound becomes ``min(upper_option, F_max f_L(l̃) / λ)`` (LR-equivalent N), and
 * the passive tensions' torque T_pm (N·mm) is part of the balance: the strategy allocates the
-  *active* torque ``T − T_pm`` so that active + passive muscle forces produce the net torque T.
+  *active* torque ``T − T_pm`` so that active + passive muscle forces produce the net torque T;
+* with a tonic activation floor a_t > 0 each muscle's lower bound becomes
+  ``max(lower_option, a_t · F_max f_L(l̃) / λ)`` (strategies with a ``lower`` option only).
 
 With it off, this is exactly the core :func:`allocator.allocate` at that orientation (the muscle
 lengths are still reported). Torques are N·mm in the head frame (+x elevation, +y extorsion, +z
@@ -20,6 +22,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from .._api import resolve_model
+from .._errors import OptionError
 from .._gaze import gaze_rotations, normalise_gaze
 from .._model import EyeModel
 from .._options import parse_float, per_muscle
@@ -136,6 +139,24 @@ def _user_upper(strategy: str, options: dict[str, Any], model: EyeModel) -> np.n
                       lambda f, v: parse_float(f, v, minimum=0.0))
 
 
+def _tonic_lower(strategy: str, options: dict[str, Any], model: EyeModel, tonic: float, state: Any) -> np.ndarray:
+    """max(lower option, a_t · F_max f_L / λ) per muscle (LR-equivalent N); the floor scales with f_L
+    as the active bound does, so it never exceeds that bound."""
+    if not any(s.name == "lower" for s in get_strategy(strategy).options_spec):
+        raise OptionError("physiology.tonic_activation",
+                          f"needs a strategy with a lower force bound; {strategy!r} has none",
+                          choices=tuple(n for n in _strategies_with_lower()))
+    user = per_muscle("options.lower", options.get("lower"), model, 0.0, lambda f, v: parse_float(f, v, minimum=0.0))
+    fmax = np.asarray(model.max_force, dtype=float)
+    return np.maximum(user, tonic * fmax * state.active_multiplier[0] / model.lam)
+
+
+def _strategies_with_lower() -> list[str]:
+    from ..formulations import STRATEGIES
+
+    return [name for name, cls in STRATEGIES.items() if any(s.name == "lower" for s in cls.options_spec)]
+
+
 def allocate_at(
     model: EyeModel,
     rotation: np.ndarray,
@@ -170,6 +191,8 @@ def allocate_at(
         if physiology.active:
             upper = np.minimum(upper, st.upper[0])
             opts["upper"] = upper.tolist()
+        if physiology.tonic_activation > 0:
+            opts["lower"] = _tonic_lower(strategy, opts, model, physiology.tonic_activation, st).tolist()
         if physiology.passive:
             passive_t = st.passive_tension[0]
             passive_torque = st.passive_torque[0]

@@ -26,6 +26,23 @@ bound on the allocator's LR-equivalent force is ``u_i = F_max,i · f_L(l̃_i) / 
 (``max_force_N``, ``optimal_fiber_length_mm``, ``tendon_slack_length_mm``: UPAT eye model, Filip et al.
 arXiv 1807.07332, Table 2, via eye-geometry.md). The passive torque on the globe is
 ``T_pm = Σ_i (g_i/λ_i) P_i`` (N·mm, head frame) with g_i the λ-scaled column i of G.
+
+Tonic activation floor (``tonic_activation`` a_t, a fraction of full activation, default 0 = off):
+real extraocular muscles never fall silent while the eye fixates. Their motoneurons fire tonically in
+every gaze, primary position included, and each muscle holds a tension: Collins, O'Meara & Scott
+(J. Physiol. 245:351–369, 1975; tension transducers in series with the horizontal recti of four
+patients) found fixation tensions from a minimum of 8–12 g, about 15° outside a muscle's field of
+action, to about 40 g at extreme gaze, on a parabola through primary position. With the floor on,
+each muscle's active tension is at least ``a_t · F_max,i · f_L(l̃_i)``, i.e. a lower bound on its
+LR-equivalent force ``ℓ_i = a_t · u_i`` (a fraction of the active upper bound above), so no muscle is
+ever slack and co-contraction appears in primary position. The value
+:data:`TONIC_ACTIVATION_COLLINS_1975` = 0.05 (``tonic_activation="collins1975"``) is the low end of that
+minimum: 8 gf = 78.5 mN is 5.3 % of the LR's and 5.0 % of the MR's maximum force (1.471 N, 1.574 N).
+It is a floor, not a prediction: the measured tension in primary position is at or above it. The
+same fraction is used for the vertical recti and the obliques, which Collins et al. did not measure
+(an assumption). The default is off because the paper's model (Kim, Imran & Yi 2020) has no tonic
+term, its reproduction and every published result of this library are without it, and the value rests
+on the horizontal recti of four strabismus patients.
 """
 
 from __future__ import annotations
@@ -42,6 +59,8 @@ from .._model import EyeModel
 
 __all__ = [
     "FAMILIES",
+    "TONIC_ACTIVATION_COLLINS_1975",
+    "TONIC_PRESETS",
     "HillParameters",
     "MuscleState",
     "active_force_length",
@@ -53,6 +72,17 @@ __all__ = [
 
 #: Curve families implemented (name → source).
 FAMILIES = {"thelen2003": "Thelen, J. Biomech. Eng. 125:70-77 (2003); OpenSim Thelen2003Muscle defaults"}
+
+#: Tonic activation floor (fraction of full activation) from the lowest fixation tension of a human
+#: horizontal rectus, 8 gf (Collins, O'Meara & Scott, J. Physiol. 245:351, 1975), over the MR's maximum
+#: force 1.574 N (UPAT model): 0.0785 N / 1.574 N = 0.050 (LR: 0.053). See the module docstring.
+TONIC_ACTIVATION_COLLINS_1975 = 0.05
+#: Named values accepted by ``tonic_activation`` (name → (value, source)).
+TONIC_PRESETS = {
+    "collins1975": (TONIC_ACTIVATION_COLLINS_1975,
+                    "Collins, O'Meara & Scott, J. Physiol. 245:351-369 (1975): fixation tension of the horizontal "
+                    "recti at least 8-12 g; 8 gf / MR maximum force 1.574 N = 0.05"),
+}
 
 
 def active_force_length(l_norm: np.ndarray, width: float = 0.45) -> np.ndarray:
@@ -75,6 +105,9 @@ class HillParameters:
     ``active``: scale each muscle's upper bound by f_L at its current length; ``passive``: add the
     passive tensions' torque to the balance (the allocation supplies T − T_passive). ``active_width``
     γ, ``passive_shape`` k_PE and ``passive_strain`` ε₀ are the Thelen 2003 constants (dimensionless).
+    ``tonic_activation`` a_t ∈ [0, 1) (dimensionless, fraction of full activation; default 0 = off):
+    every muscle's active tension is at least a_t · F_max · f_L(l̃) (module docstring; 0.05 from
+    Collins et al. 1975 is :data:`TONIC_ACTIVATION_COLLINS_1975`).
     """
 
     family: str = "thelen2003"
@@ -83,14 +116,18 @@ class HillParameters:
     active_width: float = 0.45
     passive_shape: float = 5.0
     passive_strain: float = 0.6
+    tonic_activation: float = 0.0
 
     def to_dict(self) -> dict[str, Any]:
         d = asdict(self)
         d["source"] = FAMILIES[self.family]
+        if self.tonic_activation > 0:
+            d["tonic_source"] = next((src for v, src in TONIC_PRESETS.values() if v == self.tonic_activation),
+                                     "user value")
         return d
 
 
-_FIELDS = ("family", "active", "passive", "active_width", "passive_shape", "passive_strain")
+_FIELDS = ("family", "active", "passive", "active_width", "passive_shape", "passive_strain", "tonic_activation")
 
 
 def parse_physiology(value: Any, field: str = "physiology") -> HillParameters | None:
@@ -125,7 +162,21 @@ def parse_physiology(value: Any, field: str = "physiology") -> HillParameters | 
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
                 raise OptionError(f"{field}.{key}", f"must be a finite number > 0 (dimensionless), got {v!r}")
             kw[key] = float(v)
+    if "tonic_activation" in value:
+        kw["tonic_activation"] = parse_tonic(value["tonic_activation"], f"{field}.tonic_activation")
     return HillParameters(**kw)
+
+
+def parse_tonic(v: Any, field: str = "physiology.tonic_activation") -> float:
+    """A tonic activation floor: a number in [0, 1) (fraction of full activation) or a preset name."""
+    if isinstance(v, str):
+        if v not in TONIC_PRESETS:
+            raise OptionError(field, f"unknown tonic activation preset {v!r}", choices=tuple(TONIC_PRESETS))
+        return TONIC_PRESETS[v][0]
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or not 0.0 <= v < 1.0:
+        raise OptionError(field, f"must be a number in [0, 1) (fraction of full activation) or one of "
+                                 f"{', '.join(TONIC_PRESETS)}, got {v!r}")
+    return float(v)
 
 
 def rest_lengths(model: EyeModel) -> np.ndarray:
