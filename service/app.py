@@ -15,7 +15,7 @@ import allocator
 from .dependencies import AbandonedSolves, require_json_body, require_token
 from .errors import install_error_handlers
 from .middleware import BodyLimitMiddleware
-from .routers import allocate, batch, compare, health, hold, model, strategies
+from .routers import allocate, batch, compare, docs, health, hold, model, strategies
 from .settings import Settings
 
 __all__ = ["create_app", "V1_ROUTERS", "PUBLIC_ROUTERS"]
@@ -62,9 +62,12 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         description=DESCRIPTION,
         openapi_tags=TAGS,
         separate_input_output_schemas=False,
+        docs_url=None,  # Swagger UI and ReDoc come from routers/docs.py, without a CDN
+        redoc_url=None,
     )
     app.state.settings = settings
     app.state.abandoned_solves = AbandonedSolves()
+    docs.install(app)
     for router in PUBLIC_ROUTERS:
         app.include_router(router)
     for router in V1_ROUTERS:
