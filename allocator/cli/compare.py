@@ -82,6 +82,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     x.add_argument("--timing-repeats", type=int, default=3,
                    help="time each allocate_batch call this many times for the µs percentiles (default 3)")
     x.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    x.add_argument("--plot-gaze", nargs=2, type=float, metavar=("H", "V"), default=None,
+                   help="Fick gaze (degrees) at which attainable_set.png draws the set; requests at other gazes "
+                        "appear only in its margin panel (default: primary position)")
     x.add_argument("--quiet", "-q", action="store_true", help="no progress bar and no table (for pipelines)")
     from ._common import add_model_arguments
 
@@ -178,7 +181,9 @@ def run(args: argparse.Namespace) -> int:
     finally:
         progress.close()
     arguments = {k: v for k, v in vars(args).items() if k != "func"}
-    written = write_comparison(result, out, plots=not args.no_plots,
+    plot_gaze = None if args.plot_gaze is None else {"horizontal_deg": args.plot_gaze[0],
+                                                     "vertical_deg": args.plot_gaze[1]}
+    written = write_comparison(result, out, plots=not args.no_plots, plot_gaze=plot_gaze,
                                manifest_extra={"cli_arguments": arguments, "cli_wall_time_s": time.perf_counter() - t0})
     if not args.quiet:
         console = Console()

@@ -290,9 +290,10 @@ def manifest(comparison: Comparison, files: list[str], extra: dict[str, Any] | N
 
 
 def write_comparison(comparison: Comparison, out_dir: str | Path, *, plots: bool = True,
-                     manifest_extra: dict[str, Any] | None = None) -> list[Path]:
+                     manifest_extra: dict[str, Any] | None = None, plot_gaze: Any = None) -> list[Path]:
     """Write ``results.parquet``, ``results.csv``, ``summary.csv``, ``summary.md``, the PNG plots and
-    ``manifest.json`` into ``out_dir`` (created if needed). Returns the paths written."""
+    ``manifest.json`` into ``out_dir`` (created if needed). ``plot_gaze``: Fick gaze mapping at which
+    ``attainable_set.png`` draws the set (default primary position). Returns the paths written."""
     import pyarrow.parquet as pq
 
     from .table import SUMMARY_SCHEMA
@@ -311,7 +312,7 @@ def write_comparison(comparison: Comparison, out_dir: str | Path, *, plots: bool
     if plots:
         from .plots import write_plots
 
-        written += write_plots(comparison, out)
+        written += write_plots(comparison, out, gaze=plot_gaze)
     files = [p.name for p in written] + ["manifest.json"]
     (out / "manifest.json").write_text(json.dumps(manifest(comparison, files, manifest_extra), indent=2), encoding="utf-8")
     written.append(out / "manifest.json")
