@@ -35,7 +35,7 @@ openapi: $(STAMP)
 bench: $(STAMP)
 	$(BIN)/python -m benchmarks $(BENCH_ARGS)
 
-# Reliability (README, section reliability); all three talk to a uvicorn on 127.0.0.1 only.
+# Reliability (docs/reliability.md); all three talk to a uvicorn on 127.0.0.1 only.
 # A longer schemathesis run than make test's (a few minutes): FUZZ_ARGS="--examples 300 --seed 1".
 fuzz: $(STAMP)
 	$(BIN)/python -m tools.fuzz $(FUZZ_ARGS)

@@ -6,7 +6,7 @@
 # Two stages: `build` makes a venv in /opt/venv with every dependency pinned by requirements.lock
 # (used as pip constraints) and the project itself; `runtime` is a fresh copy of the same base with
 # that venv copied in, so no compiler, pip cache or build tool reaches the final image.
-# Configuration is by environment variables only (see README, section "Container").
+# Configuration is by environment variables only (see docs/container.md).
 ARG BASE_IMAGE=python:3.12-slim
 
 FROM ${BASE_IMAGE} AS build

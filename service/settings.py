@@ -1,6 +1,6 @@
 """Service settings, read from environment variables (pydantic-settings).
 
-Every variable is documented in the README's service section. Names are the plain upper-case field
+Every variable is documented in docs/service.md (settings). Names are the plain upper-case field
 names (``HOST``, ``PORT``, ...), no prefix. Values are validated when the app is created, so a bad
 value stops the server at start-up with a message naming the variable.
 """
