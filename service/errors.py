@@ -21,7 +21,7 @@ from starlette.exceptions import HTTPException as StarletteHTTPException
 
 from allocator import GAZE_LIMIT_REASON, AllocatorError
 
-from .schemas.common import DISCRIMINATOR_TAGS, GAZE_LIMIT_DEG, TORQUE_LIMIT_NMM
+from .schemas.common import DISCRIMINATOR_TAGS, TORQUE_LIMIT_NMM
 from .schemas.options import STRATEGY_NAMES
 
 __all__ = [

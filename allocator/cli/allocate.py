@@ -8,8 +8,8 @@ from rich.console import Console
 from rich.table import Table
 
 from .._api import allocate
-from ._json import dumps
 from ._common import add_gaze_argument, add_model_arguments, load_model, parse_options
+from ._json import dumps
 
 __all__ = ["register"]
 

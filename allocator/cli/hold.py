@@ -8,9 +8,9 @@ from rich.console import Console
 from rich.table import Table
 
 from ..dynamics.hold import hold
-from ._json import dumps
 from ._common import add_model_arguments, load_model, parse_options
 from ._dynamics_args import add_load_arguments, parse_switch
+from ._json import dumps
 
 __all__ = ["register"]
 

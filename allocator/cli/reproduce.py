@@ -6,8 +6,8 @@ import argparse
 
 from ..dynamics.experiments import Setting
 from ..dynamics.reproduce import reproduce
-from ._json import dumps
 from ._common import add_model_arguments, load_model
+from ._json import dumps
 
 __all__ = ["register"]
 

@@ -8,9 +8,9 @@ from pathlib import Path
 from ..dynamics.plots import plot_simulation
 from ..dynamics.simulate import FORMATS, simulate
 from ..dynamics.trajectories import INTERPOLATIONS, MOTIONS, load_profile, primitive_motion
-from ._json import dumps
 from ._common import add_model_arguments, load_model, parse_options
 from ._dynamics_args import add_load_arguments, parse_switch
+from ._json import dumps
 
 __all__ = ["register"]
 
