@@ -68,7 +68,10 @@ def test_simulate_end_to_end(tmp_path, capsys):
     prof = tmp_path / "gaze.csv"
     prof.write_text("t_s,horizontal_deg,vertical_deg\n0,0,0\n0.05,-8,4\n0.1,-15,0\n")
     csv_out = tmp_path / "g.csv"
-    rc = main(["simulate", "--profile", str(prof), "--dt", "0.01", "--physiology", "on", "--tissue", "upat",
+    # The default (shape-preserving, at rest at both ends) profile has larger accelerations than the
+    # old rotation spline, so the held-acceleration integration needs a finer step for the same
+    # tracking bound: error 0.30° at dt = 10 ms, 0.012° at 2 ms (second order in dt).
+    rc = main(["simulate", "--profile", str(prof), "--dt", "0.002", "--physiology", "on", "--tissue", "upat",
                "--out", str(csv_out), "--no-plot"])
     assert rc == 0
     summary = json.loads(capsys.readouterr().out)
