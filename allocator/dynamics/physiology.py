@@ -121,7 +121,10 @@ class HillParameters:
     def to_dict(self) -> dict[str, Any]:
         d = asdict(self)
         d["source"] = FAMILIES[self.family]
-        if self.tonic_activation > 0:
+        # Off (0) is left out, so results without the floor read exactly as before it existed.
+        if self.tonic_activation == 0:
+            del d["tonic_activation"]
+        else:
             d["tonic_source"] = next((src for v, src in TONIC_PRESETS.values() if v == self.tonic_activation),
                                      "user value")
         return d
