@@ -21,8 +21,9 @@ install: $(STAMP)
 test: $(STAMP)
 	$(BIN)/python -m pytest
 
+# python -m service checks every variable first: a bad one (PORT=abc) stops with one line naming it.
 serve: $(STAMP)
-	$(BIN)/python -m uvicorn service.app:create_app --factory --host $(HOST) --port $(PORT) --workers $(WORKERS)
+	$(BIN)/python -m service
 
 # Generated data, one command: the example requests are run through the app (openapi/examples/*.json,
 # every endpoint, hold included), then the spec that embeds them (openapi/openapi.json). Tests fail
@@ -37,7 +38,7 @@ bench: $(STAMP)
 	$(BIN)/python -m benchmarks $(BENCH_ARGS)
 	$(BIN)/python -m benchmarks.recruitment $(if $(findstring --quick,$(BENCH_ARGS)),--quick,)
 
-# Reliability (README, section reliability); all three talk to a uvicorn on 127.0.0.1 only.
+# Reliability (docs/reliability.md); all three talk to a uvicorn on 127.0.0.1 only.
 # A longer schemathesis run than make test's (a few minutes): FUZZ_ARGS="--examples 300 --seed 1".
 fuzz: $(STAMP)
 	$(BIN)/python -m tools.fuzz $(FUZZ_ARGS)

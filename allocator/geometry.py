@@ -6,7 +6,8 @@ Paths: origin → pulley → tangent point → arc → insertion on the wrap sph
 Units: deg, mm; head frame of eye-geometry.md.
 """
 
+from ._limits import GAZE_LIMIT_DEG, GAZE_LIMIT_REASON
 from ._gaze import MAX_FICK_DEG, gaze_rotations, listing_rotation_matrices, normalise_gaze
 from ._geometry import MusclePaths, muscle_paths
 
-__all__ = ["MAX_FICK_DEG", "MusclePaths", "gaze_rotations", "listing_rotation_matrices", "muscle_paths", "normalise_gaze"]
+__all__ = ["GAZE_LIMIT_DEG", "GAZE_LIMIT_REASON", "MAX_FICK_DEG", "MusclePaths", "gaze_rotations", "listing_rotation_matrices", "muscle_paths", "normalise_gaze"]

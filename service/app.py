@@ -20,7 +20,7 @@ import allocator
 from .dependencies import AbandonedSolves, require_json_body, require_token
 from .errors import install_error_handlers
 from .middleware import BodyLimitMiddleware
-from .routers import allocate, batch, compare, health, hold, model, strategies
+from .routers import allocate, batch, compare, docs, health, hold, model, strategies
 from .schemas.requests import RequestSchemas, request_schemas
 from .settings import Settings
 
@@ -76,10 +76,13 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         description=DESCRIPTION,
         openapi_tags=TAGS,
         separate_input_output_schemas=False,
+        docs_url=None,  # Swagger UI and ReDoc come from routers/docs.py, without a CDN
+        redoc_url=None,
     )
     app.state.settings = settings
     app.state.abandoned_solves = AbandonedSolves()
     app.state.request_schemas = schemas
+    docs.install(app)
     for router in PUBLIC_ROUTERS:
         app.include_router(router)
     for router in v1_routers(schemas):

@@ -20,6 +20,7 @@ from fastapi.responses import JSONResponse
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
 from allocator import AllocatorError, UnknownStrategyError
+from allocator.geometry import GAZE_LIMIT_REASON
 
 from .schemas.common import DISCRIMINATOR_TAGS, GAZE_LIMIT_DEG, TORQUE_LIMIT_NMM
 
@@ -121,7 +122,7 @@ def _hint(path: str) -> str:
     if root in ("torque", "torques"):
         return f" (N·mm; each torque component must lie within ±{TORQUE_LIMIT_NMM:g} N·mm)"
     if root in ("gaze", "gazes", "gazes_deg", "horizontal_deg", "vertical_deg"):
-        return f" (degrees; gaze is limited to ±{GAZE_LIMIT_DEG:g}°)"
+        return f" (degrees; {GAZE_LIMIT_REASON})"
     return ""
 
 

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import json
 
 from rich.console import Console
 from rich.table import Table
@@ -12,6 +11,7 @@ from .. import allocate
 from ..problem import parse_strategy_spec
 from ..formulations import STRATEGIES
 from ._common import add_gaze_argument, add_model_arguments, load_model, parse_options
+from ._json import dumps
 
 __all__ = ["register"]
 
@@ -23,7 +23,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="torque in N·mm: x (+ elevation), y (+ extorsion), z (+ adduction) for a right eye")
     p.add_argument("--strategy", default="nonnegative_qp",
                    help=f"{' | '.join(STRATEGIES)}, optionally with options: name:key=value,key=value")
-    p.add_argument("--option", "-o", action="append", metavar="KEY=VALUE", help="strategy option (repeatable)")
+    p.add_argument("--option", "-o", action="append", metavar="KEY=VALUE", help="strategy option (repeatable); "
+                   "every strategy's options, with type, default and unit: eye-alloc strategies")
     add_gaze_argument(p)
     add_model_arguments(p)
     p.add_argument("--json", action="store_true", help="print the result as JSON")
@@ -36,7 +37,7 @@ def run(args: argparse.Namespace) -> int:
     name, spec_options = parse_strategy_spec(args.strategy)
     r = allocate(args.torque, strategy=name, model=model, gaze=gaze, **{**spec_options, **parse_options(args.option)})
     if args.json:
-        print(json.dumps(r.to_dict(), indent=2))
+        print(dumps(r.to_dict(), indent=2))
         return 0
     console = Console()
     t = Table(title=f"{r.strategy} · model {r.model} ({r.eye} eye) · backend {r.backend}")

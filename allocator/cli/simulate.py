@@ -3,14 +3,14 @@
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 
 from ..dynamics.plots import plot_simulation
 from ..dynamics.simulate import FORMATS, simulate
-from ..dynamics.trajectories import MOTIONS, load_profile, primitive_motion
+from ..dynamics.trajectories import INTERPOLATIONS, MOTIONS, load_profile, primitive_motion
 from ._common import add_model_arguments, load_model, parse_options
 from ._dynamics_args import add_load_arguments, parse_switch
+from ._json import dumps
 
 __all__ = ["register"]
 
@@ -26,13 +26,17 @@ def register(sub: argparse._SubParsersAction) -> None:
                                                        "(gaze) or alpha_x/y/z_rad_s2 (acceleration); or an OpenSim "
                                                        ".mot/.sto of the eye joint's coordinates (model from an .osim "
                                                        "or 'upat')")
+    p.add_argument("--interpolation", choices=INTERPOLATIONS, default=INTERPOLATIONS[0],
+                   help="gaze-profile interpolation: pchip (default; shape-preserving, at rest at the first and "
+                        "last key, no overshoot, held segments held) or spline (C² rotation spline, overshoots)")
     p.add_argument("--angle-deg", type=float, default=10.0, help="rotation reached at the end (deg; default 10)")
     p.add_argument("--acceleration", type=float, default=None, metavar="RAD_S2",
                    help="angular acceleration (rad/s²), instead of --angle-deg")
     p.add_argument("--duration", type=float, default=0.1, help="duration (s; default 0.1, the paper's)")
     p.add_argument("--dt", type=float, default=1e-3, help="time step (s; default 0.001)")
     p.add_argument("--strategy", default="nonnegative_qp", help="pseudo_inverse | nonnegative_qp | min_activation")
-    p.add_argument("--option", "-o", action="append", metavar="KEY=VALUE", help="strategy option (repeatable)")
+    p.add_argument("--option", "-o", action="append", metavar="KEY=VALUE", help="strategy option (repeatable); "
+                   "every strategy's options, with type, default and unit: eye-alloc strategies")
     add_load_arguments(p, physiology_default="off", tissue_default="off")
     add_model_arguments(p)
     p.add_argument("--out", required=True, metavar="FILE", help="output table, .parquet or .csv")
@@ -54,7 +58,7 @@ def run(args: argparse.Namespace) -> int:
 
         traj = read_motion(args.profile, model).trajectory(dt_s=args.dt)
     else:
-        traj = load_profile(args.profile, dt_s=args.dt, eye=model.eye)
+        traj = load_profile(args.profile, dt_s=args.dt, eye=model.eye, interpolation=args.interpolation)
     r = simulate(traj, strategy=args.strategy, model=model, physiology=parse_switch(args.physiology, "--physiology"),
                  tissue=parse_switch(args.tissue, "--tissue"), **parse_options(args.option))
     out = r.write(args.out, args.format)
@@ -67,5 +71,8 @@ def run(args: argparse.Namespace) -> int:
     if not args.no_plot:
         png = Path(args.plot) if args.plot else Path(args.out).with_suffix(".png")
         summary["plot"] = str(plot_simulation(r, png))
-    print(json.dumps(summary, indent=2))
+    # A gaze or acceleration profile has no single intended axis: on/off-axis angles are undefined.
+    no_axis = "undefined: the trajectory has no single intended axis (a profile, not a primitive motion)"
+    print(dumps(summary, reasons={k: no_axis for k in ("final_on_axis_deg", "final_off_axis_deg",
+                                                          "final_off_axis_angle_deg")}))
     return 0

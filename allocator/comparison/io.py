@@ -3,7 +3,7 @@
 Request file schema (every format): columns ``torque_x, torque_y, torque_z`` (N·mm, head frame: +x
 elevation, +y extorsion, +z adduction for a right eye), optionally ``gaze_horizontal_deg,
 gaze_vertical_deg`` (Fick degrees, + adduction / + elevation, Listing torsion; both or neither; within
-±80°) and ``label`` (text). No other columns. Numbers must be finite. Rows are numbered from 1 in error
+±50°, ``allocator.geometry.GAZE_LIMIT_DEG``) and ``label`` (text). No other columns. Numbers must be finite. Rows are numbered from 1 in error
 messages (CSV: the header is line 1, so row r is on line r + 1).
 
 A malformed file raises :class:`RequestFileError` naming the row and column, before anything is written.
@@ -23,6 +23,7 @@ import numpy as np
 
 from .._errors import AllocatorError
 from .._gaze import MAX_FICK_DEG
+from .._limits import GAZE_LIMIT_REASON
 from .comparison import Comparison
 from .requests import GAZE_COLUMNS, LABEL_COLUMN, REQUEST_COLUMNS, RequestSet
 
@@ -97,7 +98,7 @@ def _number(path: Path, value: Any, row: int, column: str, line: int | None, *, 
     if not math.isfinite(x):
         raise RequestFileError(path, f"must be finite, got {value!r}", row=row, column=column, line=line)
     if column in GAZE_COLUMNS and abs(x) > MAX_FICK_DEG:
-        raise RequestFileError(path, f"{x:g}° is outside ±{MAX_FICK_DEG:g}°", row=row, column=column, line=line)
+        raise RequestFileError(path, f"{x:g}° is outside ±{MAX_FICK_DEG:g}° ({GAZE_LIMIT_REASON})", row=row, column=column, line=line)
     return x
 
 
@@ -290,9 +291,10 @@ def manifest(comparison: Comparison, files: list[str], extra: dict[str, Any] | N
 
 
 def write_comparison(comparison: Comparison, out_dir: str | Path, *, plots: bool = True,
-                     manifest_extra: dict[str, Any] | None = None) -> list[Path]:
+                     manifest_extra: dict[str, Any] | None = None, plot_gaze: Any = None) -> list[Path]:
     """Write ``results.parquet``, ``results.csv``, ``summary.csv``, ``summary.md``, the PNG plots and
-    ``manifest.json`` into ``out_dir`` (created if needed). Returns the paths written."""
+    ``manifest.json`` into ``out_dir`` (created if needed). ``plot_gaze``: Fick gaze mapping at which
+    ``attainable_set.png`` draws the set (default primary position). Returns the paths written."""
     import pyarrow.parquet as pq
 
     from .table import SUMMARY_SCHEMA
@@ -311,7 +313,7 @@ def write_comparison(comparison: Comparison, out_dir: str | Path, *, plots: bool
     if plots:
         from .plots import write_plots
 
-        written += write_plots(comparison, out)
+        written += write_plots(comparison, out, gaze=plot_gaze)
     files = [p.name for p in written] + ["manifest.json"]
     (out / "manifest.json").write_text(json.dumps(manifest(comparison, files, manifest_extra), indent=2), encoding="utf-8")
     written.append(out / "manifest.json")

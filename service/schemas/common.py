@@ -15,6 +15,7 @@ from pydantic import BaseModel, ConfigDict, Discriminator, Field, Tag, field_val
 from pydantic_core import PydanticCustomError
 
 from allocator import bundled_models
+from allocator.geometry import GAZE_LIMIT_DEG, GAZE_LIMIT_REASON
 from allocator.model import HUMAN_MUSCLES
 
 __all__ = [
@@ -40,8 +41,6 @@ __all__ = [
 #: produce at most about 85 N·mm (Σᵢ ‖gᵢ‖ × 1.471 N at primary position); a request ten times that
 #: is a unit mistake (N·m, or mN·mm) rather than a torque to allocate.
 TORQUE_LIMIT_NMM = 1000.0
-#: Physiological gaze range, degrees: each Fick angle, and the rotation angle of an explicit rotation.
-GAZE_LIMIT_DEG = 50.0
 
 FRAME = "head frame (x temporal for the right eye, y anterior, z superior)"
 TORQUE_FRAME = f"N·mm, {FRAME}; +x elevation, +y extorsion, +z adduction for a right eye"
@@ -100,7 +99,7 @@ GazeAngle = finite(ge=-GAZE_LIMIT_DEG, le=GAZE_LIMIT_DEG)
 
 def _angle_error(angle: float) -> PydanticCustomError:
     return PydanticCustomError(
-        "gaze_range", f"the rotation angle is {angle:.4g}°; the service accepts at most {GAZE_LIMIT_DEG:g}°"
+        "gaze_range", f"the rotation angle is {angle:.4g}°, at most {GAZE_LIMIT_DEG:g}° is accepted: {GAZE_LIMIT_REASON}"
     )
 
 
