@@ -12,7 +12,7 @@ from typing import Any
 from rich.console import Console
 from rich.table import Table
 
-from .._api import backends, strategies
+from .. import backends, strategies
 from ._json import dumps
 
 __all__ = ["register"]
@@ -37,7 +37,7 @@ def _text(v: Any) -> str:
 def run(args: argparse.Namespace) -> int:
     found = strategies()
     if args.name is not None:
-        from .._errors import UnknownStrategyError
+        from .. import UnknownStrategyError
 
         names = [s["name"] for s in found]
         if args.name not in names:

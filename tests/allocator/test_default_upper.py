@@ -65,7 +65,12 @@ def test_user_upper_is_reported_as_the_source():
 def test_option_listing_states_the_model_default():
     for s in allocator.strategies():
         upper = next(o for o in s["options"] if o["name"] == "upper")
-        assert upper["default"] is None and upper["unit"] == "N"
+        assert upper["default"] is None
+        if s["name"] == "recruitment":
+            # Bounds on activation: the default is each muscle's own maximum (from its max_force_N).
+            assert "own maximum" in upper["doc"] and upper["unit"].startswith("activation")
+            continue
+        assert upper["unit"] == "N"
         assert "reference maximum force" in upper["doc"] and "reference_max_force" in upper["doc"]
 
 

@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from allocator import OptionError, gaze_profile, listing_rotation_matrices, simulate
+from allocator import OptionError, gaze_profile, simulate
+from allocator.geometry import listing_rotation_matrices
 
 T = [0.0, 0.05, 0.1, 0.2]
 G = [[0.0, 0.0], [5.0, 2.0], [10.0, 4.0], [10.0, 4.0]]  # the profile (t_s, h°, v°)

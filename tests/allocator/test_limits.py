@@ -10,7 +10,7 @@ from scipy.spatial.transform import Rotation
 
 import allocator
 from allocator import GazeError
-from allocator.geometry import GAZE_LIMIT_DEG, GAZE_LIMIT_REASON
+from allocator.geometry import GAZE_LIMIT_DEG, GAZE_LIMIT_REASON, gaze_rotations
 from allocator.cli import main
 
 with warnings.catch_warnings():
@@ -42,9 +42,9 @@ def test_library_accepts_the_limit_itself():
         assert allocator.allocate([1.0, 0.0, 0.0], gaze=gaze).status in allocator.STATUSES
     R = Rotation.from_rotvec([[0, 0, 60.0]], degrees=True).as_matrix()
     with pytest.raises(GazeError, match="rotation angle is 60°"):
-        allocator.gaze_rotations(R)
+        gaze_rotations(R)
     with pytest.raises(GazeError):
-        allocator.gaze_rotations(np.array([[0.0, 80.0]]))
+        gaze_rotations(np.array([[0.0, 80.0]]))
 
 
 def test_cli_refuses_what_the_service_refuses(capsys):

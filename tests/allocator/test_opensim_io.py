@@ -133,7 +133,8 @@ def test_opensim_sphere_semantics_by_hand():
         Lm = m.paths_at((Rotation.from_rotvec(-e).as_matrix() @ R0)[None]).length[0]
         np.testing.assert_allclose(-(Lp - Lm) / (2 * h), mom[:, k], atol=1e-6)
     # Far enough into its own field the LR leaves the sphere; straight pull from the insertion then.
-    far = m.paths({"horizontal_deg": -60, "vertical_deg": 0})
+    # (60° abduction is past the user-input gaze limit, so the rotation goes to the geometry directly.)
+    far = m.paths_at(Rotation.from_euler("z", -60, degrees=True).as_matrix()[None])
     assert not far.wraps[0, 0]
     np.testing.assert_allclose(far.tangent[0, 0], far.insertion[0, 0])
 

@@ -8,6 +8,7 @@ import pytest
 
 import allocator
 from allocator import OptionError, hold
+from allocator.model import resolve_model
 from allocator.dynamics.physiology import TONIC_ACTIVATION_COLLINS_1975, HillParameters, parse_physiology
 
 PRIMARY = {"horizontal_deg": 0.0, "vertical_deg": 0.0}
@@ -29,13 +30,13 @@ def test_collins_value_is_eight_grams_over_the_mr_maximum():
 def test_floor_holds_every_muscle_and_keeps_the_balance(gaze):
     r = hold(gaze, physiology={"tonic_activation": 0.05})
     a = r.allocation
-    floor = 0.05 * np.asarray(allocator.resolve_model(None, None).max_force) * r.active_multiplier
+    floor = 0.05 * np.asarray(resolve_model(None, None).max_force) * r.active_multiplier
     assert r.status == "optimal"
     assert np.all(a.tensions >= floor - 1e-9) and np.all(a.tensions > 0)
     assert np.linalg.norm(r.residual) < 1e-9
     # KKT of min Σ F² s.t. G F = T, F ≥ ℓ: F = ℓ + μ with Gᵀν stationarity: F − Gᵀν ≥ 0 only where F = ℓ.
-    G = allocator.resolve_model(None, None).moment_matrix(gaze)
-    lower = floor / np.asarray(allocator.resolve_model(None, None).lam)
+    G = resolve_model(None, None).moment_matrix(gaze)
+    lower = floor / np.asarray(resolve_model(None, None).lam)
     F = np.asarray(a.forces)
     nu, *_ = np.linalg.lstsq(G.T[F > lower + 1e-7], F[F > lower + 1e-7], rcond=None)
     mult = F - G.T @ nu  # multipliers of the active lower bounds: ≥ 0, zero on free muscles
