@@ -2,14 +2,20 @@
 
 from __future__ import annotations
 
+import copy
 import json
+import threading
+from collections import OrderedDict
 from typing import Any
+
+import numpy as np
 
 from ._errors import ModelError, OptionError, TorqueError
 from ._model import EyeModel
-from ._problem import build_problem
+from ._problem import as_torques, build_problem
 from ._result import AllocationResult, BatchResult
-from .formulations import STRATEGIES, make_strategy
+from ._small import allocate_one, parse_gaze, parse_torque, scalar_options
+from .formulations import STRATEGIES, Strategy, make_strategy
 from .formulations._qp_backends import available_backends
 
 __all__ = ["allocate", "allocate_batch", "strategies", "resolve_model", "parse_strategy_spec", "backends"]
@@ -17,20 +23,87 @@ __all__ = ["allocate", "allocate_batch", "strategies", "resolve_model", "parse_s
 
 def resolve_model(model: EyeModel | str | None, eye: str | None = None) -> EyeModel:
     """``None`` → the default model; a string → a bundled model by name; an :class:`EyeModel` as is.
-    ``eye`` (``"right"``/``"left"``) mirrors the model when it is for the other eye."""
-    if model is None:
-        m = EyeModel.default()
-    elif isinstance(model, str):
-        m = EyeModel.named(model)
-    elif isinstance(model, EyeModel):
-        m = model
-    else:
+    ``eye`` (``"right"``/``"left"``) mirrors the model when it is for the other eye.
+
+    Bundled models and mirrored copies are cached (models are immutable), so repeated calls return
+    the same object — which is what lets the resolved-options cache below hit."""
+    if model is None or isinstance(model, str):
+        if eye is not None and eye not in ("right", "left"):
+            raise ModelError("eye", f"unknown eye {eye!r}", choices=("right", "left"))
+        name = "miller_demer" if model is None else model
+        base = EyeModel.named(name)
+        return base if eye is None or eye == base.eye else EyeModel.named(name, eye=eye)
+    if not isinstance(model, EyeModel):
         raise ModelError("model", f"must be a model name or an EyeModel, got {type(model).__name__}")
-    if eye is not None and eye != m.eye:
+    if eye is not None and eye != model.eye:
         if eye not in ("right", "left"):
             raise ModelError("eye", f"unknown eye {eye!r}", choices=("right", "left"))
-        m = m.mirrored()
+        return _mirrored(model)
+    return model
+
+
+_MIRRORED: OrderedDict[int, tuple[EyeModel, EyeModel]] = OrderedDict()
+_RESOLVED: OrderedDict[tuple, tuple[EyeModel, Strategy, dict[str, Any], dict[str, Any]]] = OrderedDict()
+_CACHE_LOCK = threading.Lock()
+_CACHE_SIZE = 128
+
+
+def _mirrored(model: EyeModel) -> EyeModel:
+    hit = _MIRRORED.get(id(model))
+    if hit is not None and hit[0] is model:
+        return hit[1]
+    m = model.mirrored()
+    with _CACHE_LOCK:
+        _MIRRORED[id(model)] = (model, m)
+        while len(_MIRRORED) > _CACHE_SIZE:
+            _MIRRORED.popitem(last=False)
     return m
+
+
+def _freeze(v: Any) -> Any:
+    """A hashable, type-exact key for an option value (``1``, ``1.0`` and ``True`` differ, since the
+    result echoes the options as given); TypeError for values it does not know."""
+    if v is None or isinstance(v, (str, bool, int, float)):
+        return (type(v).__name__, v)
+    if isinstance(v, dict):
+        return ("dict", tuple((_freeze(k), _freeze(x)) for k, x in v.items()))
+    if isinstance(v, (list, tuple)):
+        return (type(v).__name__, tuple(_freeze(x) for x in v))
+    if isinstance(v, np.ndarray):
+        return ("ndarray", v.dtype.str, v.shape, v.tobytes())
+    if isinstance(v, np.generic):
+        return (type(v).__name__, v.item())
+    raise TypeError(type(v).__name__)
+
+
+def _resolved(name: str, options: dict[str, Any], model: EyeModel) -> tuple[Strategy, dict[str, Any], dict[str, Any]]:
+    """(strategy, resolved options, their scalar form for the fast path) for a model object.
+
+    Cached per (strategy, options, model object): resolution validates every option against the
+    model (muscle names, bounds) and costs tens of micro-seconds, a request stream repeats it. Only
+    successful resolutions are cached (errors are raised every time); the cached options are a deep
+    copy, so a caller mutating its own dictionary afterwards cannot change them; the resolved arrays
+    are read-only."""
+    try:
+        key = (name, _freeze(options), id(model))
+    except TypeError:
+        key = None
+    if key is not None:
+        hit = _RESOLVED.get(key)
+        if hit is not None and hit[0] is model:
+            return hit[1], hit[2], hit[3]
+    strat = make_strategy(name, copy.deepcopy(options) if key is not None else options)
+    resolved = strat.resolve(model)
+    for v in resolved.values():
+        if isinstance(v, np.ndarray):
+            v.setflags(write=False)
+    scalars = scalar_options(resolved, strat.tolerance())
+    if key is not None:
+        with _CACHE_LOCK:
+            _RESOLVED[key] = (model, strat, resolved, scalars)
+            while len(_RESOLVED) > _CACHE_SIZE:
+                _RESOLVED.popitem(last=False)
+    return strat, resolved, scalars
 
 
 def allocate(
@@ -46,18 +119,29 @@ def allocate(
 
     ``gaze``: ``None`` (primary position), ``{"horizontal_deg", "vertical_deg"}`` (Fick, Listing's law),
     ``{"rotation_vector_deg"}`` or ``{"matrix"}``. ``options`` are the strategy's (see :func:`strategies`).
-    """
-    from ._problem import as_torques
 
-    t = as_torques(torque, "torque")
-    if t.shape[0] != 1 or (hasattr(torque, "__len__") and len(torque) != 3):
-        raise TorqueError("torque", "must be one torque [x, y, z]; use allocate_batch for many")
+    A single request takes the small-problem fast path (:mod:`._small`, plain floats) when it can;
+    rows that path does not handle (unattainable torques, singular pieces, constraint rows, …) go
+    through the batched engine, and both return the same result.
+    """
+    T = parse_torque(torque)
+    if T is None:
+        t = as_torques(torque, "torque")
+        if t.shape[0] != 1 or (hasattr(torque, "__len__") and len(torque) != 3):
+            raise TorqueError("torque", "must be one torque [x, y, z]; use allocate_batch for many")
     if isinstance(gaze, (list, tuple)):
         raise OptionError("gaze", "must be one gaze mapping; use allocate_batch with gazes=... for many")
     m = resolve_model(model, eye)
-    strat = make_strategy(strategy, options)
+    strat, resolved, scalars = _resolved(strategy, options, m)
+    if T is not None:
+        g = parse_gaze(gaze)
+        if g is not False:
+            out = allocate_one(strat, scalars, m, T, g)
+            if out is not None:
+                return out
+        t = np.array([T])
     problem = build_problem(m, t, gaze, field="torque")
-    return strat.run(problem).row(0)
+    return strat.run(problem, resolved).row(0)
 
 
 def allocate_batch(
@@ -75,9 +159,9 @@ def allocate_batch(
     of Fick ``[horizontal_deg, vertical_deg]``, or (N, 3, 3) rotation matrices.
     """
     m = resolve_model(model, eye)
-    strat = make_strategy(strategy, options)
+    strat, resolved, _ = _resolved(strategy, options, m)
     problem = build_problem(m, torques, gazes)
-    return strat.run(problem)
+    return strat.run(problem, resolved)
 
 
 def strategies() -> list[dict[str, Any]]:

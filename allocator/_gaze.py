@@ -19,6 +19,7 @@ rotation about −z in the head frame); explicit rotations are taken as given in
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+import math
 from typing import Any
 
 import numpy as np
@@ -26,7 +27,7 @@ from scipy.spatial.transform import Rotation
 
 from ._errors import GazeError
 
-__all__ = ["gaze_rotations", "listing_rotation_matrices", "normalise_gaze", "MAX_FICK_DEG"]
+__all__ = ["gaze_rotations", "listing_rotation_matrices", "listing_rotation_tuple", "normalise_gaze", "MAX_FICK_DEG"]
 
 #: Library limit on Fick angles (degrees). The service applies a tighter, physiological limit.
 MAX_FICK_DEG = 80.0
@@ -38,19 +39,47 @@ _MIRROR = np.diag([-1.0, 1.0, 1.0])
 def listing_rotation_matrices(horizontal_deg: np.ndarray, vertical_deg: np.ndarray) -> np.ndarray:
     """Rotation matrices (N, 3, 3) of Listing's-law gazes given by Fick angles (degrees), right eye.
 
-    Line of sight ``d = Rz(h) Rx(v) ŷ = (-cos v sin h, cos v cos h, sin v)``; rotation vector
-    ``arccos(d_y) · (d_z, 0, -d_x) / sqrt(d_x² + d_z²)`` (zero in primary position).
+    Line of sight ``d = Rz(h) Rx(v) ŷ = (-cos v sin h, cos v cos h, sin v)``; the rotation about
+    ``k = (d_z, 0, -d_x)/s`` (``s = sqrt(d_x² + d_z²)`` = sin of the angle, ``d_y`` its cosine) in
+    Rodrigues' closed form ``R = d_y I + s [k]× + (1 − d_y) k kᵀ``, where ``(1 − d_y)/s² = 1/(1 + d_y)``:
+
+        R = [[d_y + d_z²/(1+d_y),  d_x, −d_x d_z/(1+d_y)],
+             [−d_x,                d_y, −d_z            ],
+             [−d_x d_z/(1+d_y),    d_z,  d_y + d_x²/(1+d_y)]]
+
+    (no singularity: |h|, |v| ≤ 80° keep d_y > 0; primary position gives I).
     """
-    h = np.radians(np.asarray(horizontal_deg, dtype=float))
-    v = np.radians(np.asarray(vertical_deg, dtype=float))
+    h = np.radians(np.asarray(horizontal_deg, dtype=float)).reshape(-1)
+    v = np.radians(np.asarray(vertical_deg, dtype=float)).reshape(-1)
     cv = np.cos(v)
-    d = np.stack([-cv * np.sin(h), cv * np.cos(h), np.sin(v)], axis=-1)
-    axis = np.stack([d[..., 2], np.zeros_like(h), -d[..., 0]], axis=-1)
-    s = np.linalg.norm(axis, axis=-1, keepdims=True)
-    angle = np.arctan2(s, d[..., 1:2])
-    with np.errstate(invalid="ignore", divide="ignore"):
-        rotvec = np.where(s > 0, axis / np.where(s > 0, s, 1.0) * angle, 0.0)
-    return Rotation.from_rotvec(rotvec.reshape(-1, 3)).as_matrix()
+    dx = -cv * np.sin(h)
+    dy = cv * np.cos(h)
+    dz = np.sin(v)
+    c = 1.0 / (1.0 + dy)
+    R = np.empty((h.size, 3, 3))
+    R[:, 0, 0] = dy + dz * dz * c
+    R[:, 0, 1] = dx
+    R[:, 0, 2] = -dx * dz * c
+    R[:, 1, 0] = -dx
+    R[:, 1, 1] = dy
+    R[:, 1, 2] = -dz
+    R[:, 2, 0] = R[:, 0, 2]
+    R[:, 2, 1] = dz
+    R[:, 2, 2] = dy + dx * dx * c
+    return R
+
+
+def listing_rotation_tuple(horizontal_deg: float, vertical_deg: float, left: bool = False) -> tuple[float, ...]:
+    """One Listing's-law rotation as a row-major 9-tuple of floats (the formula of
+    :func:`listing_rotation_matrices`, in plain floats for single requests); ``left`` mirrors it
+    (``M R M`` with ``M = diag(−1, 1, 1)``)."""
+    h, v = math.radians(horizontal_deg), math.radians(vertical_deg)
+    cv = math.cos(v)
+    dx, dy, dz = -cv * math.sin(h), cv * math.cos(h), math.sin(v)
+    c = 1.0 / (1.0 + dy)
+    r02 = -dx * dz * c
+    s = -1.0 if left else 1.0
+    return (dy + dz * dz * c, s * dx, s * r02, -s * dx, dy, -dz, s * r02, dz, dy + dx * dx * c)
 
 
 def _check_finite(field: str, arr: np.ndarray) -> None:
@@ -116,8 +145,7 @@ def _one_matrix(g: dict[str, Any] | None, eye: str) -> np.ndarray:
     if g is None:
         return np.eye(3)
     if "horizontal_deg" in g:
-        m = listing_rotation_matrices(np.array([g["horizontal_deg"]]), np.array([g["vertical_deg"]]))[0]
-        return _MIRROR @ m @ _MIRROR if eye == "left" else m
+        return np.array(listing_rotation_tuple(g["horizontal_deg"], g["vertical_deg"], eye == "left")).reshape(3, 3)
     if "rotation_vector_deg" in g:
         return Rotation.from_rotvec(g["rotation_vector_deg"], degrees=True).as_matrix()
     return np.asarray(g["matrix"], dtype=float)

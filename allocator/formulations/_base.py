@@ -82,8 +82,11 @@ class Strategy:
         raise NotImplementedError
 
     # -- shared ------------------------------------------------------------------------------------
-    def run(self, problem: AllocationProblem) -> BatchResult:
-        resolved = self.resolve(problem.model)
+    def run(self, problem: AllocationProblem, resolved: dict[str, Any] | None = None) -> BatchResult:
+        """Solve and finalise; ``resolved`` is :meth:`resolve`'s output for ``problem.model`` when the
+        caller has it already (the API caches it per model and options)."""
+        if resolved is None:
+            resolved = self.resolve(problem.model)
         t0 = time.perf_counter()
         raw = self.solve(problem, resolved)
         elapsed = time.perf_counter() - t0
