@@ -191,7 +191,8 @@ class AllocationResult:
 
     def __post_init__(self) -> None:
         for v in self.__dict__.values():
-            _ro(v)
+            if type(v) is np.ndarray:
+                v.setflags(write=False)
 
     @property
     def forces_by_muscle(self) -> dict[str, float]:

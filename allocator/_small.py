@@ -287,31 +287,33 @@ def newton_one(gx, gy, gz, T, w, l, u, target: float, accept: float):
     (singular start, iteration limit)."""
     n = len(gx)
     tx, ty, tz = T
-    gwx = [gx[k] / w[k] for k in range(n)]
-    gwy = [gy[k] / w[k] for k in range(n)]
-    gwz = [gz[k] / w[k] for k in range(n)]
-    nu = _adj_solve(_j6(gx, gy, gz, w), tx, ty, tz)
+    rng = range(n)
+    gw = [(gx[k] / w[k], gy[k] / w[k], gz[k] / w[k]) for k in rng]
+    # gᵢgᵢᵀ/wᵢ per muscle (6 entries): J of a free set is their sum.
+    H = [(a * gx[k], a * gy[k], a * gz[k], b * gy[k], b * gz[k], c * gz[k]) for k, (a, b, c) in zip(rng, gw)]
+    lu = list(zip(l, u))
+    cols = list(zip(gx, gy, gz))
+    nu = _adj_solve(tuple(map(sum, zip(*H))), tx, ty, tz)
     if nu is None:
         return None
-    scale = 3.0 / max(sum(gwx[k] * gx[k] + gwy[k] * gy[k] + gwz[k] * gz[k] for k in range(n)), 1e-300)
+    scale = 3.0 / max(sum(h[0] + h[3] + h[5] for h in H), 1e-300)
     tol2 = target * target
 
     def zof(nx, ny, nz):
-        return [gwx[k] * nx + gwy[k] * ny + gwz[k] * nz for k in range(n)]
+        return [a * nx + b * ny + c * nz for a, b, c in gw]
 
     def state(nx, ny, nz):
-        z = zof(nx, ny, nz)
-        F = [min(max(z[k], l[k]), u[k]) for k in range(n)]
-        rx = ry = rz = 0.0
-        for k in range(n):
-            rx += gx[k] * F[k]
-            ry += gy[k] * F[k]
-            rz += gz[k] * F[k]
-        rx, ry, rz = rx - tx, ry - ty, rz - tz
+        z = [a * nx + b * ny + c * nz for a, b, c in gw]
+        F = [lo if zk < lo else (hi if zk > hi else zk) for zk, (lo, hi) in zip(z, lu)]
+        rx, ry, rz = -tx, -ty, -tz
+        for (cx, cy, cz), f in zip(cols, F):
+            rx += cx * f
+            ry += cy * f
+            rz += cz * f
         return z, F, (rx, ry, rz), rx * rx + ry * ry + rz * rz
 
     def dual(nx, ny, nz, z, F):
-        return nx * tx + ny * ty + nz * tz - sum(w[k] * (z[k] - 0.5 * F[k]) * F[k] for k in range(n))
+        return nx * tx + ny * ty + nz * tz - sum([wk * (zk - 0.5 * f) * f for wk, zk, f in zip(w, z, F)])
 
     z, F, r, rn2 = state(*nu)
     for it in range(_MAX_ITER + 1):
@@ -319,11 +321,22 @@ def newton_one(gx, gy, gz, T, w, l, u, target: float, accept: float):
             return F, math.sqrt(rn2)
         if it == _FIRST_ITER and _proven_outside(gx, gy, gz, T, l, u, accept):
             return False  # as the engine: rows still open after a few iterations get the margin test
-        sep = nu[0] * tx + nu[1] * ty + nu[2] * tz - sum(w[k] * max(l[k] * z[k], u[k] * z[k]) for k in range(n))
+        # wᵢzᵢ = gᵢ·ν, so h(ν) = Σ wᵢ max(lᵢzᵢ, uᵢzᵢ) is the support of the attainable set.
+        sep = nu[0] * tx + nu[1] * ty + nu[2] * tz - sum(
+            [wk * (lo * zk if lo * zk > hi * zk else hi * zk) for wk, zk, (lo, hi) in zip(w, z, lu)])
         if sep > accept * math.sqrt(nu[0] ** 2 + nu[1] ** 2 + nu[2] ** 2):
             return False  # proven unattainable (the engine's lexicographic treatment follows)
-        free = [l[k] < z[k] < u[k] for k in range(n)]
-        d, sing = _direction(_j6(gx, gy, gz, w, free), r, scale)
+        free = [lo < zk < hi for zk, (lo, hi) in zip(z, lu)]
+        J = [0.0] * 6
+        for h, fr in zip(H, free):
+            if fr:
+                J[0] += h[0]
+                J[1] += h[1]
+                J[2] += h[2]
+                J[3] += h[3]
+                J[4] += h[4]
+                J[5] += h[5]
+        d, sing = _direction(J, r, scale)
         if sing:
             # Null-space step: the dual rises linearly until a bound muscle reaches its box.
             t = _first_breakpoint(z, zof(*d), free, l, u)
@@ -360,91 +373,112 @@ def _qp_forces(gx, gy, gz, T, res: dict, tol: float):
     return F, rn / scale
 
 
-def _pinv_apply(gx, gy, gz, on, tx, ty, tz):
-    """G_on⁺ t = G_onᵀ (G_on G_onᵀ)⁻¹ t (columns off zeroed), or None when G_on G_onᵀ is far from
-    well-conditioned (the batched path's SVD then)."""
-    n = len(gx)
-    ones = [1.0] * n
-    S = _j6(gx, gy, gz, ones, on)
-    a, b, c, d, e, f = S
+def _gram_inverse(cols, on):
+    """(cofactors, det) of S = G_on G_onᵀ, or None when S is far from well-conditioned (the
+    batched path's SVD then)."""
+    a = b = c = d = e = f = 0.0
+    for (x, y, z), o in zip(cols, on):
+        if o:
+            a += x * x
+            b += x * y
+            c += x * z
+            d += y * y
+            e += y * z
+            f += z * z
     c00, c01, c02 = d * f - e * e, c * e - b * f, b * e - c * d
     c11, c12, c22 = a * f - c * c, b * c - a * e, a * d - b * b
     det = a * c00 + b * c01 + c * c02
-    tr = a + d + f
     # A stricter test than the batched one (1e-3): the normal equations then lose < 1e-14 relative.
-    if not det > 1e-2 * max(tr / 3.0, 1e-300) ** 3:
+    if not det > 1e-2 * max((a + d + f) / 3.0, 1e-300) ** 3:
         return None
-    yx = (c00 * tx + c01 * ty + c02 * tz) / det
-    yy = (c01 * tx + c11 * ty + c12 * tz) / det
-    yz = (c02 * tx + c12 * ty + c22 * tz) / det
-    return [(gx[k] * yx + gy[k] * yy + gz[k] * yz) if on[k] else 0.0 for k in range(n)]
+    return (c00, c01, c02, c11, c12, c22), det
+
+
+def _pinv_apply(cols, on, inv, tx, ty, tz):
+    """G_on⁺ t = G_onᵀ (G_on G_onᵀ)⁻¹ t, switched-off columns exactly zero."""
+    C, det = inv
+    yx, yy, yz = _sym(C, tx, ty, tz)
+    yx, yy, yz = yx / det, yy / det, yz / det
+    return [(x * yx + y * yy + z * yz) if o else 0.0 for (x, y, z), o in zip(cols, on)]
 
 
 def _pinv_forces(gx, gy, gz, T, res: dict):
     n = len(gx)
-    off = res["_off"]
-    on = [not o for o in off]
-    F = _pinv_apply(gx, gy, gz, on, *T)
-    if F is None:
+    on = res["_on"]
+    cols = list(zip(gx, gy, gz))
+    inv = _gram_inverse(cols, on)
+    if inv is None:
         return None
+    F = _pinv_apply(cols, on, inv, *T)
     eps = res["_eps"]
     if any(eps):
         e_on = [eps[k] if on[k] else 0.0 for k in range(n)]
-        ge = [sum((gx, gy, gz)[a][k] * e_on[k] for k in range(n)) for a in range(3)]
-        back = _pinv_apply(gx, gy, gz, on, *ge)
+        ge = [sum(cols[k][a] * e_on[k] for k in range(n)) for a in range(3)]
+        back = _pinv_apply(cols, on, inv, *ge)
         F = [(F[k] + e_on[k] - back[k]) if on[k] else 0.0 for k in range(n)]
     return F
 
 
-def _pinv_status(gx, gy, gz, T, F, res, tol) -> str:
-    n = len(F)
-    p = [sum((gx, gy, gz)[a][k] * F[k] for k in range(n)) for a in range(3)]
-    resid = math.sqrt(sum((T[a] - p[a]) ** 2 for a in range(3)))
+def _pinv_status(T, F, produced, res, tol) -> str:
+    resid = math.sqrt((T[0] - produced[0]) ** 2 + (T[1] - produced[1]) ** 2 + (T[2] - produced[2]) ** 2)
     scale = 1.0 + math.sqrt(T[0] ** 2 + T[1] ** 2 + T[2] ** 2)
     if any(f < -tol for f in F):
         return "negative_tension"
     if resid > tol * scale:
         return "unattainable"
-    if any(F[k] > res["_u"][k] + tol for k in range(n)):
+    if any(f > hi + tol for f, hi in zip(F, res["_u"])):
         return "above_maximum"
     return "optimal"
 
 
-def _small_support(cols, rhs):
-    """The closed forms of ``min_activation._small_support`` for one row: (x, unique)."""
-    k = len(cols)
-    if k == 1:
-        (c,) = cols
-        diag = c[0] * c[0] + c[1] * c[1] + c[2] * c[2]
-        b = c[0] * rhs[0] + c[1] * rhs[1] + c[2] * rhs[2]
-        unique = diag > 0
-        return [b / (diag if unique else 1.0)], unique
-    if k == 2:
-        c0, c1 = cols
-        g00 = c0[0] * c0[0] + c0[1] * c0[1] + c0[2] * c0[2]
-        g01 = c0[0] * c1[0] + c0[1] * c1[1] + c0[2] * c1[2]
-        g11 = c1[0] * c1[0] + c1[1] * c1[1] + c1[2] * c1[2]
-        b0 = c0[0] * rhs[0] + c0[1] * rhs[1] + c0[2] * rhs[2]
-        b1 = c1[0] * rhs[0] + c1[1] * rhs[1] + c1[2] * rhs[2]
-        det = g00 * g11 - g01 * g01
-        unique = det > 1e-20 * (g00 + g11) ** 2
+def _dot3(a, b) -> float:
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+
+def _cross(a, b):
+    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+
+
+class _Supports:
+    """Closed-form least squares on supports of ≤ 3 muscles for one row — the formulas of
+    ``min_activation._small_support`` with the pair products (Gram entries, cross products) computed
+    once for all supports."""
+
+    def __init__(self, cols):
+        n = len(cols)
+        self.cols = cols
+        self.gram = [[_dot3(cols[i], cols[j]) for j in range(n)] for i in range(n)]
+        self.norm = [math.sqrt(self.gram[i][i]) for i in range(n)]
+        self.crs = {(i, j): _cross(cols[i], cols[j]) for i in range(n) for j in range(i + 1, n)}
+
+    def solve(self, S, rhs):
+        """(x, unique) for the sorted support S and right-hand side rhs (N·mm)."""
+        cols, gram = self.cols, self.gram
+        k = len(S)
+        if k == 1:
+            (i,) = S
+            diag = gram[i][i]
+            unique = diag > 0
+            return [_dot3(cols[i], rhs) / (diag if unique else 1.0)], unique
+        if k == 2:
+            i, j = S
+            g00, g01, g11 = gram[i][i], gram[i][j], gram[j][j]
+            b0, b1 = _dot3(cols[i], rhs), _dot3(cols[j], rhs)
+            det = g00 * g11 - g01 * g01
+            unique = det > 1e-20 * (g00 + g11) ** 2
+            inv = 1.0 / (det if unique else 1.0)
+            return [(g11 * b0 - g01 * b1) * inv, (g00 * b1 - g01 * b0) * inv], unique
+        i, j, q = S
+        x12, x01 = self.crs[(j, q)], self.crs[(i, j)]
+        x20 = tuple(-c for c in self.crs[(i, q)])
+        det = _dot3(cols[i], x12)
+        unique = abs(det) > 1e-10 * self.norm[i] * self.norm[j] * self.norm[q]
         inv = 1.0 / (det if unique else 1.0)
-        return [(g11 * b0 - g01 * b1) * inv, (g00 * b1 - g01 * b0) * inv], unique
-    c0, c1, c2 = cols
-
-    def cross(a, b):
-        return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
-
-    x12, x20, x01 = cross(c1, c2), cross(c2, c0), cross(c0, c1)
-    det = c0[0] * x12[0] + c0[1] * x12[1] + c0[2] * x12[2]
-    nrm = [math.sqrt(c[0] ** 2 + c[1] ** 2 + c[2] ** 2) for c in cols]
-    unique = abs(det) > 1e-10 * nrm[0] * nrm[1] * nrm[2]
-    inv = 1.0 / (det if unique else 1.0)
-    return [(x[0] * rhs[0] + x[1] * rhs[1] + x[2] * rhs[2]) * inv for x in (x12, x20, x01)], unique
+        return [_dot3(x12, rhs) * inv, _dot3(x20, rhs) * inv, _dot3(x01, rhs) * inv], unique
 
 
 def _min_activation(gx, gy, gz, T, res: dict, tol: float, muscles):
-    """(F, attainable, minimal sets) or None."""
+    """``min_activation._enumerate`` for one attainable row: (F, attainable, minimal sets) or None."""
     n = len(gx)
     w, l, u = res["_w"], res["_l"], res["_u"]
     full = _qp_forces(gx, gy, gz, T, res, tol)
@@ -453,49 +487,59 @@ def _min_activation(gx, gy, gz, T, res: dict, tol: float, muscles):
     target = T
     mandatory = tuple(i for i in range(n) if l[i] > tol)
     optional = [i for i in range(n) if i not in mandatory]
-    tn = math.sqrt(target[0] ** 2 + target[1] ** 2 + target[2] ** 2)
+    tn = math.sqrt(_dot3(target, target))
     tol_abs = tol * (1.0 + tn)
     best_F, best_obj, sets = None, math.inf, []
     cols = list(zip(gx, gy, gz))
+    sup = _Supports(cols)
+    any_l = res["_any_l"]
+    b0 = [sum(cols[i][a] * l[i] for i in range(n)) for a in range(3)] if any_l else [0.0, 0.0, 0.0]
     for extra in range(len(optional) + 1):
         for combo in combinations(optional, extra):
             S = tuple(sorted(mandatory + combo))
-            inS = [False] * n
-            for i in S:
-                inS[i] = True
-            ur = [u[i] if inS[i] else l[i] for i in range(n)]
-            F = list(l)
             if len(S) <= 3:
-                off = [sum(cols[i][a] * l[i] for i in range(n) if not inS[i]) for a in range(3)]
-                rhs = [target[a] - off[a] for a in range(3)]
+                # F = l outside S, F_S the least-squares solution of G_S F_S = target − G l (outside S).
+                if any_l:
+                    rhs = [target[a] - b0[a] + sum(cols[i][a] * l[i] for i in S) for a in range(3)]
+                else:
+                    rhs = target
+                p = [b0[a] - sum(cols[i][a] * l[i] for i in S) for a in range(3)] if any_l else [0.0, 0.0, 0.0]
+                F = list(l)
                 if S:
-                    x, unique = _small_support([cols[i] for i in S], rhs)
+                    x, unique = sup.solve(S, rhs)
                     if not unique:
                         return None  # dependent columns: the engine on the restricted problem
-                    for j, i in enumerate(S):
-                        F[i] = x[j]
-                p = [sum(cols[i][a] * F[i] for i in range(n)) for a in range(3)]
-                resid = math.sqrt(sum((p[a] - target[a]) ** 2 for a in range(3)))
-                ok = (resid <= tol_abs and all(F[i] >= l[i] - tol for i in range(n))
-                      and all(F[i] <= ur[i] + tol for i in range(n)))
-                F = [min(max(F[i], l[i]), ur[i]) for i in range(n)]
+                    for xi, i in zip(x, S):
+                        F[i] = xi
+                        c = cols[i]
+                        p[0] += c[0] * xi
+                        p[1] += c[1] * xi
+                        p[2] += c[2] * xi
+                resid = math.sqrt((p[0] - target[0]) ** 2 + (p[1] - target[1]) ** 2 + (p[2] - target[2]) ** 2)
+                # Outside S, F = l = the restricted upper bound: within the bounds by construction.
+                ok = resid <= tol_abs and all(l[i] - tol <= F[i] <= u[i] + tol for i in S)
+                if not ok:
+                    continue
+                for i in S:
+                    F[i] = min(max(F[i], l[i]), u[i])
             else:
                 # The engine on the restricted bounds (target tol·‖T‖ as in the batched engine).
+                ur = list(l)
+                for i in S:
+                    ur[i] = u[i]
                 tgt = tol * tn
-                if any(l):
-                    tgt += 100 * _EPS * sum(abs(l[k]) * math.sqrt(gx[k] ** 2 + gy[k] ** 2 + gz[k] ** 2) for k in range(n))
+                if any_l:
+                    tgt += 100 * _EPS * sum(abs(l[k]) * sup.norm[k] for k in range(n))
                 out = newton_one(gx, gy, gz, target, w, l, ur, tgt, tol_abs)
                 if out is None:
                     return None
-                # Proven unattainable on this support (the engine certifies the same: not a candidate).
-                ok = out is not False
-                if ok:
-                    F = out[0]
-            if ok:
-                obj = sum(F[i] * w[i] * F[i] for i in range(n))
-                if obj < best_obj:
-                    best_obj, best_F = obj, F
-                sets.append(tuple(muscles[i] for i in S))
+                if out is False:
+                    continue  # proven unattainable on this support (the engine certifies the same)
+                F = out[0]
+            obj = sum(F[i] * w[i] * F[i] for i in range(n))
+            if obj < best_obj:
+                best_obj, best_F = obj, F
+            sets.append(tuple(muscles[i] for i in S))
         if best_F is not None:
             return best_F, True, sets
     return None
@@ -507,56 +551,62 @@ def _arr(x: list[float]) -> np.ndarray:
     return a
 
 
-def _result(strategy, model, geo, gaze, gx, gy, gz, T, F, status, backend, certificate, tol, res, elapsed,
+def _result(strategy, model, geo, gaze, cols, T, F, status, backend, certificate, tol, res, elapsed,
             minimal_sets=None) -> AllocationResult:
-    """The diagnostics of ``_base.finalise`` for one row."""
-    n = len(F)
+    """The diagnostics of ``_base.finalise`` for one row (``status`` None: pseudo_inverse's rule)."""
     names = model.muscles
     lower, upper, w = res["_l"], res["_u"], res["_w"]
-    px = sum(gx[k] * F[k] for k in range(n))
-    py = sum(gy[k] * F[k] for k in range(n))
-    pz = sum(gz[k] * F[k] for k in range(n))
+    px = py = pz = gross = obj = 0.0
+    for (x, y, z), f, wk in zip(cols, F, w):
+        px += x * f
+        py += y * f
+        pz += z * f
+        gross += abs(f) * math.sqrt(x * x + y * y + z * z)
+        obj += wk * f * f
+    if status is None:
+        status = _pinv_status(T, F, (px, py, pz), res, tol)
     rx, ry, rz = T[0] - px, T[1] - py, T[2] - pz
-    gross = sum(abs(F[k]) * math.sqrt(gx[k] ** 2 + gy[k] ** 2 + gz[k] ** 2) for k in range(n))
     co = max(gross - math.sqrt(px * px + py * py + pz * pz), 0.0)
-    co_idx = co / gross if gross > 0 else 0.0
-    proj = _pinv_apply(gx, gy, gz, [True] * n, px, py, pz)
-    if proj is None:
-        Gm = np.array([gx, gy, gz])
-        null = list(np.asarray(F) - np.linalg.pinv(Gm) @ np.array([px, py, pz]))
+    on = [True] * len(F)
+    inv = _gram_inverse(cols, on)
+    if inv is None:
+        null = (np.asarray(F) - np.linalg.pinv(np.array(cols).T) @ np.array([px, py, pz])).tolist()
     else:
-        null = [F[k] - proj[k] for k in range(n)]
+        null = [f - p for f, p in zip(F, _pinv_apply(cols, on, inv, px, py, pz))]
     bound = {}
-    for k in range(n):
-        f = F[k]
+    active, negative = [], []
+    for name, f, lo, hi in zip(names, F, lower, upper):
         code = "free"
-        if abs(f - lower[k]) <= tol:
+        if abs(f - lo) <= tol:
             code = "lower"
-        if abs(f - upper[k]) <= tol:
+        if abs(f - hi) <= tol:
             code = "upper"
-        if f < lower[k] - tol:
+        if f < lo - tol:
             code = "below_lower"
-        if f > upper[k] + tol:
+        if f > hi + tol:
             code = "above_upper"
-        bound[names[k]] = code
-    lam = geo.lam
+        bound[name] = code
+        if f > tol:
+            active.append(name)
+        elif f < -tol:
+            negative.append(name)
     return AllocationResult(
         muscles=names,
         forces=_arr(F),
-        tensions=_arr([F[k] * lam[k] for k in range(n)]),
+        tensions=_arr([f * lam for f, lam in zip(F, geo.lam)]),
         torque=_arr(list(T)),
         produced_torque=_arr([px, py, pz]),
         residual=_arr([rx, ry, rz]),
         residual_norm=math.sqrt(rx * rx + ry * ry + rz * rz),
         status=status,
-        active=tuple(names[k] for k in range(n) if F[k] > tol),
-        negative=tuple(names[k] for k in range(n) if F[k] < -tol),
+        active=tuple(active),
+        negative=tuple(negative),
         bound=bound,
         null_space_forces=_arr(null),
-        internal_load=math.sqrt(sum(x * x for x in null)),
+        internal_load=math.sqrt(sum([x * x for x in null])),
         co_contraction=co,
-        co_contraction_index=co_idx,
-        objective=sum(w[k] * F[k] * F[k] for k in range(n)),
+        co_contraction_index=co / gross if gross > 0 else 0.0,
+        objective=obj,
         certificate=certificate,
         backend=backend,
         strategy=strategy.name,
@@ -636,7 +686,7 @@ def allocate_one(strategy, resolved: dict, model: EyeModel, T: tuple[float, floa
         F = _pinv_forces(gx, gy, gz, T, resolved)
         if F is None:
             return None
-        status, backend, cert = _pinv_status(gx, gy, gz, T, F, resolved, tol), "numpy_pinv", math.nan
+        status, backend, cert = None, "numpy_pinv", math.nan
     elif name == "min_activation":
         if resolved["method"] != "enumerate":
             return None
@@ -649,8 +699,8 @@ def allocate_one(strategy, resolved: dict, model: EyeModel, T: tuple[float, floa
     else:
         return None
     elapsed = time.perf_counter() - t0
-    return _result(strategy, model, geo, gaze, gx, gy, gz, T, F, status, backend, cert, tol, resolved, elapsed,
-                   minimal_sets)
+    return _result(strategy, model, geo, gaze, list(zip(gx, gy, gz)), T, F, status, backend, cert, tol, resolved,
+                   elapsed, minimal_sets)
 
 
 def scalar_options(resolved: dict[str, Any], tol: float) -> dict[str, Any]:
@@ -661,6 +711,6 @@ def scalar_options(resolved: dict[str, Any], tol: float) -> dict[str, Any]:
         out[key] = [float(x) for x in np.asarray(resolved[src])]
     out["_any_l"] = any(out["_l"])
     if "off" in resolved:
-        out["_off"] = [bool(x) for x in resolved["off"]]
+        out["_on"] = [not x for x in resolved["off"]]
         out["_eps"] = [float(x) for x in resolved["epsilon"]]
     return out
