@@ -194,6 +194,17 @@ class AllocationResult:
             if type(v) is np.ndarray:
                 v.setflags(write=False)
 
+    @classmethod
+    def _trusted(cls, **fields: Any) -> AllocationResult:
+        """Build from a complete set of fields whose arrays are already read-only, without the
+        dataclass ``__init__`` (29 frozen-attribute writes: a third of a fast-path call)."""
+        missing = _ALLOCATION_FIELDS.difference(fields)
+        if missing:
+            raise TypeError(f"missing fields {sorted(missing)}")
+        obj = object.__new__(cls)
+        obj.__dict__.update(fields)
+        return obj
+
     @property
     def forces_by_muscle(self) -> dict[str, float]:
         return dict(zip(self.muscles, self.forces.tolist()))
@@ -236,6 +247,9 @@ class AllocationResult:
         if self.minimal_sets is not None:
             d["minimal_sets"] = [list(s) for s in self.minimal_sets]
         return d
+
+
+_ALLOCATION_FIELDS = frozenset(AllocationResult.__dataclass_fields__)
 
 
 def _jsonable(v: Any) -> Any:

@@ -590,7 +590,7 @@ def _result(strategy, model, geo, gaze, cols, T, F, status, backend, certificate
             active.append(name)
         elif f < -tol:
             negative.append(name)
-    return AllocationResult(
+    return AllocationResult._trusted(
         muscles=names,
         forces=_arr(F),
         tensions=_arr([f * lam for f, lam in zip(F, geo.lam)]),

@@ -100,31 +100,54 @@ def _null_space_part(G: np.ndarray, F: np.ndarray) -> np.ndarray:
         # One projector for every row (symmetric, so F Pᵀ = F P).
         P = np.eye(n) - np.linalg.pinv(G[0]) @ G[0]
         return F @ P
-    # Per-row G: G⁺G = Gᵀ(GGᵀ)⁻¹G where GGᵀ is well conditioned (a determinant test against the
-    # trace scale is enough to pick those rows); the SVD pseudo-inverse for the rest.
-    GGt = np.einsum("Nik,Njk->Nij", G, G)
-    scale = (np.trace(GGt, axis1=1, axis2=2) / 3.0) ** 3
-    ok = np.linalg.det(GGt) > 1e-12 * np.where(scale > 0, scale, 1.0)
-    GF = np.einsum("Nik,Nk->Ni", G, F)
-    out = np.empty_like(F)
-    idx = np.flatnonzero(ok)
-    if idx.size:
-        y = np.linalg.solve(GGt[idx], GF[idx][..., None])[..., 0]
-        out[idx] = F[idx] - np.einsum("Nik,Ni->Nk", G[idx], y)
-    idx = np.flatnonzero(~ok)
-    if idx.size:
-        out[idx] = F[idx] - np.einsum("Nki,Ni->Nk", np.linalg.pinv(G[idx]), GF[idx])
-    return out
+    return _row_diagnostics(G, F)[3].T.copy()
 
 
-def _bound_labels(F: np.ndarray, lower: np.ndarray, upper: np.ndarray, tol: float) -> np.ndarray:
-    """(N, n) object array of BOUND_CODES, built from integer codes (no per-element Python work)."""
-    code = np.zeros(F.shape, dtype=np.int8)  # free
-    code[np.abs(F - lower) <= tol] = 1
-    code[np.abs(F - upper) <= tol] = 2
-    code[F < lower - tol] = 3
-    code[F > upper + tol] = 4
-    return _BOUND_OBJECTS[code]
+def _row_diagnostics(G: np.ndarray, F: np.ndarray):
+    """Per-row-G diagnostics in the component-major layout: G as (3, n, N), F as (n, N), so every
+    operation is a long contiguous pass (an (N, n) layout would run numpy's inner loops over the n ≈ 6
+    muscles only).
+
+    Returns produced torque (3, N) N·mm, column norms ‖gᵢ‖ (n, N) mm, (I − G⁺G) F as (n, N) N.
+    G⁺G F = Gᵀ (GGᵀ)⁻¹ G F with the 3×3 GGᵀ inverted in closed form (adjugate / determinant) where
+    it is well conditioned (relative determinant above 1e-6: the adjugate then loses < 1e-13
+    relative); the SVD pseudo-inverse for the other rows."""
+    Gt = G.transpose(1, 2, 0)
+    if not Gt.flags.c_contiguous:
+        Gt = np.ascontiguousarray(Gt)
+    Gx, Gy, Gz = Gt
+    Ft = np.ascontiguousarray(F.T)
+    dot = lambda a, b: np.einsum("kN,kN->N", a, b)  # noqa: E731
+    px, py, pz = dot(Gx, Ft), dot(Gy, Ft), dot(Gz, Ft)
+    col_norm = np.sqrt(Gx * Gx + Gy * Gy + Gz * Gz)
+    a, b, c, d, e, f = dot(Gx, Gx), dot(Gx, Gy), dot(Gx, Gz), dot(Gy, Gy), dot(Gy, Gz), dot(Gz, Gz)
+    c00, c01, c02 = d * f - e * e, c * e - b * f, b * e - c * d
+    c11, c12, c22 = a * f - c * c, b * c - a * e, a * d - b * b
+    det = a * c00 + b * c01 + c * c02
+    t3 = (a + d + f) / 3.0
+    ok = det > 1e-6 * np.where(t3 > 0, t3, 1.0) ** 3
+    inv = 1.0 / np.where(ok, det, 1.0)
+    null = Ft - Gx * ((c00 * px + c01 * py + c02 * pz) * inv)
+    null -= Gy * ((c01 * px + c11 * py + c12 * pz) * inv)
+    null -= Gz * ((c02 * px + c12 * py + c22 * pz) * inv)
+    bad = np.flatnonzero(~ok)
+    if bad.size:
+        GF = np.stack([px[bad], py[bad], pz[bad]], axis=1)
+        null[:, bad] = (F[bad] - np.einsum("Nki,Ni->Nk", np.linalg.pinv(G[bad]), GF)).T
+    return np.stack([px, py, pz]), col_norm, Ft, null
+
+
+def _bound_labels(F: np.ndarray, lower: np.ndarray, upper: np.ndarray, tol: float, Ft: np.ndarray | None = None) -> np.ndarray:
+    """(N, n) object array of BOUND_CODES, built from integer codes (no per-element Python work);
+    the comparisons run on the (n, N) transpose ``Ft`` when given (long contiguous passes)."""
+    X = F.T if Ft is None else Ft
+    lo, hi = np.asarray(lower)[:, None], np.asarray(upper)[:, None]
+    code = np.zeros(X.shape, dtype=np.int8)  # free
+    code[np.abs(X - lo) <= tol] = 1
+    code[np.abs(X - hi) <= tol] = 2
+    code[X < lo - tol] = 3
+    code[X > hi + tol] = 4
+    return _BOUND_OBJECTS[code.T]
 
 
 _BOUND_OBJECTS = np.array(BOUND_CODES, dtype=object)
@@ -138,33 +161,40 @@ def finalise(
     F = np.ascontiguousarray(raw.forces, dtype=float)
     tol = strategy.tolerance()
     lower, upper, w = resolved["lower"], resolved["upper"], resolved["weights"]
-    produced = np.einsum("Nik,Nk->Ni", np.broadcast_to(G, (F.shape[0],) + G.shape[1:]), F)
+    N = F.shape[0]
+    if G.shape[0] == 1:
+        produced = F @ G[0].T
+        col_norm = np.sqrt(np.einsum("ik,ik->k", G[0], G[0]))
+        gross = np.abs(F) @ col_norm
+        null = _null_space_part(G, F)
+        Ft = None
+    else:
+        produced_t, col_norm, Ft, null_t = _row_diagnostics(G, F)
+        produced = produced_t.T.copy()
+        gross = np.einsum("kN,kN->N", np.abs(Ft), col_norm)
+        null = null_t.T.copy()
     residual = problem.torques - produced
-    col_norm = np.linalg.norm(G, axis=1)  # (N or 1, n)
-    absF = np.abs(F)
-    gross = np.sum(absF * col_norm, axis=1)
-    co = np.maximum(gross - np.linalg.norm(produced, axis=1), 0.0)
+    co = np.maximum(gross - np.sqrt(np.einsum("Ni,Ni->N", produced, produced)), 0.0)
     with np.errstate(invalid="ignore", divide="ignore"):
         co_idx = np.where(gross > 0, co / np.where(gross > 0, gross, 1.0), 0.0)
-    null = _null_space_part(G, F)
-    bound = _bound_labels(F, lower, upper, tol)
+    bound = _bound_labels(F, lower, upper, tol, Ft)
     return BatchResult(
         muscles=model.muscles,
         forces=F,
-        tensions=F * model.lam[None, :],
+        tensions=F * model.lam[None, :] if Ft is None else (Ft * model.lam[:, None]).T.copy(),
         torque=problem.torques,
         produced_torque=produced,
         residual=residual,
-        residual_norm=np.linalg.norm(residual, axis=1),
+        residual_norm=np.sqrt(np.einsum("Ni,Ni->N", residual, residual)),
         status=np.asarray(raw.status, dtype=object),
         active=F > tol,
         bound=bound,
         negative=F < -tol,
         null_space_forces=null,
-        internal_load=np.linalg.norm(null, axis=1),
+        internal_load=np.sqrt(np.einsum("Nk,Nk->N", null, null)),
         co_contraction=co,
         co_contraction_index=co_idx,
-        objective=np.sum(w[None, :] * F * F, axis=1),
+        objective=np.einsum("Nk,k,Nk->N", F, np.asarray(w, dtype=float), F),
         certificate=np.asarray(raw.certificate, dtype=float),
         backend=np.asarray(raw.backend, dtype=object),
         strategy=strategy.name,
