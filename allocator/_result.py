@@ -19,6 +19,7 @@ from __future__ import annotations
 from collections import Counter
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Any
 
 import numpy as np
@@ -32,6 +33,7 @@ __all__ = ["AllocationResult", "BatchResult", "STATUSES", "BOUND_CODES"]
 #: bounds); ``solver_error``: no backend produced a certified answer.
 STATUSES = ("optimal", "unattainable", "negative_tension", "above_maximum", "solver_error")
 BOUND_CODES = ("free", "lower", "upper", "below_lower", "above_upper")
+_BOUND_OBJECTS = np.array(BOUND_CODES, dtype=object)
 
 
 def _ro(a: Any) -> Any:
@@ -53,7 +55,7 @@ class BatchResult:
     residual_norm: np.ndarray  # (N,) N·mm
     status: np.ndarray  # (N,) str
     active: np.ndarray  # (N, n) bool
-    bound: np.ndarray  # (N, n) str
+    bound_code: np.ndarray  # (N, n) int8 index into BOUND_CODES (``bound`` gives the labels)
     negative: np.ndarray  # (N, n) bool
     null_space_forces: np.ndarray  # (N, n) N
     internal_load: np.ndarray  # (N,) N
@@ -84,6 +86,14 @@ class BatchResult:
     def __len__(self) -> int:
         return int(self.forces.shape[0])
 
+    @cached_property
+    def bound(self) -> np.ndarray:
+        """(N, n) object array of :data:`BOUND_CODES` labels per row and muscle, built from
+        :attr:`bound_code` on first access (the codes are what the batch computes)."""
+        out = _BOUND_OBJECTS[self.bound_code]
+        out.setflags(write=False)
+        return out
+
     def status_counts(self) -> dict[str, int]:
         return dict(Counter(self.status.tolist()))
 
@@ -105,7 +115,7 @@ class BatchResult:
             status=str(self.status[i]),
             active=pick(self.active[i]),
             negative=pick(self.negative[i]),
-            bound=dict(zip(names, self.bound[i].tolist())),
+            bound=dict(zip(names, (BOUND_CODES[c] for c in self.bound_code[i].tolist()))),
             null_space_forces=self.null_space_forces[i].copy(),
             internal_load=float(self.internal_load[i]),
             co_contraction=float(self.co_contraction[i]),

@@ -137,17 +137,21 @@ def _row_diagnostics(G: np.ndarray, F: np.ndarray):
     return np.stack([px, py, pz]), col_norm, Ft, null
 
 
-def _bound_labels(F: np.ndarray, lower: np.ndarray, upper: np.ndarray, tol: float, Ft: np.ndarray | None = None) -> np.ndarray:
-    """(N, n) object array of BOUND_CODES, built from integer codes (no per-element Python work);
-    the comparisons run on the (n, N) transpose ``Ft`` when given (long contiguous passes)."""
-    X = F.T if Ft is None else Ft
-    lo, hi = np.asarray(lower)[:, None], np.asarray(upper)[:, None]
-    code = np.zeros(X.shape, dtype=np.int8)  # free
-    code[np.abs(X - lo) <= tol] = 1
-    code[np.abs(X - hi) <= tol] = 2
-    code[X < lo - tol] = 3
-    code[X > hi + tol] = 4
-    return _BOUND_OBJECTS[code.T]
+def _bound_codes(lower: np.ndarray, upper: np.ndarray, tol: float, Ft: np.ndarray) -> np.ndarray:
+    """(N, n) int8 indices into BOUND_CODES from the forces' (n, N) transpose ``Ft`` (the comparisons
+    run as long contiguous passes; no per-element Python work)."""
+    lo, hi = np.asarray(lower, dtype=float)[:, None], np.asarray(upper, dtype=float)[:, None]
+    code = np.zeros(Ft.shape, dtype=np.int8)  # free
+    code[np.abs(Ft - lo) <= tol] = 1
+    code[np.abs(Ft - hi) <= tol] = 2
+    code[Ft < lo - tol] = 3
+    code[Ft > hi + tol] = 4
+    return np.ascontiguousarray(code.T)
+
+
+def _bound_labels(F: np.ndarray, lower: np.ndarray, upper: np.ndarray, tol: float) -> np.ndarray:
+    """(N, n) object array of BOUND_CODES."""
+    return _BOUND_OBJECTS[_bound_codes(lower, upper, tol, np.ascontiguousarray(F.T))]
 
 
 _BOUND_OBJECTS = np.array(BOUND_CODES, dtype=object)
@@ -161,40 +165,45 @@ def finalise(
     F = np.ascontiguousarray(raw.forces, dtype=float)
     tol = strategy.tolerance()
     lower, upper, w = resolved["lower"], resolved["upper"], resolved["weights"]
-    N = F.shape[0]
+    # Every per-muscle diagnostic runs on the (n, N) transpose: long contiguous passes, and einsum
+    # rather than BLAS for the skinny products (a multi-threaded BLAS on (6, N) operands competes
+    # with itself on a busy machine).
     if G.shape[0] == 1:
-        produced = F @ G[0].T
-        col_norm = np.sqrt(np.einsum("ik,ik->k", G[0], G[0]))
-        gross = np.abs(F) @ col_norm
-        null = _null_space_part(G, F)
-        Ft = None
+        G0 = G[0]
+        Ft = np.ascontiguousarray(F.T)
+        produced_t = np.einsum("ak,kN->aN", G0, Ft)
+        col_norm = np.sqrt(np.einsum("ak,ak->k", G0, G0))
+        gross = np.einsum("k,kN->N", col_norm, np.abs(Ft))
+        P = np.eye(F.shape[1]) - np.linalg.pinv(G0) @ G0  # one null-space projector for every row
+        null_t = np.einsum("kj,jN->kN", P, Ft)
     else:
         produced_t, col_norm, Ft, null_t = _row_diagnostics(G, F)
-        produced = produced_t.T.copy()
         gross = np.einsum("kN,kN->N", np.abs(Ft), col_norm)
-        null = null_t.T.copy()
+    produced = np.ascontiguousarray(produced_t.T)
+    null = np.ascontiguousarray(null_t.T)
     residual = problem.torques - produced
-    co = np.maximum(gross - np.sqrt(np.einsum("Ni,Ni->N", produced, produced)), 0.0)
+    co = np.maximum(gross - np.sqrt(np.einsum("aN,aN->N", produced_t, produced_t)), 0.0)
     with np.errstate(invalid="ignore", divide="ignore"):
         co_idx = np.where(gross > 0, co / np.where(gross > 0, gross, 1.0), 0.0)
-    bound = _bound_labels(F, lower, upper, tol, Ft)
+    bound = _bound_codes(lower, upper, tol, Ft)
+    lam_t = np.asarray(model.lam, dtype=float)[:, None]
     return BatchResult(
         muscles=model.muscles,
         forces=F,
-        tensions=F * model.lam[None, :] if Ft is None else (Ft * model.lam[:, None]).T.copy(),
+        tensions=np.ascontiguousarray((Ft * lam_t).T),
         torque=problem.torques,
         produced_torque=produced,
         residual=residual,
         residual_norm=np.sqrt(np.einsum("Ni,Ni->N", residual, residual)),
         status=np.asarray(raw.status, dtype=object),
         active=F > tol,
-        bound=bound,
+        bound_code=bound,
         negative=F < -tol,
         null_space_forces=null,
-        internal_load=np.sqrt(np.einsum("Nk,Nk->N", null, null)),
+        internal_load=np.sqrt(np.einsum("kN,kN->N", null_t, null_t)),
         co_contraction=co,
         co_contraction_index=co_idx,
-        objective=np.einsum("Nk,k,Nk->N", F, np.asarray(w, dtype=float), F),
+        objective=np.einsum("k,kN,kN->N", np.asarray(w, dtype=float), Ft, Ft),
         certificate=np.asarray(raw.certificate, dtype=float),
         backend=np.asarray(raw.backend, dtype=object),
         strategy=strategy.name,
