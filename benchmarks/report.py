@@ -164,6 +164,19 @@ def markdown(res: dict) -> str:
                 f"trip (server solve {h['batch']['server_solve_time_ms']:.0f} ms; decoding the response in the client "
                 f"another {h['batch']['client_json_decode_s_best']:.3f} s).",
             ]
+    if res.get("calls"):
+        from .calls import markdown as calls_markdown
+
+        L += [""] + calls_markdown(res["calls"])
+    for key, sec in (res.get("sections") or {}).items():
+        L += ["", f"## Section `{key}`", ""]
+        if "error" in sec:
+            L.append(f"failed: `{sec['error']}`")
+            continue
+        import importlib
+
+        fmt = getattr(importlib.import_module(sec["module"]), "section_markdown", None)
+        L += fmt(sec["result"]) if fmt else ["```", str(sec["result"])[:4000], "```"]
     L += ["", "## Targets (issue 6)", "", "| target | measured | limit | met |", "|---|---:|---:|---|"]
     for t in targets(res):
         op = "≥" if t["better"] == "higher" else "≤"

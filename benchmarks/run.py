@@ -8,7 +8,13 @@ One run, one set of seeded requests (:mod:`benchmarks.workload`) for every metho
 * per-call baselines on the first requests of the same sets: daqp through its own API, quadprog,
   clarabel and osqp through qpsolvers, cvxpy + Clarabel with a parametrised problem;
 * the floor: the bare matrix product F = P·T with a precomputed 6×3 matrix P = G⁺;
-* peak memory of a 1e6-row call (subprocess), G(gaze) throughput, and the HTTP path.
+* peak memory of a 1e6-row call (subprocess), G(gaze) throughput, and the HTTP path;
+* the workloads labs send (:mod:`benchmarks.calls`, issue 12): a gaze per row, one ``allocate()``
+  call per sample, the shared-gaze batch — each interleaved with per-call daqp in the same run;
+* optional sections (:data:`OPTIONAL_SECTIONS`): a module of this package that exists and defines
+  ``section(ctx) -> dict`` (and optionally ``section_markdown(result) -> list[str]``) is run and
+  its result stored under its name; ``ctx`` holds ``model``, ``workloads``, ``quick``, ``no_http``
+  and ``log``. A section that fails is reported, not fatal.
 
 Writes ``results.json`` (every number) and ``results.md`` (the tables) to ``--out`` (default: this
 directory) and prints the Markdown.
@@ -37,6 +43,10 @@ from .workload import UPPER, workloads
 HERE = Path(__file__).resolve().parent
 SIZES = (1, 1_000, 100_000, 1_000_000)
 CASES = ("feasible", "unattainable10", "gazes")
+#: Optional sections: (result key, module). Each is skipped when the module does not exist or has no
+#: ``section`` function (e.g. ``benchmarks/recruitment.py`` for the recruitment strategies,
+#: ``benchmarks/httpbench.py`` for the HTTP rows of issue 12, beside its ``run`` used below).
+OPTIONAL_SECTIONS = (("recruitment", "benchmarks.recruitment"), ("http_issue12", "benchmarks.httpbench"))
 #: Per-call baselines: requests timed per case (a prefix of the seeded set).
 SUBSAMPLE = {"daqp": 2000, "quadprog": 2000, "clarabel": 500, "osqp": 500, "cvxpy": 300}
 
@@ -144,6 +154,31 @@ def _memory(N: int) -> dict:
     return json.loads(p.stdout.strip().splitlines()[-1])
 
 
+def _optional_sections(ctx: dict, log) -> dict:
+    """Run every optional section that exists (see :data:`OPTIONAL_SECTIONS`)."""
+    import importlib
+    import importlib.util
+
+    out: dict = {}
+    for key, module in OPTIONAL_SECTIONS:
+        if importlib.util.find_spec(module) is None:
+            continue
+        try:
+            mod = importlib.import_module(module)
+        except Exception as exc:  # noqa: BLE001 - report, do not lose the other figures
+            out[key] = {"error": f"import failed: {type(exc).__name__}: {exc}"}
+            continue
+        fn = getattr(mod, "section", None)
+        if fn is None:
+            continue
+        log(f"section {key} ({module}):")
+        try:
+            out[key] = {"result": fn(ctx), "module": module}
+        except Exception as exc:  # noqa: BLE001
+            out[key] = {"error": f"{type(exc).__name__}: {exc}", "module": module}
+    return out
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m benchmarks", description=__doc__.split("\n\n")[0])
     ap.add_argument("--quick", action="store_true", help="sizes up to 1e5 and small subsamples (a smoke run)")
@@ -182,6 +217,12 @@ def main(argv: list[str] | None = None) -> int:
     if not args.quick:
         log("peak memory of a 1e6-row allocate_batch (subprocess):")
         results["memory"] = _memory(1_000_000)
+    log("the workloads labs send (issue 12), side by side with per-call daqp:")
+    from .calls import run as calls_run
+
+    results["calls"] = calls_run(model, W, log, quick=args.quick)
+    ctx = {"model": model, "workloads": W, "quick": args.quick, "no_http": args.no_http, "log": log}
+    results["sections"] = _optional_sections(ctx, log)
     if not args.no_http:
         log("HTTP (loopback):")
         from .httpbench import run as http_run
