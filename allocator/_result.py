@@ -208,9 +208,8 @@ class AllocationResult:
     def _trusted(cls, **fields: Any) -> AllocationResult:
         """Build from a complete set of fields whose arrays are already read-only, without the
         dataclass ``__init__`` (29 frozen-attribute writes: a third of a fast-path call)."""
-        missing = _ALLOCATION_FIELDS.difference(fields)
-        if missing:
-            raise TypeError(f"missing fields {sorted(missing)}")
+        if fields.keys() != _ALLOCATION_FIELDS:
+            raise TypeError(f"fields differ from AllocationResult's: {sorted(_ALLOCATION_FIELDS ^ fields.keys())}")
         obj = object.__new__(cls)
         obj.__dict__.update(fields)
         return obj

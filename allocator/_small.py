@@ -303,10 +303,14 @@ def newton_one(gx, gy, gz, T, w, l, u, target: float, accept: float):
         return [a * nx + b * ny + c * nz for a, b, c in gw]
 
     def state(nx, ny, nz):
-        z = [a * nx + b * ny + c * nz for a, b, c in gw]
-        F = [lo if zk < lo else (hi if zk > hi else zk) for zk, (lo, hi) in zip(z, lu)]
+        # z = W⁻¹Gᵀν, F = clip(z, l, u), r = G F − T in one pass over the muscles.
+        z, F = [], []
         rx, ry, rz = -tx, -ty, -tz
-        for (cx, cy, cz), f in zip(cols, F):
+        for (a, b, c), (lo, hi), (cx, cy, cz) in zip(gw, lu, cols):
+            zk = a * nx + b * ny + c * nz
+            f = lo if zk < lo else (hi if zk > hi else zk)
+            z.append(zk)
+            F.append(f)
             rx += cx * f
             ry += cy * f
             rz += cz * f
@@ -321,22 +325,27 @@ def newton_one(gx, gy, gz, T, w, l, u, target: float, accept: float):
             return F, math.sqrt(rn2)
         if it == _FIRST_ITER and _proven_outside(gx, gy, gz, T, l, u, accept):
             return False  # as the engine: rows still open after a few iterations get the margin test
-        # wᵢzᵢ = gᵢ·ν, so h(ν) = Σ wᵢ max(lᵢzᵢ, uᵢzᵢ) is the support of the attainable set.
-        sep = nu[0] * tx + nu[1] * ty + nu[2] * tz - sum(
-            [wk * (lo * zk if lo * zk > hi * zk else hi * zk) for wk, zk, (lo, hi) in zip(w, z, lu)])
+        # One pass: the support h(ν) = Σ wᵢ max(lᵢzᵢ, uᵢzᵢ) of the attainable set (wᵢzᵢ = gᵢ·ν),
+        # the free set and its J = Σ_free gᵢgᵢᵀ/wᵢ.
+        hsum = 0.0
+        free = []
+        j0 = j1 = j2 = j3 = j4 = j5 = 0.0
+        for zk, (lo, hi), wk, h in zip(z, lu, w, H):
+            a, b = lo * zk, hi * zk
+            hsum += wk * (a if a > b else b)
+            fr = lo < zk < hi
+            free.append(fr)
+            if fr:
+                j0 += h[0]
+                j1 += h[1]
+                j2 += h[2]
+                j3 += h[3]
+                j4 += h[4]
+                j5 += h[5]
+        sep = nu[0] * tx + nu[1] * ty + nu[2] * tz - hsum
         if sep > accept * math.sqrt(nu[0] ** 2 + nu[1] ** 2 + nu[2] ** 2):
             return False  # proven unattainable (the engine's lexicographic treatment follows)
-        free = [lo < zk < hi for zk, (lo, hi) in zip(z, lu)]
-        J = [0.0] * 6
-        for h, fr in zip(H, free):
-            if fr:
-                J[0] += h[0]
-                J[1] += h[1]
-                J[2] += h[2]
-                J[3] += h[3]
-                J[4] += h[4]
-                J[5] += h[5]
-        d, sing = _direction(J, r, scale)
+        d, sing = _direction((j0, j1, j2, j3, j4, j5), r, scale)
         if sing:
             # Null-space step: the dual rises linearly until a bound muscle reaches its box.
             t = _first_breakpoint(z, zof(*d), free, l, u)
@@ -557,52 +566,67 @@ def _result(strategy, model, geo, gaze, cols, T, F, status, backend, certificate
     names = model.muscles
     lower, upper, w = res["_l"], res["_u"], res["_w"]
     px = py = pz = gross = obj = 0.0
+    a = b = c = d = e = g = 0.0  # G Gᵀ, for the null-space projector
     for (x, y, z), f, wk in zip(cols, F, w):
         px += x * f
         py += y * f
         pz += z * f
         gross += abs(f) * math.sqrt(x * x + y * y + z * z)
         obj += wk * f * f
+        a += x * x
+        b += x * y
+        c += x * z
+        d += y * y
+        e += y * z
+        g += z * z
     if status is None:
         status = _pinv_status(T, F, (px, py, pz), res, tol)
     rx, ry, rz = T[0] - px, T[1] - py, T[2] - pz
     co = max(gross - math.sqrt(px * px + py * py + pz * pz), 0.0)
-    on = [True] * len(F)
-    inv = _gram_inverse(cols, on)
-    if inv is None:
-        null = (np.asarray(F) - np.linalg.pinv(np.array(cols).T) @ np.array([px, py, pz])).tolist()
+    C = (d * g - e * e, c * e - b * g, b * e - c * d, a * g - c * c, b * c - a * e, a * d - b * b)
+    det = a * C[0] + b * C[1] + c * C[2]
+    if det > 1e-2 * max((a + d + g) / 3.0, 1e-300) ** 3:  # the test of _gram_inverse
+        yx, yy, yz = _sym(C, px, py, pz)
+        yx, yy, yz = yx / det, yy / det, yz / det
+        null = [f - (x * yx + y * yy + z * yz) for (x, y, z), f in zip(cols, F)]
     else:
-        null = [f - p for f, p in zip(F, _pinv_apply(cols, on, inv, px, py, pz))]
+        null = (np.asarray(F) - np.linalg.pinv(np.array(cols).T) @ np.array([px, py, pz])).tolist()
     bound = {}
     active, negative = [], []
     for name, f, lo, hi in zip(names, F, lower, upper):
-        code = "free"
-        if abs(f - lo) <= tol:
-            code = "lower"
-        if abs(f - hi) <= tol:
-            code = "upper"
-        if f < lo - tol:
-            code = "below_lower"
+        # The last matching rule of _base._bound_codes wins: above, below, at upper, at lower, free.
         if f > hi + tol:
-            code = "above_upper"
-        bound[name] = code
+            bound[name] = "above_upper"
+        elif f < lo - tol:
+            bound[name] = "below_lower"
+        elif abs(f - hi) <= tol:
+            bound[name] = "upper"
+        elif abs(f - lo) <= tol:
+            bound[name] = "lower"
+        else:
+            bound[name] = "free"
         if f > tol:
             active.append(name)
         elif f < -tol:
             negative.append(name)
+    # Two read-only blocks, the per-muscle and the per-axis arrays as their rows (two allocations).
+    per_muscle = np.array([F, [f * lam for f, lam in zip(F, geo.lam)], null])
+    per_axis = np.array([T, (px, py, pz), (rx, ry, rz)])
+    per_muscle.setflags(write=False)
+    per_axis.setflags(write=False)
     return AllocationResult._trusted(
         muscles=names,
-        forces=_arr(F),
-        tensions=_arr([f * lam for f, lam in zip(F, geo.lam)]),
-        torque=_arr(list(T)),
-        produced_torque=_arr([px, py, pz]),
-        residual=_arr([rx, ry, rz]),
+        forces=per_muscle[0],
+        tensions=per_muscle[1],
+        torque=per_axis[0],
+        produced_torque=per_axis[1],
+        residual=per_axis[2],
         residual_norm=math.sqrt(rx * rx + ry * ry + rz * rz),
         status=status,
         active=tuple(active),
         negative=tuple(negative),
         bound=bound,
-        null_space_forces=_arr(null),
+        null_space_forces=per_muscle[2],
         internal_load=math.sqrt(sum([x * x for x in null])),
         co_contraction=co,
         co_contraction_index=co / gross if gross > 0 else 0.0,
