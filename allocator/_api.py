@@ -12,9 +12,9 @@ import numpy as np
 
 from ._errors import ModelError, OptionError, TorqueError
 from ._model import EyeModel
-from ._problem import as_torques, build_problem
-from ._result import AllocationResult, BatchResult
-from ._small import allocate_one, parse_gaze, parse_torque, scalar_options
+from ._problem import GazeArray, as_torques, build_problem
+from ._result import BOUND_CODES, AllocationResult, BatchResult
+from ._small import SMALL_STRATEGIES, allocate_one, parse_gaze, parse_torque, scalar_options
 from .formulations import STRATEGIES, Strategy, make_strategy
 from .formulations._qp_backends import available_backends
 
@@ -159,9 +159,84 @@ def allocate_batch(
     of Fick ``[horizontal_deg, vertical_deg]``, or (N, 3, 3) rotation matrices.
     """
     m = resolve_model(model, eye)
-    strat, resolved, _ = _resolved(strategy, options, m)
+    strat, resolved, scalars = _resolved(strategy, options, m)
+    if strat.name in SMALL_STRATEGIES:
+        small = _small_batch(strat, resolved, scalars, m, torques, gazes)
+        if small is not None:
+            return small
     problem = build_problem(m, torques, gazes)
     return strat.run(problem, resolved)
+
+
+#: Batches of at most this many rows try the small-problem fast path row by row first (every row
+#: must take it, else the whole batch goes to the batched engine: one answer per batch, one path).
+SMALL_BATCH = 16
+
+
+def _small_batch(strat: Strategy, resolved: dict[str, Any], scalars: dict[str, Any], model: EyeModel, torques: Any,
+                 gazes: Any) -> BatchResult | None:
+    """A small batch through :func:`._small.allocate_one`, assembled into the :class:`BatchResult`
+    the batched engine returns; None (the batched engine) for anything else, including every input
+    that needs the full validation and its errors."""
+    if not isinstance(torques, (list, tuple, np.ndarray)) or not 0 < len(torques) <= SMALL_BATCH:
+        return None
+    rows = [parse_torque(t) for t in torques]
+    if any(r is None for r in rows):
+        return None
+    N = len(rows)
+    if gazes is None or isinstance(gazes, dict):
+        g = parse_gaze(gazes)
+        if g is False:
+            return None
+        per_row, glist = [g] * N, (None if gazes is None else (g,))
+    elif isinstance(gazes, np.ndarray):
+        if gazes.shape != (N, 2) or gazes.dtype.kind not in "fi":
+            return None
+        per_row = [parse_gaze({"horizontal_deg": float(h), "vertical_deg": float(v)}) for h, v in gazes.tolist()]
+        glist = GazeArray(gazes)
+    elif isinstance(gazes, (list, tuple)) and len(gazes) == N and all(isinstance(x, dict) or x is None for x in gazes):
+        per_row = [parse_gaze(x) for x in gazes]
+        glist = tuple(per_row)
+    else:
+        return None
+    if any(x is False for x in per_row):
+        return None
+    out = []
+    for t, g in zip(rows, per_row):
+        r = allocate_one(strat, scalars, model, t, g)
+        if r is None:
+            return None
+        out.append(r)
+    return _stack(strat, resolved, model, out, glist)
+
+
+def _stack(strat: Strategy, resolved: dict[str, Any], model: EyeModel, rows: list[AllocationResult],
+           gazes: Any) -> BatchResult:
+    """One :class:`BatchResult` from per-row results (the fields ``finalise`` would have built)."""
+    names = model.muscles
+    N = len(rows)
+    code = {c: k for k, c in enumerate(BOUND_CODES)}
+    arr = lambda f: np.array([getattr(r, f) for r in rows])  # noqa: E731
+    obj = lambda f: np.array([getattr(r, f) for r in rows], dtype=object)  # noqa: E731
+    mask = lambda f: np.array([[m in getattr(r, f) for m in names] for r in rows], dtype=bool)  # noqa: E731
+    extra: dict[str, Any] = {}
+    if strat.name == "pseudo_inverse":
+        extra["constraint_residual"] = np.zeros(N)  # no constraint rows on this path
+    return BatchResult(
+        muscles=names, forces=arr("forces"), tensions=arr("tensions"), torque=arr("torque"),
+        produced_torque=arr("produced_torque"), residual=arr("residual"), residual_norm=arr("residual_norm"),
+        status=obj("status"), active=mask("active"),
+        bound_code=np.array([[code[r.bound[m]] for m in names] for r in rows], dtype=np.int8),
+        negative=mask("negative"), null_space_forces=arr("null_space_forces"), internal_load=arr("internal_load"),
+        co_contraction=arr("co_contraction"), co_contraction_index=arr("co_contraction_index"),
+        objective=arr("objective"), certificate=arr("certificate").astype(float), backend=obj("backend"),
+        strategy=strat.name, options=dict(strat.options), model=model.name, eye=model.eye, wrap=model.wrap,
+        gazes=gazes, lower=np.asarray(resolved["lower"], dtype=float), upper=np.asarray(resolved["upper"], dtype=float),
+        tolerance=rows[0].tolerance, solve_time_s=sum(r.solve_time_s for r in rows), n_reference=0,
+        switched_off=None,
+        minimal_sets=None if rows[0].minimal_sets is None else [list(r.minimal_sets) for r in rows],
+        extra=extra,
+    )
 
 
 def strategies() -> list[dict[str, Any]]:

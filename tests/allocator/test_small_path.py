@@ -148,3 +148,48 @@ def test_options_cache_is_keyed_by_value_and_type(model):
     c = allocate([0.0, 0.0, 5.0], model=model, upper=1)
     d = allocate([0.0, 0.0, 5.0], model=model, upper=1.0)
     assert type(c.options["upper"]) is int and type(d.options["upper"]) is float
+
+
+BATCH_FIELDS = ("forces", "tensions", "torque", "produced_torque", "residual", "null_space_forces", "residual_norm",
+                "internal_load", "co_contraction", "co_contraction_index", "objective", "lower", "upper")
+
+
+@pytest.mark.parametrize("strategy,options", [CASES[0], CASES[2], CASES[4], CASES[5], CASES[9]],
+                         ids=["nnqp", "nnqp-pinned", "pinv", "pinv-off-eps", "minact-sets"])
+@pytest.mark.parametrize("form", ["array", "mappings", "shared", "none"])
+def test_small_batches_equal_batched_engine(model, monkeypatch, strategy, options, form):
+    """allocate_batch with at most SMALL_BATCH rows (fast path per row, assembled) equals the batched
+    engine on the same batch (SMALL_BATCH = 0 forces it), every field."""
+    T, gz = _requests(model, 77, N=40)
+    strat, resolved, scalars = _api._resolved(strategy, options, model)
+    shared = {"horizontal_deg": 10.0, "vertical_deg": -4.0}
+    # Rows the fast path answers (at every gaze form used below), at most 8 of them.
+    keep = [i for i in range(len(T)) if all(
+        _small.allocate_one(strat, scalars, model, tuple(T[i].tolist()), g) is not None
+        for g in ({"horizontal_deg": float(gz[i, 0]), "vertical_deg": float(gz[i, 1])}, shared, None))][:8]
+    assert len(keep) >= 3
+    T, gz = T[keep], gz[keep]
+    gazes = {"array": gz, "mappings": [{"horizontal_deg": h, "vertical_deg": v} for h, v in gz.tolist()],
+             "shared": shared, "none": None}[form]
+    assert _api._small_batch(strat, resolved, scalars, model, T, gazes) is not None  # the fast path answers
+    fast = allocate_batch(T, strategy=strategy, gazes=gazes, model=model, **options)
+    monkeypatch.setattr(_api, "SMALL_BATCH", 0)
+    ref = allocate_batch(T, strategy=strategy, gazes=gazes, model=model, **options)
+    for f in BATCH_FIELDS:
+        np.testing.assert_allclose(getattr(fast, f), getattr(ref, f), atol=1e-12 * (1 + np.abs(T).max()), rtol=1e-12,
+                                   err_msg=f)
+    for f in ("status", "active", "bound_code", "negative", "backend"):
+        np.testing.assert_array_equal(getattr(fast, f), getattr(ref, f), err_msg=f)
+    np.testing.assert_array_equal(np.isnan(fast.certificate), np.isnan(ref.certificate))
+    np.testing.assert_allclose(np.nan_to_num(fast.certificate), np.nan_to_num(ref.certificate), atol=1e-12)
+    for f in ("muscles", "strategy", "options", "model", "eye", "wrap", "tolerance", "n_reference"):
+        assert getattr(fast, f) == getattr(ref, f), f
+    assert (fast.switched_off is None) == (ref.switched_off is None)
+    assert fast.extra.keys() == ref.extra.keys()
+    for k in ref.extra:
+        np.testing.assert_allclose(fast.extra[k], ref.extra[k], atol=1e-12)
+    assert [fast.row(i).gaze for i in range(len(T))] == [ref.row(i).gaze for i in range(len(T))]
+    if ref.minimal_sets is not None:
+        assert [sorted(s) for s in fast.minimal_sets] == [sorted(s) for s in ref.minimal_sets]
+    else:
+        assert fast.minimal_sets is None
