@@ -81,9 +81,10 @@ def _resolved(name: str, options: dict[str, Any], model: EyeModel) -> tuple[Stra
 
     Cached per (strategy, options, model object): resolution validates every option against the
     model (muscle names, bounds) and costs tens of micro-seconds, a request stream repeats it. Only
-    successful resolutions are cached (errors are raised every time); the cached options are a deep
-    copy, so a caller mutating its own dictionary afterwards cannot change them; the resolved arrays
-    are read-only."""
+    successful resolutions are cached (errors are raised every time), and only for the project's own
+    backend (a third-party backend's resolution depends on what is installed); the cached options
+    are a deep copy, so a caller mutating its own dictionary afterwards cannot change them; the
+    resolved arrays are read-only."""
     try:
         key = (name, _freeze(options), id(model))
     except TypeError:
@@ -98,6 +99,10 @@ def _resolved(name: str, options: dict[str, Any], model: EyeModel) -> tuple[Stra
         if isinstance(v, np.ndarray):
             v.setflags(write=False)
     scalars = scalar_options(resolved, strat.tolerance())
+    # A third-party backend's resolution also depends on what is installed (checked on every call);
+    # those calls cost milli-seconds per row anyway, so they are not cached.
+    if resolved.get("backend", "active_set") != "active_set":
+        key = None
     if key is not None:
         with _CACHE_LOCK:
             _RESOLVED[key] = (model, strat, resolved, scalars)

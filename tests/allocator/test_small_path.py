@@ -193,3 +193,14 @@ def test_small_batches_equal_batched_engine(model, monkeypatch, strategy, option
         assert [sorted(s) for s in fast.minimal_sets] == [sorted(s) for s in ref.minimal_sets]
     else:
         assert fast.minimal_sets is None
+
+
+def test_third_party_backend_resolution_is_not_cached(model, monkeypatch):
+    """Whether a backend is installed is checked on every call (its resolution is not cached)."""
+    import allocator.formulations.nonnegative_qp as nqp
+    from allocator import UnknownBackendError
+
+    allocate([1.0, 0.0, 0.0], model=model, backend="osqp")
+    monkeypatch.setattr(nqp, "available_backends", lambda: ("active_set",))
+    with pytest.raises(UnknownBackendError):
+        allocate([1.0, 0.0, 0.0], model=model, backend="osqp")

@@ -136,7 +136,8 @@ def test_when_the_engine_raises_the_answer_is_a_clear_json_500(monkeypatch):
 
     monkeypatch.setattr(nqp, "solve_exact", engine_fails)
     c = make_client()
-    body = _error_500(c.post("/v1/allocate/batch", json={"torques": [TORQUE] * 3}))
+    # More rows than allocator._api.SMALL_BATCH: smaller batches take the library's fast path, not the engine.
+    body = _error_500(c.post("/v1/allocate/batch", json={"torques": [TORQUE] * 20}))
     assert "singular" not in body["message"]
     assert c.post("/v1/allocate", json={"torque": TORQUE, "strategy": "pseudo_inverse"}).status_code == 200
 
