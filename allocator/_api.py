@@ -86,7 +86,7 @@ def _resolved(name: str, options: dict[str, Any], model: EyeModel) -> tuple[Stra
     are a deep copy, so a caller mutating its own dictionary afterwards cannot change them; the
     resolved arrays are read-only."""
     try:
-        key = (name, _freeze(options), id(model))
+        key = (name, _freeze(options) if options else (), id(model))
     except TypeError:
         key = None
     if key is not None:

@@ -327,27 +327,27 @@ def newton_one(gx, gy, gz, T, w, l, u, target: float, accept: float):
             return False  # as the engine: rows still open after a few iterations get the margin test
         # One pass: the support h(ν) = Σ wᵢ max(lᵢzᵢ, uᵢzᵢ) of the attainable set (wᵢzᵢ = gᵢ·ν),
         # the free set and its J = Σ_free gᵢgᵢᵀ/wᵢ.
+        # (The separation test can only fire for an unattainable torque, so it starts at the second
+        # iterate: most attainable rows are solved by the first step.)
         hsum = 0.0
-        free = []
         j0 = j1 = j2 = j3 = j4 = j5 = 0.0
         for zk, (lo, hi), wk, h in zip(z, lu, w, H):
-            a, b = lo * zk, hi * zk
-            hsum += wk * (a if a > b else b)
-            fr = lo < zk < hi
-            free.append(fr)
-            if fr:
+            if it:
+                a, b = lo * zk, hi * zk
+                hsum += wk * (a if a > b else b)
+            if lo < zk < hi:
                 j0 += h[0]
                 j1 += h[1]
                 j2 += h[2]
                 j3 += h[3]
                 j4 += h[4]
                 j5 += h[5]
-        sep = nu[0] * tx + nu[1] * ty + nu[2] * tz - hsum
-        if sep > accept * math.sqrt(nu[0] ** 2 + nu[1] ** 2 + nu[2] ** 2):
+        if it and nu[0] * tx + nu[1] * ty + nu[2] * tz - hsum > accept * math.sqrt(nu[0] ** 2 + nu[1] ** 2 + nu[2] ** 2):
             return False  # proven unattainable (the engine's lexicographic treatment follows)
         d, sing = _direction((j0, j1, j2, j3, j4, j5), r, scale)
         if sing:
             # Null-space step: the dual rises linearly until a bound muscle reaches its box.
+            free = [lo < zk < hi for zk, (lo, hi) in zip(z, lu)]
             t = _first_breakpoint(z, zof(*d), free, l, u)
             nu1 = (nu[0] + t * d[0], nu[1] + t * d[1], nu[2] + t * d[2])
             z1, F1, r1, rn21 = state(*nu1)
