@@ -142,26 +142,12 @@ def _bound_codes(lower: np.ndarray, upper: np.ndarray, tol: float, Ft: np.ndarra
     run as long contiguous passes; no per-element Python work)."""
     lo, hi = np.asarray(lower, dtype=float)[:, None], np.asarray(upper, dtype=float)[:, None]
     # The last matching rule wins: at lower (1), at upper (2), below lower (3), above upper (4).
-    # With lower ≤ upper only "at lower and at upper" can hold together (2 wins), so the code is a sum
-    # of exclusive 0/1 arrays (boolean-mask assignments are several times slower).
-    at_l = np.abs(Ft - lo) <= tol
-    at_u = np.abs(Ft - hi) <= tol
-    code = at_u.view(np.int8) * 2
-    code += (at_l & ~at_u).view(np.int8)
-    code += (Ft < lo - tol).view(np.int8) * 3
-    code += (Ft > hi + tol).view(np.int8) * 4
-    if np.any(lo > hi):  # not produced by any strategy's resolution; keep the rule exact regardless
-        code = _bound_codes_masked(lo, hi, tol, Ft)
+    # Applied in that order with np.where (boolean-mask assignments are several times slower).
+    dl, du = Ft - lo, Ft - hi
+    code = np.where(np.abs(du) <= tol, np.int8(2), (np.abs(dl) <= tol).view(np.int8))
+    code = np.where(Ft < lo - tol, np.int8(3), code)
+    code = np.where(Ft > hi + tol, np.int8(4), code)
     return np.ascontiguousarray(code.T)
-
-
-def _bound_codes_masked(lo: np.ndarray, hi: np.ndarray, tol: float, Ft: np.ndarray) -> np.ndarray:
-    code = np.zeros(Ft.shape, dtype=np.int8)  # free
-    code[np.abs(Ft - lo) <= tol] = 1
-    code[np.abs(Ft - hi) <= tol] = 2
-    code[Ft < lo - tol] = 3
-    code[Ft > hi + tol] = 4
-    return code
 
 
 def _bound_labels(F: np.ndarray, lower: np.ndarray, upper: np.ndarray, tol: float) -> np.ndarray:
