@@ -111,22 +111,6 @@ def moment_columns(geo: _Geometry, R: tuple[float, ...]) -> tuple[list[float], l
     return gx, gy, gz
 
 
-def _j6(gx, gy, gz, w, mask=None):
-    a = b = c = d = e = f = 0.0
-    for k in range(len(gx)):
-        if mask is not None and not mask[k]:
-            continue
-        x, y, z, wk = gx[k], gy[k], gz[k], w[k]
-        xw, yw, zw = x / wk, y / wk, z / wk
-        a += xw * x
-        b += xw * y
-        c += xw * z
-        d += yw * y
-        e += yw * z
-        f += zw * z
-    return a, b, c, d, e, f
-
-
 def _adjugate(J):
     j00, j01, j02, j11, j12, j22 = J
     c00 = j11 * j22 - j12 * j12
@@ -552,12 +536,6 @@ def _min_activation(gx, gy, gz, T, res: dict, tol: float, muscles):
         if best_F is not None:
             return best_F, True, sets
     return None
-
-
-def _arr(x: list[float]) -> np.ndarray:
-    a = np.array(x, dtype=float)
-    a.setflags(write=False)
-    return a
 
 
 def _result(strategy, model, geo, gaze, cols, T, F, status, backend, certificate, tol, res, elapsed,
