@@ -2,14 +2,20 @@
 
 from __future__ import annotations
 
+import copy
 import json
+import threading
+from collections import OrderedDict
 from typing import Any
+
+import numpy as np
 
 from ._errors import ModelError, OptionError, TorqueError
 from ._model import EyeModel
-from ._problem import build_problem
-from ._result import AllocationResult, BatchResult
-from .formulations import STRATEGIES, make_strategy
+from ._problem import GazeArray, as_torques, build_problem
+from ._result import BOUND_CODES, AllocationResult, BatchResult
+from ._small import SMALL_STRATEGIES, allocate_one, parse_gaze, parse_torque, scalar_options
+from .formulations import STRATEGIES, Strategy, make_strategy
 from .formulations._qp_backends import available_backends
 
 __all__ = ["allocate", "allocate_batch", "strategies", "resolve_model", "parse_strategy_spec", "backends"]
@@ -17,20 +23,92 @@ __all__ = ["allocate", "allocate_batch", "strategies", "resolve_model", "parse_s
 
 def resolve_model(model: EyeModel | str | None, eye: str | None = None) -> EyeModel:
     """``None`` → the default model; a string → a bundled model by name; an :class:`EyeModel` as is.
-    ``eye`` (``"right"``/``"left"``) mirrors the model when it is for the other eye."""
-    if model is None:
-        m = EyeModel.default()
-    elif isinstance(model, str):
-        m = EyeModel.named(model)
-    elif isinstance(model, EyeModel):
-        m = model
-    else:
+    ``eye`` (``"right"``/``"left"``) mirrors the model when it is for the other eye.
+
+    Bundled models and mirrored copies are cached (models are immutable), so repeated calls return
+    the same object — which is what lets the resolved-options cache below hit."""
+    if model is None or isinstance(model, str):
+        if eye is not None and eye not in ("right", "left"):
+            raise ModelError("eye", f"unknown eye {eye!r}", choices=("right", "left"))
+        name = "miller_demer" if model is None else model
+        base = EyeModel.named(name)
+        return base if eye is None or eye == base.eye else EyeModel.named(name, eye=eye)
+    if not isinstance(model, EyeModel):
         raise ModelError("model", f"must be a model name or an EyeModel, got {type(model).__name__}")
-    if eye is not None and eye != m.eye:
+    if eye is not None and eye != model.eye:
         if eye not in ("right", "left"):
             raise ModelError("eye", f"unknown eye {eye!r}", choices=("right", "left"))
-        m = m.mirrored()
+        return _mirrored(model)
+    return model
+
+
+_MIRRORED: OrderedDict[int, tuple[EyeModel, EyeModel]] = OrderedDict()
+_RESOLVED: OrderedDict[tuple, tuple[EyeModel, Strategy, dict[str, Any], dict[str, Any]]] = OrderedDict()
+_CACHE_LOCK = threading.Lock()
+_CACHE_SIZE = 128
+
+
+def _mirrored(model: EyeModel) -> EyeModel:
+    hit = _MIRRORED.get(id(model))
+    if hit is not None and hit[0] is model:
+        return hit[1]
+    m = model.mirrored()
+    with _CACHE_LOCK:
+        _MIRRORED[id(model)] = (model, m)
+        while len(_MIRRORED) > _CACHE_SIZE:
+            _MIRRORED.popitem(last=False)
     return m
+
+
+def _freeze(v: Any) -> Any:
+    """A hashable, type-exact key for an option value (``1``, ``1.0`` and ``True`` differ, since the
+    result echoes the options as given); TypeError for values it does not know."""
+    if v is None or isinstance(v, (str, bool, int, float)):
+        return (type(v).__name__, v)
+    if isinstance(v, dict):
+        return ("dict", tuple((_freeze(k), _freeze(x)) for k, x in v.items()))
+    if isinstance(v, (list, tuple)):
+        return (type(v).__name__, tuple(_freeze(x) for x in v))
+    if isinstance(v, np.ndarray):
+        return ("ndarray", v.dtype.str, v.shape, v.tobytes())
+    if isinstance(v, np.generic):
+        return (type(v).__name__, v.item())
+    raise TypeError(type(v).__name__)
+
+
+def _resolved(name: str, options: dict[str, Any], model: EyeModel) -> tuple[Strategy, dict[str, Any], dict[str, Any]]:
+    """(strategy, resolved options, their scalar form for the fast path) for a model object.
+
+    Cached per (strategy, options, model object): resolution validates every option against the
+    model (muscle names, bounds) and costs tens of micro-seconds, a request stream repeats it. Only
+    successful resolutions are cached (errors are raised every time), and only for the project's own
+    backend (a third-party backend's resolution depends on what is installed); the cached options
+    are a deep copy, so a caller mutating its own dictionary afterwards cannot change them; the
+    resolved arrays are read-only."""
+    try:
+        key = (name, _freeze(options) if options else (), id(model))
+    except TypeError:
+        key = None
+    if key is not None:
+        hit = _RESOLVED.get(key)
+        if hit is not None and hit[0] is model:
+            return hit[1], hit[2], hit[3]
+    strat = make_strategy(name, copy.deepcopy(options) if key is not None else options)
+    resolved = strat.resolve(model)
+    for v in resolved.values():
+        if isinstance(v, np.ndarray):
+            v.setflags(write=False)
+    scalars = scalar_options(resolved, strat.tolerance())
+    # A third-party backend's resolution also depends on what is installed (checked on every call);
+    # those calls cost milli-seconds per row anyway, so they are not cached.
+    if resolved.get("backend", "active_set") != "active_set":
+        key = None
+    if key is not None:
+        with _CACHE_LOCK:
+            _RESOLVED[key] = (model, strat, resolved, scalars)
+            while len(_RESOLVED) > _CACHE_SIZE:
+                _RESOLVED.popitem(last=False)
+    return strat, resolved, scalars
 
 
 def allocate(
@@ -46,18 +124,29 @@ def allocate(
 
     ``gaze``: ``None`` (primary position), ``{"horizontal_deg", "vertical_deg"}`` (Fick, Listing's law),
     ``{"rotation_vector_deg"}`` or ``{"matrix"}``. ``options`` are the strategy's (see :func:`strategies`).
-    """
-    from ._problem import as_torques
 
-    t = as_torques(torque, "torque")
-    if t.shape[0] != 1 or (hasattr(torque, "__len__") and len(torque) != 3):
-        raise TorqueError("torque", "must be one torque [x, y, z]; use allocate_batch for many")
+    A single request takes the small-problem fast path (:mod:`._small`, plain floats) when it can;
+    rows that path does not handle (unattainable torques, singular pieces, constraint rows, …) go
+    through the batched engine, and both return the same result.
+    """
+    T = parse_torque(torque)
+    if T is None:
+        t = as_torques(torque, "torque")
+        if t.shape[0] != 1 or (hasattr(torque, "__len__") and len(torque) != 3):
+            raise TorqueError("torque", "must be one torque [x, y, z]; use allocate_batch for many")
     if isinstance(gaze, (list, tuple)):
         raise OptionError("gaze", "must be one gaze mapping; use allocate_batch with gazes=... for many")
     m = resolve_model(model, eye)
-    strat = make_strategy(strategy, options)
+    strat, resolved, scalars = _resolved(strategy, options, m)
+    if T is not None:
+        g = parse_gaze(gaze)
+        if g is not False:
+            out = allocate_one(strat, scalars, m, T, g)
+            if out is not None:
+                return out
+        t = np.array([T])
     problem = build_problem(m, t, gaze, field="torque")
-    return strat.run(problem).row(0)
+    return strat.run(problem, resolved).row(0)
 
 
 def allocate_batch(
@@ -75,9 +164,84 @@ def allocate_batch(
     of Fick ``[horizontal_deg, vertical_deg]``, or (N, 3, 3) rotation matrices.
     """
     m = resolve_model(model, eye)
-    strat = make_strategy(strategy, options)
+    strat, resolved, scalars = _resolved(strategy, options, m)
+    if strat.name in SMALL_STRATEGIES:
+        small = _small_batch(strat, resolved, scalars, m, torques, gazes)
+        if small is not None:
+            return small
     problem = build_problem(m, torques, gazes)
-    return strat.run(problem)
+    return strat.run(problem, resolved)
+
+
+#: Batches of at most this many rows try the small-problem fast path row by row first (every row
+#: must take it, else the whole batch goes to the batched engine: one answer per batch, one path).
+SMALL_BATCH = 16
+
+
+def _small_batch(strat: Strategy, resolved: dict[str, Any], scalars: dict[str, Any], model: EyeModel, torques: Any,
+                 gazes: Any) -> BatchResult | None:
+    """A small batch through :func:`._small.allocate_one`, assembled into the :class:`BatchResult`
+    the batched engine returns; None (the batched engine) for anything else, including every input
+    that needs the full validation and its errors."""
+    if not isinstance(torques, (list, tuple, np.ndarray)) or not 0 < len(torques) <= SMALL_BATCH:
+        return None
+    rows = [parse_torque(t) for t in torques]
+    if any(r is None for r in rows):
+        return None
+    N = len(rows)
+    if gazes is None or isinstance(gazes, dict):
+        g = parse_gaze(gazes)
+        if g is False:
+            return None
+        per_row, glist = [g] * N, (None if gazes is None else (g,))
+    elif isinstance(gazes, np.ndarray):
+        if gazes.shape != (N, 2) or gazes.dtype.kind not in "fi":
+            return None
+        per_row = [parse_gaze({"horizontal_deg": float(h), "vertical_deg": float(v)}) for h, v in gazes.tolist()]
+        glist = GazeArray(gazes)
+    elif isinstance(gazes, (list, tuple)) and len(gazes) == N and all(isinstance(x, dict) or x is None for x in gazes):
+        per_row = [parse_gaze(x) for x in gazes]
+        glist = tuple(per_row)
+    else:
+        return None
+    if any(x is False for x in per_row):
+        return None
+    out = []
+    for t, g in zip(rows, per_row):
+        r = allocate_one(strat, scalars, model, t, g)
+        if r is None:
+            return None
+        out.append(r)
+    return _stack(strat, resolved, model, out, glist)
+
+
+def _stack(strat: Strategy, resolved: dict[str, Any], model: EyeModel, rows: list[AllocationResult],
+           gazes: Any) -> BatchResult:
+    """One :class:`BatchResult` from per-row results (the fields ``finalise`` would have built)."""
+    names = model.muscles
+    N = len(rows)
+    code = {c: k for k, c in enumerate(BOUND_CODES)}
+    arr = lambda f: np.array([getattr(r, f) for r in rows])  # noqa: E731
+    obj = lambda f: np.array([getattr(r, f) for r in rows], dtype=object)  # noqa: E731
+    mask = lambda f: np.array([[m in getattr(r, f) for m in names] for r in rows], dtype=bool)  # noqa: E731
+    extra: dict[str, Any] = {}
+    if strat.name == "pseudo_inverse":
+        extra["constraint_residual"] = np.zeros(N)  # no constraint rows on this path
+    return BatchResult(
+        muscles=names, forces=arr("forces"), tensions=arr("tensions"), torque=arr("torque"),
+        produced_torque=arr("produced_torque"), residual=arr("residual"), residual_norm=arr("residual_norm"),
+        status=obj("status"), active=mask("active"),
+        bound_code=np.array([[code[r.bound[m]] for m in names] for r in rows], dtype=np.int8),
+        negative=mask("negative"), null_space_forces=arr("null_space_forces"), internal_load=arr("internal_load"),
+        co_contraction=arr("co_contraction"), co_contraction_index=arr("co_contraction_index"),
+        objective=arr("objective"), certificate=arr("certificate").astype(float), backend=obj("backend"),
+        strategy=strat.name, options=dict(strat.options), model=model.name, eye=model.eye, wrap=model.wrap,
+        gazes=gazes, lower=np.asarray(resolved["lower"], dtype=float), upper=np.asarray(resolved["upper"], dtype=float),
+        tolerance=rows[0].tolerance, solve_time_s=sum(r.solve_time_s for r in rows), n_reference=0,
+        switched_off=None,
+        minimal_sets=None if rows[0].minimal_sets is None else [list(r.minimal_sets) for r in rows],
+        extra=extra,
+    )
 
 
 def strategies() -> list[dict[str, Any]]:

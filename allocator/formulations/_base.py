@@ -87,8 +87,11 @@ class Strategy:
         raise NotImplementedError
 
     # -- shared ------------------------------------------------------------------------------------
-    def run(self, problem: AllocationProblem) -> BatchResult:
-        resolved = self.resolve(problem.model)
+    def run(self, problem: AllocationProblem, resolved: dict[str, Any] | None = None) -> BatchResult:
+        """Solve and finalise; ``resolved`` is :meth:`resolve`'s output for ``problem.model`` when the
+        caller has it already (the API caches it per model and options)."""
+        if resolved is None:
+            resolved = self.resolve(problem.model)
         t0 = time.perf_counter()
         raw = self.solve(problem, resolved)
         elapsed = time.perf_counter() - t0
@@ -102,31 +105,59 @@ def _null_space_part(G: np.ndarray, F: np.ndarray) -> np.ndarray:
         # One projector for every row (symmetric, so F Pᵀ = F P).
         P = np.eye(n) - np.linalg.pinv(G[0]) @ G[0]
         return F @ P
-    # Per-row G: G⁺G = Gᵀ(GGᵀ)⁻¹G where GGᵀ is well conditioned (a determinant test against the
-    # trace scale is enough to pick those rows); the SVD pseudo-inverse for the rest.
-    GGt = np.einsum("Nik,Njk->Nij", G, G)
-    scale = (np.trace(GGt, axis1=1, axis2=2) / 3.0) ** 3
-    ok = np.linalg.det(GGt) > 1e-12 * np.where(scale > 0, scale, 1.0)
-    GF = np.einsum("Nik,Nk->Ni", G, F)
-    out = np.empty_like(F)
-    idx = np.flatnonzero(ok)
-    if idx.size:
-        y = np.linalg.solve(GGt[idx], GF[idx][..., None])[..., 0]
-        out[idx] = F[idx] - np.einsum("Nik,Ni->Nk", G[idx], y)
-    idx = np.flatnonzero(~ok)
-    if idx.size:
-        out[idx] = F[idx] - np.einsum("Nki,Ni->Nk", np.linalg.pinv(G[idx]), GF[idx])
-    return out
+    return _row_diagnostics(G, F)[3].T.copy()
+
+
+def _row_diagnostics(G: np.ndarray, F: np.ndarray):
+    """Per-row-G diagnostics in the component-major layout: G as (3, n, N), F as (n, N), so every
+    operation is a long contiguous pass (an (N, n) layout would run numpy's inner loops over the n ≈ 6
+    muscles only).
+
+    Returns produced torque (3, N) N·mm, column norms ‖gᵢ‖ (n, N) mm, (I − G⁺G) F as (n, N) N.
+    G⁺G F = Gᵀ (GGᵀ)⁻¹ G F with the 3×3 GGᵀ inverted in closed form (adjugate / determinant) where
+    it is well conditioned (relative determinant above 1e-6: the adjugate then loses < 1e-13
+    relative); the SVD pseudo-inverse for the other rows."""
+    Gt = G.transpose(1, 2, 0)
+    if not Gt.flags.c_contiguous:
+        Gt = np.ascontiguousarray(Gt)
+    Gx, Gy, Gz = Gt
+    Ft = np.ascontiguousarray(F.T)
+    dot = lambda a, b: np.einsum("kN,kN->N", a, b)  # noqa: E731
+    px, py, pz = dot(Gx, Ft), dot(Gy, Ft), dot(Gz, Ft)
+    col_norm = np.sqrt(Gx * Gx + Gy * Gy + Gz * Gz)
+    a, b, c, d, e, f = dot(Gx, Gx), dot(Gx, Gy), dot(Gx, Gz), dot(Gy, Gy), dot(Gy, Gz), dot(Gz, Gz)
+    c00, c01, c02 = d * f - e * e, c * e - b * f, b * e - c * d
+    c11, c12, c22 = a * f - c * c, b * c - a * e, a * d - b * b
+    det = a * c00 + b * c01 + c * c02
+    t3 = (a + d + f) / 3.0
+    ok = det > 1e-6 * np.where(t3 > 0, t3, 1.0) ** 3
+    inv = 1.0 / np.where(ok, det, 1.0)
+    null = Ft - Gx * ((c00 * px + c01 * py + c02 * pz) * inv)
+    null -= Gy * ((c01 * px + c11 * py + c12 * pz) * inv)
+    null -= Gz * ((c02 * px + c12 * py + c22 * pz) * inv)
+    bad = np.flatnonzero(~ok)
+    if bad.size:
+        GF = np.stack([px[bad], py[bad], pz[bad]], axis=1)
+        null[:, bad] = (F[bad] - np.einsum("Nki,Ni->Nk", np.linalg.pinv(G[bad]), GF)).T
+    return np.stack([px, py, pz]), col_norm, Ft, null
+
+
+def _bound_codes(lower: np.ndarray, upper: np.ndarray, tol: float, Ft: np.ndarray) -> np.ndarray:
+    """(N, n) int8 indices into BOUND_CODES from the forces' (n, N) transpose ``Ft`` (the comparisons
+    run as long contiguous passes; no per-element Python work)."""
+    lo, hi = np.asarray(lower, dtype=float)[:, None], np.asarray(upper, dtype=float)[:, None]
+    # The last matching rule wins: at lower (1), at upper (2), below lower (3), above upper (4).
+    # Applied in that order with np.where (boolean-mask assignments are several times slower).
+    dl, du = Ft - lo, Ft - hi
+    code = np.where(np.abs(du) <= tol, np.int8(2), (np.abs(dl) <= tol).view(np.int8))
+    code = np.where(Ft < lo - tol, np.int8(3), code)
+    code = np.where(Ft > hi + tol, np.int8(4), code)
+    return np.ascontiguousarray(code.T)
 
 
 def _bound_labels(F: np.ndarray, lower: np.ndarray, upper: np.ndarray, tol: float) -> np.ndarray:
-    """(N, n) object array of BOUND_CODES, built from integer codes (no per-element Python work)."""
-    code = np.zeros(F.shape, dtype=np.int8)  # free
-    code[np.abs(F - lower) <= tol] = 1
-    code[np.abs(F - upper) <= tol] = 2
-    code[F < lower - tol] = 3
-    code[F > upper + tol] = 4
-    return _BOUND_OBJECTS[code]
+    """(N, n) object array of BOUND_CODES."""
+    return _BOUND_OBJECTS[_bound_codes(lower, upper, tol, np.ascontiguousarray(F.T))]
 
 
 _BOUND_OBJECTS = np.array(BOUND_CODES, dtype=object)
@@ -140,33 +171,45 @@ def finalise(
     F = np.ascontiguousarray(raw.forces, dtype=float)
     tol = strategy.tolerance()
     lower, upper, w = resolved["lower"], resolved["upper"], resolved["weights"]
-    produced = np.einsum("Nik,Nk->Ni", np.broadcast_to(G, (F.shape[0],) + G.shape[1:]), F)
+    # Every per-muscle diagnostic runs on the (n, N) transpose: long contiguous passes, and einsum
+    # rather than BLAS for the skinny products (a multi-threaded BLAS on (6, N) operands competes
+    # with itself on a busy machine).
+    if G.shape[0] == 1:
+        G0 = G[0]
+        Ft = np.ascontiguousarray(F.T)
+        produced_t = np.einsum("ak,kN->aN", G0, Ft)
+        col_norm = np.sqrt(np.einsum("ak,ak->k", G0, G0))
+        gross = np.einsum("k,kN->N", col_norm, np.abs(Ft))
+        P = np.eye(F.shape[1]) - np.linalg.pinv(G0) @ G0  # one null-space projector for every row
+        null_t = np.einsum("kj,jN->kN", P, Ft)
+    else:
+        produced_t, col_norm, Ft, null_t = _row_diagnostics(G, F)
+        gross = np.einsum("kN,kN->N", np.abs(Ft), col_norm)
+    produced = np.ascontiguousarray(produced_t.T)
+    null = np.ascontiguousarray(null_t.T)
     residual = problem.torques - produced
-    col_norm = np.linalg.norm(G, axis=1)  # (N or 1, n)
-    absF = np.abs(F)
-    gross = np.sum(absF * col_norm, axis=1)
-    co = np.maximum(gross - np.linalg.norm(produced, axis=1), 0.0)
+    co = np.maximum(gross - np.sqrt(np.einsum("aN,aN->N", produced_t, produced_t)), 0.0)
     with np.errstate(invalid="ignore", divide="ignore"):
         co_idx = np.where(gross > 0, co / np.where(gross > 0, gross, 1.0), 0.0)
-    null = _null_space_part(G, F)
-    bound = _bound_labels(F, lower, upper, tol)
+    bound = _bound_codes(lower, upper, tol, Ft)
+    lam_t = np.asarray(model.lam, dtype=float)[:, None]
     return BatchResult(
         muscles=model.muscles,
         forces=F,
-        tensions=F * model.lam[None, :],
+        tensions=np.ascontiguousarray((Ft * lam_t).T),
         torque=problem.torques,
         produced_torque=produced,
         residual=residual,
-        residual_norm=np.linalg.norm(residual, axis=1),
+        residual_norm=np.sqrt(np.einsum("Ni,Ni->N", residual, residual)),
         status=np.asarray(raw.status, dtype=object),
         active=F > tol,
-        bound=bound,
+        bound_code=bound,
         negative=F < -tol,
         null_space_forces=null,
-        internal_load=np.linalg.norm(null, axis=1),
+        internal_load=np.sqrt(np.einsum("kN,kN->N", null_t, null_t)),
         co_contraction=co,
         co_contraction_index=co_idx,
-        objective=np.sum(w[None, :] * F * F, axis=1),
+        objective=np.einsum("k,kN,kN->N", np.asarray(w, dtype=float), Ft, Ft),
         certificate=np.asarray(raw.certificate, dtype=float),
         backend=np.asarray(raw.backend, dtype=object),
         strategy=strategy.name,
