@@ -10,7 +10,7 @@ from ._model import EyeModel
 from ._problem import build_problem
 from ._result import AllocationResult, BatchResult
 from .formulations import STRATEGIES, make_strategy
-from .formulations._qp_backends import available_backends
+from .formulations._qp_backends import ALIASES, available_backends
 
 __all__ = ["allocate", "allocate_batch", "strategies", "resolve_model", "parse_strategy_spec", "backends"]
 
@@ -87,13 +87,14 @@ def strategies() -> list[dict[str, Any]]:
         d = cls.describe()
         for o in d["options"]:
             if o["name"] == "backend":
-                o["choices"] = list(available_backends())
+                o["choices"] = list(available_backends()) + list(ALIASES)  # aliases: accepted former names
         out.append(d)
     return out
 
 
 def backends() -> tuple[str, ...]:
-    """Backends of ``nonnegative_qp`` available on this machine."""
+    """Backends of ``nonnegative_qp`` available on this machine, default first (the alias
+    ``active_set`` of ``dual_newton`` is accepted as an option value but not listed)."""
     return available_backends()
 
 

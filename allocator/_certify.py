@@ -1,21 +1,218 @@
-"""Optimality certificates for the bounded QP, computed from the forces alone (solver-independent).
+"""The optimality certificate of the bounded QP: one set of conditions, one set of thresholds, computed
+from the forces alone (independent of the solver that produced them).
 
-For ``min ½ Σ wᵢFᵢ²  s.t.  G F = τ, l ≤ F ≤ u`` the KKT conditions are: primal feasibility; and a
-multiplier ν ∈ R³ with ``wᵢFᵢ = gᵢ·ν`` on free muscles, ``wᵢFᵢ − gᵢ·ν ≥ 0`` at a lower bound and
-``≤ 0`` at an upper bound (a muscle pinned by ``l = u`` has no sign condition). ν is recovered by least squares on the free muscles. For an unattainable
-torque (lexicographic problem) τ is the least-residual torque and phase 1 must also hold: with
-``d = a ⊙ (G F − T)`` (``a`` the axis weights), ``gᵢ·d ≥ 0`` at a lower bound, ``≤ 0`` at an upper bound
-and ``= 0`` for free muscles.
+The problem (per row; G (3, n) mm, T (3,) N·mm, F (n,) N, w (n,) 1/N², a (3,) 1/(N·mm)²)::
 
-:func:`kkt_violation` returns a dimensionless violation: torque terms divided by 1 + ‖T‖ (N·mm),
-force/multiplier terms by 1 + max |wᵢFᵢ| (N), bound terms by 1 + max |u| (N).
+    phase 1   τ* = G F* with F* ∈ argmin Σₖ aₖ (G F − T)ₖ²   s.t. l ≤ F ≤ u
+    phase 2   min ½ Σᵢ wᵢ Fᵢ²   s.t.  G F = τ*,  l ≤ F ≤ u
+
+(τ* = T when T is attainable). F is optimal iff, with d = a ⊙ (G F − T) and γ = Gᵀd:
+
+1. **box**: l ≤ F ≤ u;
+2. **torque** (attainable rows): ‖G F − T‖ ≤ the torque tolerance (the caller's, absolute, N·mm);
+3. **phase 1** (unattainable rows): γᵢ = 0 for a muscle strictly inside its box, γᵢ ≥ 0 at a lower
+   bound, γᵢ ≤ 0 at an upper bound. Muscles with γᵢ ≠ 0 are fixed at their bound by phase 1; the
+   rest (γᵢ = 0: *undetermined*) are what phase 2 may move;
+4. **phase 2** (on the undetermined muscles; all muscles when attainable): a multiplier ν ∈ R³ with
+   μᵢ = wᵢFᵢ − gᵢ·ν = 0 inside the box, μᵢ ≥ 0 at a lower and ≤ 0 at an upper bound. When the
+   undetermined columns of an unattainable row are independent, G F = τ* fixes them: F is the only
+   phase-1 solution and this condition holds trivially.
+
+Muscles pinned by l = u take part in no sign condition. A muscle counts as at a bound when its
+distance to it is within ``max(force_tol, THRESHOLDS.bound · (uᵢ − lᵢ))``; near a bound it must
+satisfy the weaker (bound) condition only.
+
+**Scale-aware thresholds.** Each condition is a sum of terms, and its violation is measured
+relative to the magnitude of those terms (the quantity its rounding and a solver's accuracy scale
+with), so one threshold serves every weight, axis weight and torque magnitude:
+
+* box: relative to the row's force scale s_F = max(|lᵢ|, |uᵢ|, |Fᵢ|) (N);
+* torque: ‖G F − T‖ / (1 + ‖T‖) is reported; the caller's tolerance decides (it is not a certificate
+  threshold but the definition of *attainable*);
+* phase 1: |γᵢ| relative to pᵢ = Σₖ |Gₖᵢ| aₖ (Σⱼ |Gₖⱼ| s_F + |Tₖ|) — every term of gᵢ·d expanded;
+* phase 2: |μᵢ| relative to cᵢ = wᵢ s_F + Σₖ |Gₖᵢ| |νₖ|.
+
+The certificate of a row is the largest of these relative violations (dimensionless); the row is
+certified when it is ≤ ``THRESHOLDS.kkt`` and (attainable rows) the torque is within tolerance.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
-__all__ = ["kkt_violation"]
+__all__ = ["Thresholds", "THRESHOLDS", "kkt_violation", "certify_rows", "phase1_violation", "box_violation",
+           "near_bounds", "safe_norm"]
+
+
+@dataclass(frozen=True)
+class Thresholds:
+    """The certificate's thresholds (dimensionless, relative to the scales in the module doc).
+
+    ``kkt``: largest accepted relative violation of any optimality condition. ``bound``: relative
+    distance (of the box width uᵢ − lᵢ) within which a muscle may count as at its bound, and the
+    relative amount by which a third-party solver's answer may leave the box before it is rejected
+    rather than rounded onto it."""
+
+    kkt: float = 1e-7
+    bound: float = 1e-7
+
+
+THRESHOLDS = Thresholds()
+_TINY = np.finfo(float).tiny
+
+
+def safe_norm(x: np.ndarray, axis: int = -1) -> np.ndarray:
+    """Euclidean norm that does not overflow for entries up to the largest float (scaled by max |x|)."""
+    m = np.max(np.abs(x), axis=axis, keepdims=True)
+    safe = np.where(m > 0, m, 1.0)
+    with np.errstate(over="ignore", invalid="ignore"):
+        out = np.squeeze(m, axis=axis) * np.sqrt(np.sum((x / safe) ** 2, axis=axis))
+    return out
+
+
+# ------------------------------------------------------------------ vectorised terms (rows last)
+# Layout: G (3, n) shared or (3, n, m) per row; T (3, m); F (n, m); l, u, w (n,); a (3,).
+def _torque(G: np.ndarray, F: np.ndarray) -> np.ndarray:
+    return G @ F if G.ndim == 2 else np.einsum("anm,nm->am", G, F)
+
+
+def _gradient(G: np.ndarray, d: np.ndarray) -> np.ndarray:
+    return G.T @ d if G.ndim == 2 else np.einsum("anm,am->nm", G, d)
+
+
+def force_scale(F: np.ndarray, l: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """(m,) s_F = max(|lᵢ|, |uᵢ|, |Fᵢ|) over the muscles (N), at least the smallest normal float."""
+    b = float(np.max(np.maximum(np.abs(l), np.where(np.isfinite(u), np.abs(u), 0.0)), initial=0.0))
+    return np.maximum(np.maximum(np.max(np.abs(F), axis=0), b), _TINY)
+
+
+def near_bounds(F: np.ndarray, l: np.ndarray, u: np.ndarray, force_tol: float,
+                th: Thresholds = THRESHOLDS) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(near lower, near upper, pinned) masks (n, m): within max(force_tol, th.bound·(u − l)) of the bound."""
+    span = np.maximum(u - l, 0.0)
+    pinned = np.broadcast_to((span <= 0)[:, None], F.shape)
+    eps = np.maximum(force_tol, th.bound * span)[:, None]
+    near_l = ((F - l[:, None]) <= eps) & ~pinned
+    near_u = ((u[:, None] - F) <= eps) & ~pinned
+    return near_l, near_u, pinned
+
+
+def _sign_violation(x: np.ndarray, near_l: np.ndarray, near_u: np.ndarray, pinned: np.ndarray) -> np.ndarray:
+    """Violation of "x = 0 inside, x ≥ 0 at a lower bound, x ≤ 0 at an upper bound" per entry (a muscle
+    near both bounds, or pinned, may have either sign)."""
+    v = np.where(near_l, np.maximum(-x, 0.0), np.abs(x))
+    v = np.where(near_u, np.where(near_l, 0.0, np.maximum(x, 0.0)), v)
+    return np.where(pinned, 0.0, v)
+
+
+def box_violation(F: np.ndarray, l: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """(m,) largest box violation relative to the force scale s_F."""
+    v = np.maximum(np.max(np.maximum(l[:, None] - F, F - u[:, None]), axis=0), 0.0)
+    return v / force_scale(F, l, u)
+
+
+def phase1_violation(G: np.ndarray, T: np.ndarray, F: np.ndarray, l: np.ndarray, u: np.ndarray, a: np.ndarray,
+                     force_tol: float, th: Thresholds = THRESHOLDS) -> tuple[np.ndarray, np.ndarray]:
+    """Condition 3 for rows-last arrays: (relative violation (m,), undetermined muscles (n, m))."""
+    near_l, near_u, pinned = near_bounds(F, l, u, force_tol, th)
+    d = a[:, None] * (_torque(G, F) - T)
+    gamma = _gradient(G, d)
+    absG = np.abs(G)
+    mag = _torque(absG, np.broadcast_to(force_scale(F, l, u), F.shape)) + np.abs(T)  # (3, m) N·mm
+    p = _gradient(absG, a[:, None] * mag)  # (n, m): every term of gᵢ·d, in absolute value
+    p = np.maximum(p, _TINY)
+    viol = np.max(_sign_violation(gamma, near_l, near_u, pinned) / p, axis=0, initial=0.0)
+    undetermined = (np.abs(gamma) <= th.kkt * p) & ~pinned
+    return viol, undetermined
+
+
+# ------------------------------------------------------------------ phase 2 (per row)
+def _multiplier_violation(G: np.ndarray, wF: np.ndarray, w: np.ndarray, sF: float, rows: np.ndarray,
+                          near_l: np.ndarray, near_u: np.ndarray) -> float:
+    """min over ν of maxᵢ violation(μᵢ)/cᵢ over the muscles ``rows`` (condition 4), one row.
+
+    ν is first estimated by least squares on the muscles inside their box (scaled by 1/√wᵢ, the
+    metric of the objective); cᵢ uses that estimate. If the estimate does not certify (ν not unique:
+    fewer than three independent free columns, or sign conditions that need ν's freedom), a small LP
+    (HiGHS) finds the ν of least relative violation."""
+    idx = np.flatnonzero(rows)
+    if idx.size == 0:
+        return 0.0
+    free = rows & ~near_l & ~near_u
+    Gi = G[:, idx]
+    f = np.flatnonzero(free)
+    src = f if f.size else idx
+    sw = np.sqrt(w[src])
+    nu0, *_ = np.linalg.lstsq((G[:, src] / sw).T, wF[src] / sw, rcond=None)
+
+    def relviol(nu: np.ndarray) -> float:
+        c = w[idx] * sF + np.abs(Gi).T @ np.abs(nu)
+        mu = wF[idx] - Gi.T @ nu
+        v = _sign_violation(mu[:, None], near_l[idx, None], near_u[idx, None], np.zeros((idx.size, 1), bool))[:, 0]
+        return float(np.max(v / np.maximum(c, _TINY)))
+
+    v0 = relviol(nu0)
+    if v0 <= THRESHOLDS.kkt:
+        return v0
+    from scipy.optimize import linprog
+
+    c = np.maximum(w[idx] * sF + np.abs(Gi).T @ np.abs(nu0), _TINY)
+    A, b = [], []
+    for k, i in enumerate(idx):
+        g, r = G[:, i] / c[k], wF[i] / c[k]
+        if not near_l[i]:  # μ ≤ s c   ⇔  −g·ν − s ≤ −r   (inside, or at the upper bound)
+            A.append(np.append(-g, -1.0))
+            b.append(-r)
+        if not near_u[i]:  # −μ ≤ s c  ⇔  g·ν − s ≤ r    (inside, or at the lower bound)
+            A.append(np.append(g, -1.0))
+            b.append(r)
+    if not A:
+        return 0.0
+    res = linprog(np.array([0.0, 0.0, 0.0, 1.0]), A_ub=np.array(A), b_ub=np.array(b),
+                  bounds=[(None, None)] * 3 + [(0, None)], method="highs")
+    if res.status != 0:
+        return float("inf")
+    return min(v0, relviol(res.x[:3]))
+
+
+def certify_rows(G: np.ndarray, T: np.ndarray, F: np.ndarray, w: np.ndarray, l: np.ndarray, u: np.ndarray,
+                 a: np.ndarray, torque_tol: np.ndarray, force_tol: float,
+                 th: Thresholds = THRESHOLDS) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Certificate of N rows, G (N|1, 3, n), T (N, 3), F (N, n); ``torque_tol`` (N,) N·mm absolute.
+
+    Attainability is decided here, from the forces: a row is attainable iff ‖G F − T‖ ≤ torque_tol.
+    Returns (certificate (N,) dimensionless, attainable (N,), certified (N,)). Non-finite forces are
+    never certified."""
+    N, n = F.shape
+    finite = np.all(np.isfinite(F), axis=1)
+    Fc = np.where(finite[:, None], F, 0.0).T  # (n, N)
+    Gc = G[0] if G.shape[0] == 1 else np.transpose(G, (1, 2, 0))
+    Tc = T.T
+    resid = safe_norm(_torque(Gc, Fc) - Tc, axis=0)
+    attainable = resid <= torque_tol
+    box = box_violation(Fc, l, u)
+    p1, undetermined = phase1_violation(Gc, Tc, Fc, l, u, a, force_tol, th)
+    near_l, near_u, pinned = near_bounds(Fc, l, u, force_tol, th)
+    sF = force_scale(Fc, l, u)
+    torque_rel = resid / (1.0 + safe_norm(Tc, axis=0))
+    kkt = np.where(attainable, box, np.maximum(box, p1))
+    for i in range(N):
+        Gi = Gc if Gc.ndim == 2 else Gc[:, :, i]
+        if attainable[i]:
+            rows = ~pinned[:, i]
+        else:
+            rows = undetermined[:, i]
+            k = int(rows.sum())
+            if k == 0 or (k <= 3 and np.linalg.matrix_rank(Gi[:, rows], tol=1e-9 * np.abs(Gi[:, rows]).max()) == k):
+                continue  # G F = τ* fixes the undetermined muscles: the phase-1 solution is unique
+        mv = _multiplier_violation(Gi, w * Fc[:, i], w, float(sF[i]), rows, near_l[:, i], near_u[:, i])
+        kkt[i] = max(kkt[i], mv)
+    kkt = np.where(finite, kkt, np.inf)
+    ok = finite & (kkt <= th.kkt)
+    cert = np.where(attainable, np.maximum(kkt, torque_rel), kkt)
+    return cert, attainable & finite, ok
 
 
 def kkt_violation(
@@ -30,68 +227,11 @@ def kkt_violation(
     attainable: bool = True,
     tol: float = 1e-9,
 ) -> float:
-    """Largest relative KKT violation of F for one row (G (3, n), T (3,), F (n,))."""
-    a = np.ones(3) if axis_weights is None else axis_weights
-    Tn = 1.0 + float(np.linalg.norm(T))
-    fscale = 1.0 + float(np.max(np.abs(w * F)))
-    bscale = 1.0 + float(np.max(np.abs(np.where(np.isfinite(u), u, 0.0))))
-    viol = [float(max(np.max(l - F), np.max(F - u), 0.0)) / bscale]
-    span = np.maximum(u - l, 0.0)
-    # A muscle pinned by lower == upper has a multiplier of either sign: it takes part in no sign test.
-    pinned = span <= tol * (1.0 + np.abs(u))
-    at_l = ((F - l) <= tol * (1.0 + span)) & ~pinned
-    at_u = ((u - F) <= tol * (1.0 + span)) & ~at_l & ~pinned
-    free = ~(at_l | at_u | pinned)
-    produced = G @ F
-    if attainable:
-        viol.append(float(np.linalg.norm(produced - T)) / Tn)
-    else:
-        d = a * (produced - T)
-        grad = G.T @ d  # ∂/∂F of ½ Σ a (G F − T)²
-        gscale = 1.0 + float(np.linalg.norm(G, axis=0).max() * np.linalg.norm(d))
-        viol.append(float(np.max(np.abs(grad[free]), initial=0.0)) / gscale)
-        viol.append(float(np.max(-grad[at_l], initial=0.0)) / gscale)
-        viol.append(float(np.max(grad[at_u], initial=0.0)) / gscale)
-    if not attainable:
-        # On the least-residual face ν is only defined up to the face normal; the bounds that phase 1
-        # forces are certified above, so only muscles phase 1 left undetermined (gᵢ·d = 0) count here.
-        d = a * (produced - T)
-        grad = G.T @ d
-        gscale = 1.0 + float(np.linalg.norm(G, axis=0).max() * np.linalg.norm(d))
-        undetermined = np.abs(grad) <= 1e-7 * gscale
-        at_l, at_u = at_l & undetermined, at_u & undetermined
-    viol.append(_multiplier_violation(G, w * F, free, at_l, at_u) / fscale)
-    return max(viol)
-
-
-def _multiplier_violation(G: np.ndarray, wF: np.ndarray, free: np.ndarray, at_l: np.ndarray, at_u: np.ndarray) -> float:
-    """min over ν of the largest violation of wF = Gᵀν (free), wF − Gᵀν ≥ 0 (lower), ≤ 0 (upper).
-
-    With three independent free columns ν is unique (least squares). Otherwise ν has freedom the
-    sign conditions may need, so the smallest violation is found by a small LP (HiGHS)."""
-    Gf = G[:, free]
-    if free.sum() >= 3 and np.linalg.matrix_rank(Gf) == 3:
-        nu, *_ = np.linalg.lstsq(Gf.T, wF[free], rcond=None)
-        mu = wF - G.T @ nu
-        return max(
-            float(np.max(np.abs(mu[free]), initial=0.0)),
-            float(np.max(-mu[at_l], initial=0.0)),
-            float(np.max(mu[at_u], initial=0.0)),
-        )
-    from scipy.optimize import linprog
-
-    rows, rhs = [], []
-    for i in np.flatnonzero(free):  # |wF_i − g_i·ν| ≤ s
-        rows += [np.append(-G[:, i], -1.0), np.append(G[:, i], -1.0)]
-        rhs += [-wF[i], wF[i]]
-    for i in np.flatnonzero(at_l):  # g_i·ν − wF_i ≤ s
-        rows.append(np.append(G[:, i], -1.0))
-        rhs.append(wF[i])
-    for i in np.flatnonzero(at_u):  # wF_i − g_i·ν ≤ s
-        rows.append(np.append(-G[:, i], -1.0))
-        rhs.append(-wF[i])
-    if not rows:
-        return 0.0
-    res = linprog(np.array([0, 0, 0, 1.0]), A_ub=np.array(rows), b_ub=np.array(rhs),
-                  bounds=[(None, None)] * 3 + [(0, None)], method="highs")
-    return float(res.fun) if res.status == 0 else float("inf")
+    """Certificate of one row (G (3, n), T (3,), F (n,)): the largest relative violation of the
+    optimality conditions (module doc). ``attainable`` says which problem F claims to solve
+    (the torque term counts relative to 1 + ‖T‖); ``tol`` is the force tolerance (N) for at-bound."""
+    a = np.ones(3) if axis_weights is None else np.asarray(axis_weights, dtype=float)
+    T = np.asarray(T, dtype=float)
+    tt = np.array([np.inf if attainable else 0.0])
+    cert, att, _ = certify_rows(np.asarray(G, float)[None], T[None], np.asarray(F, float)[None], w, l, u, a, tt, tol)
+    return float(cert[0])

@@ -1,25 +1,40 @@
-"""Third-party per-row backends for the nonnegative QP, and the backend registry.
+"""The backend registry of the bounded QP (:class:`~._qp_problem.BoundedQP` → named backend →
+:class:`~._qp_problem.QPSolution`), built from the imports that succeed, as qpsolvers does.
 
-Each backend solves the same lexicographic problem as the project's engine, one row per call:
-first ``min ½ FᵀWF  s.t. G F = T, l ≤ F ≤ u``; if the solver finds it infeasible, phase 1
-``min Σ aₖ sₖ²  s.t. G F + s = T, l ≤ F ≤ u`` gives the least-residual torque τ* = G F, then phase 2
-solves the first problem with T replaced by τ*. Muscles pinned by ``lower == upper`` are eliminated
-first (several solvers reject equal bounds).
+* ``dual_newton`` (default; alias ``active_set``, its former name): the project's batched engine —
+  a dual semi-smooth Newton method whose last step is an exact active-set solve (:mod:`._qp_dual`),
+  with facet enumeration of the attainable zonotope for unattainable torques (:mod:`._qp_zonotope`),
+  every row certified (:mod:`._qp_engine`);
+* ``clarabel``, ``osqp``, ``daqp``, ``quadprog`` (through qpsolvers) and ``cvxpy`` (with Clarabel):
+  third-party solvers, one row per call, behind the shared two-phase driver (:mod:`._qp_two_phase`).
+
+Every backend may leave rows unsolved; :mod:`._qp_solve` re-solves them with the reference and
+certifies every answer with the one certificate (:mod:`allocator._certify`).
 """
 
 from __future__ import annotations
 
 import importlib
 import warnings
-from collections.abc import Callable
 from functools import lru_cache
 from typing import Any
 
 import numpy as np
 
-__all__ = ["available_backends", "ALL_BACKENDS", "solve_row_with"]
+from .._certify import certify_rows
+from .._errors import UnknownBackendError
+from ._qp_problem import BoundedQP, QPSolution
+from ._qp_two_phase import accept, two_phase
 
-ALL_BACKENDS = ("active_set", "clarabel", "osqp", "daqp", "quadprog", "cvxpy")
+__all__ = ["Backend", "DualNewton", "RowBackend", "KNOWN_BACKENDS", "ALIASES", "DEFAULT_BACKEND",
+           "available_backends", "get_backend", "canonical_backend", "ALL_BACKENDS", "solve_row_with"]
+
+DEFAULT_BACKEND = "dual_newton"
+#: Every backend this package knows, whether or not its package imports here (default first).
+KNOWN_BACKENDS = ("dual_newton", "clarabel", "osqp", "daqp", "quadprog", "cvxpy")
+ALL_BACKENDS = KNOWN_BACKENDS  # former name, kept for importers
+#: Accepted old names: ``active_set`` was the default backend's name before it was named for its method.
+ALIASES = {"active_set": "dual_newton"}
 _QPSOLVERS = ("clarabel", "osqp", "daqp", "quadprog")
 _PD_ONLY = ("daqp", "quadprog")
 _SPARSE = ("clarabel", "osqp")
@@ -31,26 +46,89 @@ _SETTINGS: dict[str, dict[str, Any]] = {
 }
 
 
-@lru_cache(maxsize=1)
-def available_backends() -> tuple[str, ...]:
-    """Backends whose packages import on this machine (``active_set`` is always there)."""
-    out = ["active_set"]
-    try:
-        import qpsolvers
+class Backend:
+    """A named solver of :class:`BoundedQP`. ``solve`` returns a :class:`QPSolution` whose ``solved``
+    marks the rows it certified; the others are the caller's (the reference)."""
 
-        out += [b for b in _QPSOLVERS if b in qpsolvers.available_solvers]
-    except ImportError:  # pragma: no cover - qpsolvers is a dependency
-        pass
-    try:
-        cp = importlib.import_module("cvxpy")
-        if "CLARABEL" in cp.installed_solvers():
-            out.append("cvxpy")
-    except ImportError:  # pragma: no cover
-        pass
-    return tuple(out)
+    name: str
+    description: str
+
+    def solve(self, qp: BoundedQP) -> QPSolution:  # pragma: no cover - interface
+        raise NotImplementedError
 
 
-def _qp_solve(solver: str, P: np.ndarray, A: np.ndarray, b: np.ndarray, lb: np.ndarray, ub: np.ndarray) -> np.ndarray | None:
+class DualNewton(Backend):
+    name = "dual_newton"
+    description = ("Batched dual semi-smooth Newton method with an exact active-set finish; unattainable "
+                   "torques by facet enumeration of the attainable set; vectorised over rows.")
+
+    def solve(self, qp: BoundedQP) -> QPSolution:
+        from ._qp_engine import solve_exact
+
+        return solve_exact(qp)
+
+
+class RowBackend(Backend):
+    """A third-party solver answering one row per call through the shared two-phase driver. Pinned
+    muscles (l = u) are eliminated first (several solvers reject equal bounds); an answer that is
+    not an admissible array is discarded (the row stays unsolved), never clipped into shape."""
+
+    def __init__(self, name: str, description: str):
+        self.name, self.description = name, description
+
+    def row(self, G, T, w, l, u, a, tol):
+        """(x or None, attainable) on non-pinned muscles; ``tol`` the absolute torque tolerance, N·mm."""
+        if self.name == "cvxpy":
+            return _cvxpy_row(G, T, w, l, u, a, tol)
+        return _qpsolvers_row(self.name, G, T, w, l, u, a, tol)
+
+    def solve(self, qp: BoundedQP) -> QPSolution:
+        N, n = qp.n_rows, qp.n_muscles
+        out = QPSolution.empty(N, n, self.name)
+        row = solve_row_with(self.name)
+        tt = qp.torque_tol
+        got = np.zeros(N, dtype=bool)
+        for i in range(N):
+            x, _ = row(qp.G_row(i), qp.T[i], qp.weights, qp.lower, qp.upper, qp.axis_weights, float(tt[i]))
+            if x is not None:
+                out.forces[i], got[i] = x, True
+        idx = np.flatnonzero(got)
+        if idx.size:
+            G = qp.G if qp.shared else qp.G[idx]
+            cert, att, ok = certify_rows(G, qp.T[idx], out.forces[idx], qp.weights, qp.lower, qp.upper,
+                                         qp.axis_weights, tt[idx], qp.tolerances.force_N)
+            out.certificate[idx], out.attainable[idx], out.solved[idx] = cert, att, ok
+        return out
+
+
+def solve_row_with(backend: str):
+    """Row solver ``f(G, T, w, l, u, a, tol) -> (F or None, attainable)`` of a registered per-row
+    backend on the full muscle set (pinned muscles eliminated; answers validated by :func:`accept`)."""
+    be = get_backend(backend)
+    if not isinstance(be, RowBackend):
+        raise UnknownBackendError("backend", f"{backend!r} is not a per-row backend",
+                                  choices=[b for b in available_backends() if isinstance(get_backend(b), RowBackend)])
+
+    def solve(G, T, w, l, u, a, tol):
+        var = u - l > 0
+        F = l.copy()
+        if not var.any():
+            return F, bool(np.linalg.norm(G @ F - T) <= tol)
+        try:
+            x, att = be.row(G[:, var], T - G[:, ~var] @ l[~var], w[var], l[var], u[var], a, tol)
+        except Exception:  # noqa: BLE001 - a third-party solver that raises is a failed row: the reference answers
+            return None, False
+        x = accept(x, l[var], u[var])
+        if x is None:
+            return None, False
+        F[var] = x
+        return F, bool(att)
+
+    return solve
+
+
+# ------------------------------------------------------------------ qpsolvers
+def _qp_solve(solver: str, P, A, b, lb, ub) -> np.ndarray | None:
     from qpsolvers import Problem, solve_problem
     from scipy.sparse import csc_matrix
 
@@ -59,7 +137,7 @@ def _qp_solve(solver: str, P: np.ndarray, A: np.ndarray, b: np.ndarray, lb: np.n
     prob = Problem(P=P, q=np.zeros(P.shape[0]), A=A, b=b, lb=lb, ub=ub)
     try:
         with warnings.catch_warnings():
-            # Infeasibility is expected in phase 0 for unattainable torques; the status tells us.
+            # Infeasibility is expected for unattainable torques; the status tells us.
             warnings.simplefilter("ignore")
             sol = solve_problem(prob, solver=solver, **_SETTINGS[solver])
     except Exception:  # noqa: BLE001 - a solver that raises is a failed solve, reported by status
@@ -69,102 +147,149 @@ def _qp_solve(solver: str, P: np.ndarray, A: np.ndarray, b: np.ndarray, lb: np.n
     return np.asarray(sol.x, dtype=float)
 
 
+class _Qpsolvers:
+    """The two primitives of :mod:`._qp_two_phase` through one qpsolvers solver."""
+
+    def __init__(self, solver: str):
+        self.name = solver
+
+    def effort(self, G, tau, w, l, u):
+        return _qp_solve(self.name, np.diag(w), G, tau, l, u)
+
+    def least_residual(self, G, T, a, l, u):
+        # min Σ aₖ sₖ²  s.t.  G x + s = T, l ≤ x ≤ u  (x, s) — the slack form every QP solver takes.
+        m = w_size = G.shape[1]
+        reg = 1e-12 if self.name in _PD_ONLY else 0.0  # daqp and quadprog need P positive definite
+        P = np.zeros((m + 3, m + 3))
+        P[:m, :m] = reg * np.eye(w_size)
+        P[m:, m:] = np.diag(a)
+        A = np.hstack([G, np.eye(3)])
+        big = np.full(3, np.inf) if self.name != "quadprog" else np.full(3, 1e12)
+        y = _qp_solve(self.name, P, A, T, np.concatenate([l, -big]), np.concatenate([u, big]))
+        return None if y is None else y[:m]
+
+
 def _qpsolvers_row(solver: str, G, T, w, l, u, a, tol):
-    m = w.size
-    x = _qp_solve(solver, np.diag(w), G, T, l, u)
-    if x is not None and np.linalg.norm(G @ x - T) <= max(tol, 1e-7 * (1 + np.linalg.norm(T))):
-        return x, True
-    reg = 1e-12 if solver in _PD_ONLY else 0.0
-    P1 = np.zeros((m + 3, m + 3))
-    P1[:m, :m] = reg * np.diag(w)
-    P1[m:, m:] = np.diag(a)
-    A1 = np.hstack([G, np.eye(3)])
-    inf = np.full(3, np.inf) if solver != "quadprog" else np.full(3, 1e12)
-    y = _qp_solve(solver, P1, A1, T, np.concatenate([l, -inf]), np.concatenate([u, inf]))
-    if y is None:
-        return None, False
-    tau = G @ y[:m]
-    x = _qp_solve(solver, np.diag(w), G, tau, l, u)
-    if x is None:
-        x = np.clip(y[:m], l, u)
-    return x, bool(np.linalg.norm(tau - T) <= tol)
+    """One row through qpsolvers' ``solver`` (the two-phase driver); (x or None, attainable)."""
+    return two_phase(_Qpsolvers(solver), G, T, w, l, u, a, tol)
 
 
+# ------------------------------------------------------------------ cvxpy
 class _CvxpyCache:
-    """Parametrised cvxpy problems, one set per number of free muscles (built once, DPP-compiled)."""
+    """Parametrised cvxpy problems, built once per shape and DPP-compiled: the effort problem per
+    (equations, muscles), the least-residual problem per muscle count."""
 
     def __init__(self) -> None:
-        self._by_m: dict[int, Any] = {}
+        self._effort: dict[tuple[int, int], Any] = {}
+        self._error: dict[int, Any] = {}
 
-    def get(self, m: int):
-        if m not in self._by_m:
+    def effort(self, r: int, m: int):
+        if (r, m) not in self._effort:
             import cvxpy as cp
 
             x = cp.Variable(m)
-            Gp, Tp = cp.Parameter((3, m)), cp.Parameter(3)
-            sw = cp.Parameter(m, nonneg=True)
+            Gp, Tp, sw = cp.Parameter((r, m)), cp.Parameter(r), cp.Parameter(m, nonneg=True)
+            lp, up = cp.Parameter(m), cp.Parameter(m)
+            prob = cp.Problem(cp.Minimize(cp.sum_squares(cp.multiply(sw, x))), [Gp @ x == Tp, x >= lp, x <= up])
+            self._effort[(r, m)] = (x, Gp, Tp, sw, lp, up, prob)
+        return self._effort[(r, m)]
+
+    def error(self, m: int):
+        if m not in self._error:
+            import cvxpy as cp
+
+            x = cp.Variable(m)
             SG, sT = cp.Parameter((3, m)), cp.Parameter(3)  # √a ⊙ G and √a ⊙ T (keeps the problem DPP)
             lp, up = cp.Parameter(m), cp.Parameter(m)
-            box = [x >= lp, x <= up]
-            effort = cp.Problem(cp.Minimize(cp.sum_squares(cp.multiply(sw, x))), [Gp @ x == Tp] + box)
-            error = cp.Problem(cp.Minimize(cp.sum_squares(SG @ x - sT)), box)
-            self._by_m[m] = (x, Gp, Tp, sw, SG, sT, lp, up, effort, error)
-        return self._by_m[m]
+            prob = cp.Problem(cp.Minimize(cp.sum_squares(SG @ x - sT)), [x >= lp, x <= up])
+            self._error[m] = (x, SG, sT, lp, up, prob)
+        return self._error[m]
 
 
 _CVXPY = _CvxpyCache()
+_CVXPY_KW = {"tol_feas": 1e-11, "tol_gap_abs": 1e-11, "tol_gap_rel": 1e-11}
+
+
+class _Cvxpy:
+    name = "cvxpy"
+
+    def effort(self, G, tau, w, l, u):
+        import cvxpy as cp
+
+        x, Gp, Tp, sw, lp, up, prob = _CVXPY.effort(*G.shape)
+        Gp.value, Tp.value, sw.value, lp.value, up.value = G, tau, np.sqrt(w), l, u
+        try:
+            prob.solve(solver=cp.CLARABEL, **_CVXPY_KW)
+        except cp.error.SolverError:
+            return None
+        if prob.status not in ("optimal", "optimal_inaccurate") or x.value is None:
+            return None
+        return np.asarray(x.value, dtype=float)
+
+    def least_residual(self, G, T, a, l, u):
+        import cvxpy as cp
+
+        x, SG, sT, lp, up, prob = _CVXPY.error(G.shape[1])
+        sa = np.sqrt(a)
+        SG.value, sT.value, lp.value, up.value = sa[:, None] * G, sa * T, l, u
+        try:
+            prob.solve(solver=cp.CLARABEL, **_CVXPY_KW)
+        except cp.error.SolverError:
+            return None
+        return None if x.value is None else np.asarray(x.value, dtype=float)
 
 
 def _cvxpy_row(G, T, w, l, u, a, tol):
-    import cvxpy as cp
+    """One row through cvxpy with Clarabel (the two-phase driver); (x or None, attainable)."""
+    return two_phase(_Cvxpy(), G, T, w, l, u, a, tol)
 
-    x, Gp, Tp, sw, SG, sT, lp, up, effort, error = _CVXPY.get(w.size)
-    sa = np.sqrt(a)
-    Gp.value, Tp.value, sw.value, lp.value, up.value = G, T, np.sqrt(w), l, u
-    SG.value, sT.value = sa[:, None] * G, sa * T
-    kw = {"solver": cp.CLARABEL, "tol_feas": 1e-11, "tol_gap_abs": 1e-11, "tol_gap_rel": 1e-11}
+
+# ------------------------------------------------------------------ registry
+_DESCRIPTIONS = {
+    "clarabel": "Clarabel interior-point QP (through qpsolvers), one row per call.",
+    "osqp": "OSQP operator-splitting QP with solution polishing (through qpsolvers), one row per call.",
+    "daqp": "DAQP dual active-set QP (through qpsolvers), one row per call.",
+    "quadprog": "quadprog Goldfarb–Idnani dual active-set QP (through qpsolvers), one row per call.",
+    "cvxpy": "cvxpy modelling layer with the Clarabel solver, one row per call.",
+}
+
+
+@lru_cache(maxsize=1)
+def _registry() -> dict[str, Backend]:
+    reg: dict[str, Backend] = {"dual_newton": DualNewton()}
     try:
-        effort.solve(**kw)
-        if effort.status in ("optimal", "optimal_inaccurate") and x.value is not None:
-            xv = np.asarray(x.value, dtype=float)
-            if np.linalg.norm(G @ xv - T) <= max(tol, 1e-7 * (1 + np.linalg.norm(T))):
-                return xv, True
-        error.solve(**kw)
-        if x.value is None:
-            return None, False
-        tau = G @ np.asarray(x.value, dtype=float)
-        fallback = np.clip(np.asarray(x.value, dtype=float), l, u)
-        Tp.value = tau
-        effort.solve(**kw)
-        xv = fallback if x.value is None else np.asarray(x.value, dtype=float)
-        return xv, bool(np.linalg.norm(tau - T) <= tol)
-    except cp.error.SolverError:
-        return None, False
+        import qpsolvers
+
+        for b in _QPSOLVERS:
+            if b in qpsolvers.available_solvers:
+                reg[b] = RowBackend(b, _DESCRIPTIONS[b])
+    except ImportError:  # pragma: no cover - qpsolvers is a dependency
+        pass
+    try:
+        cp = importlib.import_module("cvxpy")
+        if "CLARABEL" in cp.installed_solvers():
+            reg["cvxpy"] = RowBackend("cvxpy", _DESCRIPTIONS["cvxpy"])
+    except ImportError:  # pragma: no cover
+        pass
+    return reg
 
 
-def solve_row_with(backend: str) -> Callable[..., tuple[np.ndarray | None, bool]]:
-    """Row solver ``f(G, T, w, l, u, a, tol) -> (F or None, attainable)`` for a third-party backend.
+def available_backends() -> tuple[str, ...]:
+    """Backends whose packages import on this machine, default first (aliases not listed: :data:`ALIASES`)."""
+    return tuple(_registry())
 
-    Pinned muscles (``l == u``) are eliminated before the solver sees the problem.
-    """
-    inner = _cvxpy_row if backend == "cvxpy" else (lambda *args: _qpsolvers_row(backend, *args))
 
-    def solve(G, T, w, l, u, a, tol):
-        var = u - l > 0
-        F = l.copy()
-        if not var.any():
-            return F, bool(np.linalg.norm(G @ F - T) <= tol)
-        try:
-            x, att = inner(G[:, var], T - G[:, ~var] @ l[~var], w[var], l[var], u[var], a, tol)
-            x = None if x is None else np.asarray(x, dtype=float)
-        except Exception:  # noqa: BLE001 - a third-party solver that raises is a failed row: the reference answers
-            return None, False
-        # A solver answer outside the box by more than its tolerance is garbage, not noise to clip;
-        # so is one of the wrong shape or with NaN/inf (comparisons with NaN are False, so test it).
-        if (x is None or x.shape != (int(var.sum()),) or not np.all(np.isfinite(x))
-                or np.any(x < l[var] - 1e-7) or np.any(x > u[var] + 1e-7)):
-            return None, False
-        F[var] = np.clip(x, l[var], u[var])
-        return F, att
+def canonical_backend(name: Any, field: str = "options.backend") -> str:
+    """The registered name for ``name`` (aliases resolved). Raises :class:`UnknownBackendError` naming
+    the valid choices: unknown, or known but not installed here."""
+    if isinstance(name, str):
+        name = ALIASES.get(name, name)
+    if not isinstance(name, str) or name not in KNOWN_BACKENDS:
+        raise UnknownBackendError(field, f"unknown backend {name!r}", choices=available_backends() + tuple(ALIASES))
+    if name not in _registry():
+        raise UnknownBackendError(field, f"backend {name!r} is not installed", choices=available_backends() + tuple(ALIASES))
+    return name
 
-    return solve
+
+def get_backend(name: str) -> Backend:
+    return _registry()[canonical_backend(name)]

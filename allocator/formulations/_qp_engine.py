@@ -1,4 +1,5 @@
-"""The batched exact engine of ``nonnegative_qp`` (backend ``active_set``): chunked, certified.
+"""The batched exact engine of ``nonnegative_qp`` (backend ``dual_newton``, alias ``active_set``):
+chunked, certified.
 
 Units: G in mm (λ-scaled moment arms), T in N·mm, F in N. For each chunk of rows (``CHUNK`` rows,
 component-major so every operation is a contiguous pass):
@@ -8,12 +9,13 @@ component-major so every operation is a contiguous pass):
    with one G per row, Newton's own separation test (and the margin for the rows still open after
    a few iterations);
 2. the other rows: the dual semi-smooth Newton method of :mod:`._qp_dual` — a converged row has
-   ‖G F − T‖ ≤ tol·‖T‖ and satisfies the other KKT conditions by construction (its certificate is
-   the residual relative to 1 + ‖T‖);
+   ‖G F − T‖ within the torque tolerance, and F = clip(W⁻¹Gᵀν, l, u) satisfies the certificate's
+   box, stationarity and sign conditions exactly by construction (so its certificate is the torque
+   term, ‖G F − T‖ / (1 + ‖T‖));
 3. unattainable rows (and rows Newton did not converge on, if they turn out to be unattainable) get
-   the exact lexicographic solution by facet enumeration, checked by
-   :func:`~._qp_zonotope.certify_unattainable` (certificate: the largest relative KKT violation,
-   accepted up to ``CERTIFY_TOL``).
+   the exact lexicographic solution by facet enumeration, checked by the certificate's phase-1 and
+   box conditions (:mod:`allocator._certify`) and the uniqueness of the phase-2 solution
+   (:func:`~._qp_zonotope.certify_unattainable`), accepted up to ``THRESHOLDS.kkt``.
 
 Rows that none of this certifies — geometry not in general position (parallel or coplanar moment
 columns, rank-deficient G), attainable rows on which Newton did not converge — are returned as
@@ -27,52 +29,34 @@ import threading
 from collections import OrderedDict
 from concurrent.futures import ThreadPoolExecutor
 from contextlib import nullcontext
-from dataclasses import dataclass
 
 import numpy as np
 
+from .._certify import THRESHOLDS, safe_norm
 from ._qp_dual import CHUNK, RowGeometry, SharedGeometry, newton_rows
+from ._qp_problem import BoundedQP, QPSolution
 from ._qp_zonotope import Zonotope, certify_unattainable
 
-__all__ = ["EngineResult", "solve_exact", "worker_count", "CERTIFY_TOL"]
+__all__ = ["solve_exact", "worker_count"]
 
-#: Relative KKT violation up to which a lexicographic (unattainable) row is accepted.
-CERTIFY_TOL = 1e-7
 #: Smallest chunk worth a thread of its own.
 MIN_CHUNK = 4096
 #: Newton iterations before open per-row rows get the facet margin test.
 _FIRST_ITER = 8
 
 
-@dataclass
-class EngineResult:
-    forces: np.ndarray  # (N, n) N
-    certificate: np.ndarray  # (N,) relative KKT violation (NaN where unsolved)
-    attainable: np.ndarray  # (N,) bool
-    solved: np.ndarray  # (N,) bool: certified by the engine
+def solve_exact(qp: BoundedQP, *, max_iter: int = 40) -> QPSolution:
+    """Solve the lexicographic bounded QP for every row of ``qp`` (G (N|1, 3, n), T (N, 3) N·mm).
 
-
-def solve_exact(
-    G: np.ndarray,
-    T: np.ndarray,
-    w: np.ndarray,
-    l: np.ndarray,
-    u: np.ndarray,
-    a: np.ndarray,
-    tol_abs: np.ndarray,
-    *,
-    tol: float = 1e-9,
-    max_iter: int = 40,
-) -> EngineResult:
-    """Solve the lexicographic bounded QP for G (N|1, 3, n), T (N, 3) N·mm.
-
-    ``tol_abs`` (N,) N·mm is the accepted torque residual per row (``tol`` × (1 + ‖T‖)); ``tol`` is the
-    strategy's dimensionless tolerance (Newton aims at tol·‖T‖; it is also the relative at-bound
-    threshold of the unattainable-row certificate). w (n,) 1/N², l, u (n,) N, a (3,) 1/(N·mm)²."""
+    Newton aims at ``torque_rel``·‖T‖ (scale-free) and accepts the torque tolerance
+    ``torque_rel``·(1 + ‖T‖) (N·mm) at the iteration limit; ``force_N`` is the at-bound distance of the
+    unattainable-row certificate. Rows it does not certify are returned unsolved."""
+    G, T, w, l, u, a = qp.G, qp.T, qp.weights, qp.lower, qp.upper, qp.axis_weights
+    tol_abs, tol, ftol = qp.torque_tol, qp.tolerances.torque_rel, qp.tolerances.force_N
     N, n = T.shape[0], G.shape[2]
     shared = G.shape[0] == 1
     geo_s, zon_s = shared_setup(G[0], w, l, u, a) if shared else (None, None)
-    out = EngineResult(np.empty((N, n)), np.full(N, np.nan), np.ones(N, dtype=bool), np.zeros(N, dtype=bool))
+    out = QPSolution.empty(N, n, "dual_newton")
 
     def run(bounds: tuple[int, int]) -> None:
         s, e = bounds
@@ -83,7 +67,7 @@ def solve_exact(
             Gc = np.ascontiguousarray(np.transpose(G[s:e], (1, 2, 0)))  # (3, n, m)
             geo = RowGeometry(Gc, w, layout="anm")
             zon = None  # built below for the rows that need it only
-        Fc, cert, att, ok = _chunk(geo, zon, Gc, Tc, w, l, u, a, tol_abs[s:e], tol, max_iter)
+        Fc, cert, att, ok = _chunk(geo, zon, Gc, Tc, w, l, u, a, tol_abs[s:e], tol, ftol, max_iter)
         out.forces[s:e] = Fc.T
         out.certificate[s:e], out.attainable[s:e], out.solved[s:e] = cert, att, ok
 
@@ -168,11 +152,11 @@ def _chunks(N: int) -> list[tuple[int, int]]:
     return [(int(a), int(b)) for a, b in zip(edges[:-1], edges[1:]) if b > a]
 
 
-def _chunk(geo, zon: Zonotope | None, Gc, Tc, w, l, u, a, tol_abs, tol, max_iter):
+def _chunk(geo, zon: Zonotope | None, Gc, Tc, w, l, u, a, tol_abs, tol, ftol, max_iter):
     """One chunk: T (3, m); Gc (3, n) shared with its zonotope ``zon``, or (3, n, m) per row with
     ``zon`` None. Returns F (n, m), certificate (m,), attainable (m,), certified (m,)."""
     n, m = Gc.shape[1], Tc.shape[1]
-    scale = 1.0 + np.sqrt(np.einsum("am,am->m", Tc, Tc))
+    scale = 1.0 + safe_norm(Tc, axis=0)
     F = np.empty((n, m))
     cert = np.full(m, np.nan)
     att = np.ones(m, dtype=bool)
@@ -243,11 +227,11 @@ def _chunk(geo, zon: Zonotope | None, Gc, Tc, w, l, u, a, tol_abs, tol, max_iter
     for top in (3, None):
         # The three most violated facets first; rows they do not certify try every facet.
         Fp, _ = z.project(Tp, top=top)
-        viol, unique = certify_unattainable(Gp, Tp, Fp, l, u, a, max(tol, 1e-9))
+        viol, unique = certify_unattainable(Gp, Tp, Fp, l, u, a, ftol)
         produced = Gp @ Fp if Gp.ndim == 2 else np.einsum("anm,nm->am", Gp, Fp)
-        resid = np.sqrt(np.sum((produced - Tp) ** 2, axis=0))
+        resid = safe_norm(produced - Tp, axis=0)
         # Accepted: certified, and truly beyond the torque tolerance (else attainable: the reference).
-        good = unique & (viol <= CERTIFY_TOL) & (resid > tol_abs[proj])
+        good = unique & (viol <= THRESHOLDS.kkt) & (resid > tol_abs[proj])
         sel = proj[good]
         F[:, sel] = Fp[:, good]
         cert[sel] = viol[good]

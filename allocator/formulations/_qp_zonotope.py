@@ -33,6 +33,8 @@ from itertools import combinations
 
 import numpy as np
 
+from .._certify import box_violation, phase1_violation
+
 __all__ = ["Zonotope", "certify_unattainable", "GENERAL_POSITION_TOL"]
 
 #: Relative size below which a cross product (parallel pair) or a triple product (coplanar triple) of
@@ -305,41 +307,19 @@ def _box_lsq2(H11, H12, H22, b1, b2, vv):
 
 
 def certify_unattainable(
-    G: np.ndarray, T: np.ndarray, F: np.ndarray, l: np.ndarray, u: np.ndarray, a: np.ndarray, tol: float
+    G: np.ndarray, T: np.ndarray, F: np.ndarray, l: np.ndarray, u: np.ndarray, a: np.ndarray, force_tol: float
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Vectorised optimality check of lexicographic solutions, G (3, n) or (3, n, m), T (3, m), F (n, m).
+    """Vectorised certificate of lexicographic solutions, G (3, n) or (3, n, m), T (3, m), F (n, m).
 
-    Phase 1 (d = a ⊙ (G F − T), gradient gₖ·d): gₖ·d = 0 for free muscles, ≥ 0 at a lower bound,
-    ≤ 0 at an upper bound (pinned muscles, lₖ = uₖ, are exempt); violations relative to
-    1 + maxₖ‖gₖ‖·‖d‖. Phase 2: the muscles phase 1 leaves undetermined (free, or |gₖ·d| ≤ 1e-9 ‖gₖ‖‖d‖)
-    must have independent columns — then the forces producing G F with the other muscles at
-    their bounds are unique, hence of least effort. Box violations count relative to 1 + max|u|.
-    Returns (violation (m,), phase-2 unique (m,) bool).
+    The certificate's phase-1 and box conditions (:func:`allocator._certify.phase1_violation`, one set
+    of thresholds); phase 2 holds when the muscles phase 1 leaves undetermined have independent
+    columns (at most two here, not parallel): then the forces producing G F with the other muscles at
+    their bounds are unique, hence of least effort. Returns (violation (m,), phase-2 unique (m,) bool).
     """
     shared = G.ndim == 2
-    if shared:
-        produced = G @ F
-        d = a[:, None] * (produced - T)
-        grad = G.T @ d
-        gn = np.sqrt(np.sum(G * G, axis=0))[:, None]  # (n, 1)
-    else:
-        produced = np.einsum("anm,nm->am", G, F)
-        d = a[:, None] * (produced - T)
-        grad = np.einsum("anm,am->nm", G, d)
-        gn = np.sqrt(np.einsum("anm,anm->nm", G, G))
-    gscale = 1.0 + gn.max(axis=0) * np.sqrt(np.sum(d * d, axis=0))
-    lc, uc = l[:, None], u[:, None]
-    span = np.maximum(u - l, 0.0)[:, None]
-    pinned = span <= 0
-    at_l = ((F - lc) <= tol * (1.0 + span)) & ~pinned
-    at_u = ((uc - F) <= tol * (1.0 + span)) & ~at_l & ~pinned
-    free = ~(at_l | at_u | pinned)
-    viol = np.maximum(np.max(np.maximum(lc - F, F - uc), axis=0), 0.0) / (1.0 + float(np.max(np.abs(u))))
-    g = np.where(free, np.abs(grad), np.where(at_l, -grad, np.where(at_u, grad, 0.0)))
-    viol = np.maximum(viol, np.max(np.maximum(g, 0.0), axis=0) / gscale)
-    # Undetermined by phase 1: free muscles, and bound ones with gₖ·d = 0 to rounding (relative).
-    dn = np.sqrt(np.sum(d * d, axis=0))
-    undetermined = (free | (np.abs(grad) <= 1e-9 * gn * dn)) & ~pinned
+    viol, undetermined = phase1_violation(G, T, F, l, u, a, force_tol)
+    viol = np.maximum(viol, box_violation(F, l, u))
+    gn = np.sqrt(np.sum(G * G, axis=0))[:, None] if shared else np.sqrt(np.einsum("anm,anm->nm", G, G))
     cnt = undetermined.sum(axis=0)
     unique = cnt <= 1
     two = np.flatnonzero(cnt == 2)

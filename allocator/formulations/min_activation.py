@@ -27,8 +27,10 @@ from .._model import EyeModel
 from .._options import OptionSpec, parse_bool, parse_choice
 from .._problem import AllocationProblem
 from ._base import TOLERANCE_SPEC, RawSolution, Strategy, torque_scale
+from ._qp_backends import DEFAULT_BACKEND
 from ._qp_engine import solve_exact
-from ._qp_reference import lexicographic_row
+from ._qp_problem import BoundedQP, Tolerances
+from ._qp_reference import reference_row
 from .nonnegative_qp import bounds_options, resolve_bounds, solve_qp_rows
 
 __all__ = ["MinActivation"]
@@ -56,7 +58,7 @@ class MinActivation(Strategy):
         if method == "auto":
             method = "enumerate" if model.n_muscles <= ENUMERATE_MAX_MUSCLES else "milp"
         out["method"] = method
-        out["backend"] = "active_set"
+        out["backend"] = DEFAULT_BACKEND
         return out
 
     def solve(self, problem: AllocationProblem, resolved: dict[str, Any]) -> RawSolution:
@@ -165,11 +167,11 @@ def _enumerate(G, target, resolved, tol, model: EyeModel):
                 Gr = G if G.shape[0] == 1 else G[sub]
                 # The batched exact engine on the restricted problem: it certifies attainable rows
                 # and proves the others unattainable; only rows it cannot certify go to the reference.
-                eng = solve_exact(Gr, target[sub], w, l, u, resolved["axis_weights"], tol_abs[sub], tol=tol)
+                qp = BoundedQP(Gr, target[sub], w, l, u, resolved["axis_weights"], Tolerances.from_strategy(tol))
+                eng = solve_exact(qp)
                 Fg, okg = eng.forces, eng.solved & eng.attainable
                 for j in np.flatnonzero(~eng.solved):
-                    i = sub[j]
-                    x, att, _ = lexicographic_row(Gb[i], target[i], w, l, u, resolved["axis_weights"], tol_abs[i])
+                    x, att, _ = reference_row(qp, int(j))
                     n_ref += 1
                     if att:
                         Fg[j], okg[j] = x, True
@@ -220,7 +222,8 @@ def _milp(G, target, resolved, tol, model: EyeModel):
                 break
             S = tuple(int(j) for j in np.flatnonzero(sol.x[n:] > 0.5))
             lr, ur = _restricted(resolved, S, n)
-            x, att, _ = lexicographic_row(Gi, target[i], w, lr, ur, resolved["axis_weights"], tol_abs[i])
+            x, att, _ = reference_row(BoundedQP(Gi[None], target[i][None], w, lr, ur, resolved["axis_weights"],
+                                                Tolerances.from_strategy(tol)))
             n_ref += 1
             if att:
                 sets[i].append(tuple(model.muscles[j] for j in S))

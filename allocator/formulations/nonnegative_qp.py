@@ -8,13 +8,14 @@ maximum force. A torque outside the attainable set is not an error: the solution
 first the least weighted torque error Σ aₖ (G F − T)ₖ² (``axis_weights`` a over x, y, z), then the least
 effort among those — with status ``unattainable`` and a nonzero residual.
 
-Backends: ``active_set`` (default; the project's vectorised exact engine, see ``_qp_engine``: dual
-semi-smooth Newton for attainable torques, facet enumeration of the attainable zonotope for the
-others, every row certified; rows it does not certify are re-solved by the reference in
-``_qp_reference`` and counted in ``n_reference``), or a third-party
-solver per row: ``clarabel``, ``osqp``, ``daqp``, ``quadprog`` (through qpsolvers) and ``cvxpy`` (with
-Clarabel). A third-party answer that fails certification falls back to the reference; the result's
-``backend`` says which one answered each row.
+The problem is a :class:`~._qp_problem.BoundedQP`; it is solved by a named backend from the registry
+(:mod:`._qp_backends`): ``dual_newton`` (default; the project's vectorised engine — dual semi-smooth
+Newton with an exact active-set finish for attainable torques, facet enumeration of the attainable
+zonotope for the others; ``active_set`` is accepted as its former name), or a third-party solver per
+row: ``clarabel``, ``osqp``, ``daqp``, ``quadprog`` (through qpsolvers) and ``cvxpy`` (with Clarabel).
+Every answer is certified by the one certificate (:mod:`allocator._certify`); rows a backend does not
+certify are re-solved by the reference (:mod:`._qp_reference`), counted in ``n_reference``, and the
+result's ``backend`` says which one answered each row.
 """
 
 from __future__ import annotations
@@ -23,20 +24,18 @@ from typing import Any
 
 import numpy as np
 
-from .._errors import OptionError, UnknownBackendError
+from .._errors import OptionError
 from .._model import EyeModel
 from .._options import OptionSpec, axis_vector, parse_float, per_muscle
 from .._problem import AllocationProblem
-from .._certify import kkt_violation
 from ._base import TOLERANCE_SPEC, RawSolution, Strategy
-from ._qp_backends import ALL_BACKENDS, available_backends, solve_row_with
-from ._qp_engine import CERTIFY_TOL, solve_exact
-from ._qp_reference import lexicographic_row
+from ._qp_backends import ALIASES, DEFAULT_BACKEND, KNOWN_BACKENDS, canonical_backend
+from ._qp_problem import BoundedQP, Tolerances
+from ._qp_solve import solve_problem, statuses
 
-__all__ = ["NonnegativeQP", "bounds_options", "resolve_bounds"]
+__all__ = ["NonnegativeQP", "bounds_options", "resolve_bounds", "bounded_qp"]
 
 LR_MAX_FORCE_N = 1.471
-# CERTIFY_TOL (imported from the engine): relative KKT violation above which a row is not certified.
 
 
 def bounds_options() -> tuple[OptionSpec, ...]:
@@ -76,17 +75,15 @@ class NonnegativeQP(Strategy):
         "torque error first, then the least effort (status 'unattainable')."
     )
     options_spec = bounds_options() + (
-        OptionSpec("backend", "string", "active_set", "Solver backend.", choices=ALL_BACKENDS),
+        OptionSpec("backend", "string", DEFAULT_BACKEND,
+                   "Solver backend (registry of the bounded QP; 'active_set' is the default's former name).",
+                   choices=KNOWN_BACKENDS + tuple(ALIASES)),
         TOLERANCE_SPEC,
     )
 
     def resolve(self, model: EyeModel) -> dict[str, Any]:
         out = resolve_bounds(self, model)
-        backend = self.option("backend")
-        if backend not in ALL_BACKENDS:
-            raise UnknownBackendError("options.backend", f"unknown backend {backend!r}", choices=available_backends())
-        if backend not in available_backends():
-            raise UnknownBackendError("options.backend", f"backend {backend!r} is not installed", choices=available_backends())
+        backend = canonical_backend(self.option("backend"))
         out["backend"] = backend
         return out
 
@@ -94,47 +91,16 @@ class NonnegativeQP(Strategy):
         return solve_qp_rows(problem.G, problem.torques, resolved, self.tolerance())
 
 
-def filled(N: int, value: str) -> np.ndarray:
-    """(N,) object array of one string (``np.full`` with dtype=object is ~50× slower than fill)."""
-    out = np.empty(N, dtype=object)
-    out.fill(value)
-    return out
+def bounded_qp(G: np.ndarray, T: np.ndarray, resolved: dict[str, Any], tol: float) -> BoundedQP:
+    """The typed problem of G (N|1, 3, n), T (N, 3) with the resolved options and the strategy's
+    ``tolerance`` (both the torque and the force tolerance, as the option documents)."""
+    return BoundedQP(G, T, resolved["weights"], resolved["lower"], resolved["upper"], resolved["axis_weights"],
+                     Tolerances.from_strategy(tol))
 
 
 def solve_qp_rows(G: np.ndarray, T: np.ndarray, resolved: dict[str, Any], tol: float) -> RawSolution:
     """Solve every row of the lexicographic bounded QP with the resolved options (shared with
     ``min_activation``). G (N|1, 3, n), T (N, 3)."""
-    N, n = T.shape[0], G.shape[2]
-    w, l, u, a = resolved["weights"], resolved["lower"], resolved["upper"], resolved["axis_weights"]
-    backend = resolved["backend"]
-    scale = 1.0 + np.sqrt(np.einsum("Ni,Ni->N", T, T))  # torque_scale: 1 + ‖T‖ (N·mm)
-    tol_abs = tol * scale
-    status = filled(N, "optimal")
-    labels = filled(N, backend)
-    if backend == "active_set":
-        eng = solve_exact(G, T, w, l, u, a, tol_abs, tol=tol)
-        F, cert, todo = eng.forces, eng.certificate, ~eng.solved
-        status[~eng.attainable] = "unattainable"
-    else:
-        F = np.zeros((N, n))
-        cert = np.full(N, np.nan)
-        todo = np.ones(N, dtype=bool)
-        row = solve_row_with(backend)
-        for i in range(N):
-            Gi = G[0] if G.shape[0] == 1 else G[i]
-            x, att = row(Gi, T[i], w, l, u, a, tol_abs[i])
-            if x is None:
-                continue
-            c = kkt_violation(Gi, T[i], x, w, l, u, a, attainable=att, tol=max(tol, 1e-9))
-            if c <= CERTIFY_TOL * 10:
-                F[i], cert[i], todo[i] = x, c, False
-                status[i] = "optimal" if att else "unattainable"
-    n_ref = int(todo.sum())
-    for i in np.flatnonzero(todo):
-        Gi = G[0] if G.shape[0] == 1 else G[i]
-        x, att, how = lexicographic_row(Gi, T[i], w, l, u, a, tol_abs[i])
-        c = kkt_violation(Gi, T[i], x, w, l, u, a, attainable=att, tol=max(tol, 1e-9))
-        F[i], cert[i] = x, c
-        labels[i] = f"reference:{how}" if backend == "active_set" else f"reference:{how} ({backend} failed)"
-        status[i] = ("optimal" if att else "unattainable") if c <= CERTIFY_TOL else "solver_error"
-    return RawSolution(forces=F, status=status, backend=labels, certificate=cert, n_reference=n_ref)
+    sol = solve_problem(bounded_qp(G, T, resolved, tol), resolved["backend"])
+    return RawSolution(forces=sol.forces, status=statuses(sol), backend=sol.backend, certificate=sol.certificate,
+                       n_reference=sol.n_reference)

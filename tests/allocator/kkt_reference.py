@@ -53,3 +53,16 @@ def projected_torque_error(G, T, l, u, a=None):
     sa = np.sqrt(a)
     res = lsq_linear(sa[:, None] * G, sa * T, bounds=(l, u), method="trf", tol=1e-14, lsmr_tol="auto", max_iter=10000)
     return float(np.sum(a * (G @ res.x - T) ** 2))
+
+
+def reference_solution(G, T, w, l, u, a, tol_abs):
+    """The allocator's per-row reference solver on one row (G (3, n), T (3,)) with absolute torque
+    tolerance ``tol_abs`` (N·mm): (F, attainable, how). A yardstick for the batched engine."""
+    from allocator.formulations._qp_problem import BoundedQP, Tolerances
+    from allocator.formulations._qp_reference import reference_row
+
+    T = np.asarray(T, dtype=float)
+    rel = tol_abs / (1.0 + np.linalg.norm(T))
+    qp = BoundedQP(np.asarray(G, float)[None], T[None], np.asarray(w, float), np.asarray(l, float),
+                   np.asarray(u, float), np.asarray(a, float), Tolerances(torque_rel=rel, force_N=1e-9))
+    return reference_row(qp)

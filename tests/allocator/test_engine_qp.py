@@ -1,4 +1,4 @@
-"""The batched exact engine of nonnegative_qp (backend active_set) equals the per-row reference.
+"""The batched exact engine of nonnegative_qp (backend dual_newton, alias active_set) equals the per-row reference.
 
 Reference: ``lexicographic_row`` (BVLS + face fixing + daqp, one row at a time) and, for attainable
 torques, daqp called directly. Seeded sets: random feasible torques, torques outside the attainable
@@ -14,7 +14,7 @@ import numpy as np
 from allocator import EyeModel, allocate, allocate_batch
 from allocator._problem import build_problem
 from allocator.formulations import make_strategy
-from allocator.formulations._qp_reference import lexicographic_row
+from tests.allocator.kkt_reference import reference_solution as lexicographic_row
 from allocator.formulations._base import torque_scale
 
 UPPER = 1.471
@@ -70,7 +70,7 @@ def test_feasible_equals_daqp_and_reference(model):
     np.testing.assert_allclose(r.forces, daqp_rows(G, T, w, l, u), atol=1e-9, rtol=0)
     F_ref, att = reference(G, T[:60], w, l, u, np.ones(3))
     check_equal(allocate_batch(T[:60]), F_ref, att)
-    assert r.n_reference == 0 and set(r.backend) == {"active_set"}
+    assert r.n_reference == 0 and set(r.backend) == {"dual_newton"}
     assert np.all(r.certificate <= 1e-9)
 
 

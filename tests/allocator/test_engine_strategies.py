@@ -13,7 +13,7 @@ import pytest
 
 from allocator import allocate, allocate_batch
 from allocator.formulations._base import torque_scale
-from allocator.formulations._qp_reference import lexicographic_row
+from tests.allocator.kkt_reference import reference_solution as lexicographic_row
 from allocator.formulations.min_activation import _small_support
 from allocator.formulations.pseudo_inverse import _augmented_solve, _pinv_rows
 

@@ -64,7 +64,7 @@ def test_unattainable_is_lexicographic(model, shared_set):
             assert r.objective[i] <= x @ x + 1e-7
 
 
-@pytest.mark.parametrize("backend", [b for b in backends() if b != "active_set"])
+@pytest.mark.parametrize("backend", [b for b in backends() if b != "dual_newton"])
 def test_backend_contract(model, shared_set, backend):
     """One contract for every backend: agreement with the default engine to 1e-6 and KKT."""
     ref = allocate_batch(shared_set)

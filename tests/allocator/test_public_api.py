@@ -18,9 +18,10 @@ def test_strategy_catalogue():
         for o in s["options"]:
             assert {"name", "type", "default", "unit", "doc"} <= set(o)
     backend = next(o for o in cat["nonnegative_qp"]["options"] if o["name"] == "backend")
-    assert backend["choices"][0] == "active_set" and set(backend["choices"]) <= {
-        "active_set", "clarabel", "osqp", "daqp", "quadprog", "cvxpy"}
-    assert set(allocator.backends()) >= {"active_set", "clarabel", "osqp", "daqp", "cvxpy"}
+    # The default first; its former name "active_set" stays accepted (an alias, listed last).
+    assert backend["choices"][0] == "dual_newton" and backend["choices"][-1] == "active_set"
+    assert set(backend["choices"]) <= {"dual_newton", "active_set", "clarabel", "osqp", "daqp", "quadprog", "cvxpy"}
+    assert set(allocator.backends()) >= {"dual_newton", "clarabel", "osqp", "daqp", "cvxpy"}
 
 
 def test_result_to_dict_is_keyed_by_muscle_name():
