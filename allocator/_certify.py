@@ -29,7 +29,9 @@ with), so one threshold serves every weight, axis weight and torque magnitude:
 * box: relative to the row's force scale s_F = max(|lᵢ|, |uᵢ|, |Fᵢ|) (N);
 * torque: ‖G F − T‖ / (1 + ‖T‖) is reported; the caller's tolerance decides (it is not a certificate
   threshold but the definition of *attainable*);
-* phase 1: |γᵢ| relative to pᵢ = Σₖ |Gₖᵢ| aₖ (Σⱼ |Gₖⱼ| s_F + |Tₖ|) — every term of gᵢ·d expanded;
+* phase 1: |γᵢ| relative to pᵢ = Σₖ |Gₖᵢ| aₖ (Σⱼ |Gₖⱼ| s_F + |Tₖ|) — every term of gᵢ·d expanded —
+  and a separation proof that T is unattainable (the duality gap of phase 1 below half the squared
+  residual; :func:`phase1_violation`);
 * phase 2: |μᵢ| relative to cᵢ = wᵢ s_F + Σₖ |Gₖᵢ| |νₖ|.
 
 The certificate of a row is the largest of these relative violations (dimensionless); the row is
@@ -115,16 +117,40 @@ def box_violation(F: np.ndarray, l: np.ndarray, u: np.ndarray) -> np.ndarray:
 
 def phase1_violation(G: np.ndarray, T: np.ndarray, F: np.ndarray, l: np.ndarray, u: np.ndarray, a: np.ndarray,
                      force_tol: float, th: Thresholds = THRESHOLDS) -> tuple[np.ndarray, np.ndarray]:
-    """Condition 3 for rows-last arrays: (relative violation (m,), undetermined muscles (n, m))."""
+    """Condition 3 for rows-last arrays: (relative violation (m,), undetermined muscles (n, m)).
+
+    With r = T − G F, e = a ⊙ r and γ' = Gᵀe (= −γ):
+
+    * **signs**: γ'ᵢ = 0 inside the box, ≤ 0 at a lower and ≥ 0 at an upper bound, each relative to
+      pᵢ = Σₖ |Gₖᵢ| aₖ (Σⱼ |Gₖⱼ| s_F + |Tₖ|) (every term of gᵢ·e, in absolute value);
+    * **separation**: the plane e·x = h(e) = max over the box of e·G F' has T beyond it unless
+      T is attainable; the gap h(e) − e·G F = Σᵢ (uᵢ − Fᵢ) max(γ'ᵢ, 0) + (Fᵢ − lᵢ) max(−γ'ᵢ, 0)
+      bounds the least residual, ‖r*‖_a ≥ (1 − gap/‖r‖²_a) ‖r‖_a (‖x‖²_a = Σ aₖxₖ²). A gap below
+      half of ‖r‖²_a proves T unattainable (an attainable T has gap ≥ ‖r‖²_a, whatever the scaling),
+      so an inaccurate answer to an attainable torque is not certified as ``unattainable``. Each γ'ᵢ
+      counts only beyond its rounding, 8 (n + 3) ε pᵢ.
+
+    The violation is the sign violation when the separation holds, else the relative gap (≥ ½).
+    A muscle is undetermined (free for phase 2) where |γ'ᵢ| ≤ kkt · pᵢ."""
     near_l, near_u, pinned = near_bounds(F, l, u, force_tol, th)
-    d = a[:, None] * (_torque(G, F) - T)
-    gamma = _gradient(G, d)
+    r = T - _torque(G, F)
+    e = a[:, None] * r
+    gp = _gradient(G, e)
     absG = np.abs(G)
     mag = _torque(absG, np.broadcast_to(force_scale(F, l, u), F.shape)) + np.abs(T)  # (3, m) N·mm
-    p = _gradient(absG, a[:, None] * mag)  # (n, m): every term of gᵢ·d, in absolute value
-    p = np.maximum(p, _TINY)
-    viol = np.max(_sign_violation(gamma, near_l, near_u, pinned) / p, axis=0, initial=0.0)
-    undetermined = (np.abs(gamma) <= th.kkt * p) & ~pinned
+    p = np.maximum(_gradient(absG, a[:, None] * mag), _TINY)  # (n, m)
+    sign = np.max(_sign_violation(-gp, near_l, near_u, pinned) / p, axis=0, initial=0.0)
+    # Each γ'ᵢ carries the rounding of r (cancellation in G F − T), at most ≈ 8 (n + 3) ε pᵢ: only
+    # what exceeds it counts towards the gap (with axis weights spanning 1e12, that rounding is
+    # the size of the true gradient, and the proof is as strong as floating point allows).
+    noise = 8.0 * (F.shape[0] + 3) * np.finfo(float).eps * p
+    terms = (u[:, None] - F) * np.maximum(gp - noise, 0.0) + (F - l[:, None]) * np.maximum(-gp - noise, 0.0)
+    gap = np.sum(np.where(pinned, 0.0, np.maximum(terms, 0.0)), axis=0)
+    r2 = np.sum(e * r, axis=0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        rel_gap = np.where(r2 > 0, gap / np.where(r2 > 0, r2, 1.0), np.inf)
+    viol = np.where(rel_gap <= 0.5, sign, np.maximum(sign, rel_gap))
+    undetermined = (np.abs(gp) <= th.kkt * p) & ~pinned
     return viol, undetermined
 
 

@@ -27,21 +27,33 @@ class Reference:
         self.used: list[str] = []
 
     def effort(self, G, tau, w, l, u):
+        """daqp; Clarabel when daqp gives no answer or one whose torque is off by more than 1e-10
+        relative (daqp can lose accuracy when the weights span many decades); the better of the two."""
         from qpsolvers import Problem, solve_problem
 
         P = np.diag(w)
+
+        def err(x):
+            return np.linalg.norm(G @ x - tau) / (1.0 + np.linalg.norm(tau))
+
+        best = None
         sol = solve_problem(Problem(P=P, q=np.zeros(w.size), A=G, b=tau, lb=l, ub=u), solver="daqp", primal_tol=1e-12)
         if sol.found and sol.x is not None and np.all(np.isfinite(sol.x)):
-            self.used.append("daqp")
-            return np.asarray(sol.x, dtype=float)
+            best, how = np.asarray(sol.x, dtype=float), "daqp"
+            if err(best) <= 1e-10:
+                self.used.append(how)
+                return best
         with warnings.catch_warnings():  # an infeasible or inaccurate end is reported by the status
             warnings.simplefilter("ignore")
             sol = solve_problem(Problem(P=P, q=np.zeros(w.size), A=G, b=tau, lb=l, ub=u), solver="clarabel",
                                 tol_feas=1e-12, tol_gap_abs=1e-12, tol_gap_rel=1e-12)
         if sol.found and sol.x is not None and np.all(np.isfinite(sol.x)):
-            self.used.append("clarabel")
-            return np.clip(np.asarray(sol.x, dtype=float), l, u)
-        return None
+            x = np.clip(np.asarray(sol.x, dtype=float), l, u)
+            if best is None or err(x) < err(best):
+                best, how = x, "clarabel"
+        if best is not None:
+            self.used.append(how)
+        return best
 
     def least_residual(self, G, T, a, l, u):
         sa = np.sqrt(a)

@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from .._certify import certify_rows
-from ._qp_backends import DEFAULT_BACKEND, get_backend
+from ._qp_backends import DEFAULT_BACKEND, available_backends, get_backend, solve_row_with
 from ._qp_problem import BoundedQP, QPSolution
 from ._qp_reference import reference_row
 
@@ -26,14 +26,33 @@ def solve_problem(qp: BoundedQP, backend: str = DEFAULT_BACKEND) -> QPSolution:
     sol.n_reference += int(todo.size)
     tt = qp.torque_tol
     for i in todo:
-        x, _, how = reference_row(qp, int(i))
-        ok_x = np.all(np.isfinite(x))
-        F = x if ok_x else qp.lower.copy()
-        cert, att, ok = certify_rows(qp.G_row(int(i))[None], qp.T[i][None], F[None], qp.weights, qp.lower, qp.upper,
-                                     qp.axis_weights, tt[i:i + 1], qp.tolerances.force_N)
-        sol.forces[i], sol.certificate[i], sol.attainable[i], sol.solved[i] = F, cert[0], att[0], ok[0] and ok_x
+        i = int(i)
+        x, _, how = reference_row(qp, i)
+        F, cert, att, ok = _certified(qp, i, x)
+        if not ok and _SECOND in available_backends() and be.name != _SECOND:
+            # BVLS loses accuracy when the axis weights span many decades (its rows are scaled by √a);
+            # an interior-point solve of the same two phases is the second opinion.
+            x2, _ = solve_row_with(_SECOND)(qp.G_row(i), qp.T[i], qp.weights, qp.lower, qp.upper, qp.axis_weights,
+                                            float(tt[i]))
+            if x2 is not None:
+                F2, cert2, att2, ok2 = _certified(qp, i, x2)
+                if ok2 or cert2 < cert:
+                    F, cert, att, ok, how = F2, cert2, att2, ok2, _SECOND
+        sol.forces[i], sol.certificate[i], sol.attainable[i], sol.solved[i] = F, cert, att, ok
         sol.backend[i] = f"reference:{how}" if be.name == DEFAULT_BACKEND else f"reference:{how} ({be.name} failed)"
     return sol
+
+
+_SECOND = "clarabel"
+
+
+def _certified(qp: BoundedQP, i: int, x: np.ndarray) -> tuple[np.ndarray, float, bool, bool]:
+    """(forces, certificate, attainable, certified) of answer x to row i; non-finite → the lower bounds."""
+    finite = bool(np.all(np.isfinite(x)))
+    F = x if finite else qp.lower.copy()
+    cert, att, ok = certify_rows(qp.G_row(i)[None], qp.T[i][None], F[None], qp.weights, qp.lower, qp.upper,
+                                 qp.axis_weights, qp.torque_tol[i:i + 1], qp.tolerances.force_N)
+    return F, float(cert[0]), bool(att[0]), bool(ok[0]) and finite
 
 
 def statuses(sol: QPSolution) -> np.ndarray:

@@ -52,11 +52,16 @@ def accept(x, l: np.ndarray, u: np.ndarray) -> np.ndarray | None:
     return np.clip(x, l, u)
 
 
+def _effort(p: Primitives, G, tau, w, l, u) -> np.ndarray | None:
+    # (Scaling to x̃ = √w ⊙ x was measured worse: the torque error of x̃ is magnified by 1/√w.)
+    return accept(p.effort(G, tau, w, l, u), l, u)
+
+
 def two_phase(p: Primitives, G: np.ndarray, T: np.ndarray, w: np.ndarray, l: np.ndarray, u: np.ndarray,
               a: np.ndarray, torque_tol: float) -> tuple[np.ndarray | None, bool]:
     """Lexicographic solution of one row with no pinned muscle (G (3, k), T (3,) N·mm; ``torque_tol``
     absolute, N·mm). Returns (x or None, attainable)."""
-    x = accept(p.effort(G, T, w, l, u), l, u)
+    x = _effort(p, G, T, w, l, u)
     if x is not None and safe_norm(G @ x - T) <= torque_tol:
         return x, True
     y = accept(p.least_residual(G, T, a, l, u), l, u)
@@ -66,8 +71,9 @@ def two_phase(p: Primitives, G: np.ndarray, T: np.ndarray, w: np.ndarray, l: np.
     if safe_norm(tau - T) <= torque_tol:
         # Attainable after all (effort failed on T itself, a rounding-level boundary case): least
         # effort for τ* = G y, which y proves attainable; y itself if that fails (the certificate judges).
-        x2 = accept(p.effort(G, tau, w, l, u), l, u)
-        return (x2 if x2 is not None else y), True
+        x2 = _effort(p, G, tau, w, l, u)
+        good = x2 is not None and safe_norm(G @ x2 - T) <= torque_tol
+        return (x2 if good else y), True
     F = y.copy()
     _, undetermined = phase1_violation(G, T[:, None], y[:, None], l, u, a, 0.0)
     undetermined = undetermined[:, 0]
@@ -92,7 +98,7 @@ def two_phase(p: Primitives, G: np.ndarray, T: np.ndarray, w: np.ndarray, l: np.
             F[R] = xr
             return F, False
     Q = orth(GR, rcond=1e-10)
-    xr = accept(p.effort(Q.T @ GR, Q.T @ rhs, w[R], l[R], u[R]), l[R], u[R])
+    xr = _effort(p, Q.T @ GR, Q.T @ rhs, w[R], l[R], u[R])
     if xr is not None:
         F[R] = xr
     return F, False
