@@ -12,7 +12,35 @@ from ._errors import GazeError, TorqueError
 from ._gaze import gaze_rotations, normalise_gaze
 from ._model import EyeModel
 
-__all__ = ["AllocationProblem", "GazeArray", "build_problem", "as_torques"]
+__all__ = ["AllocationProblem", "GazeArray", "build_problem", "as_torques", "TORQUE_LIMIT_NMM"]
+
+#: Largest accepted torque component, N·mm: a million million times the strongest attainable torque
+#: of a human eye (≈ 100 N·mm), and far below where squares of torques overflow (≈ 1e154). Beyond it
+#: no answer differs (the torque is unattainable in its direction), and floating point cannot
+#: compute residuals, so validation refuses it and says so.
+TORQUE_LIMIT_NMM = 1e12
+
+
+def reject_non_real(value: Any, field: str, error: type) -> None:
+    """Raise ``error(field, …)`` for arrays of booleans, complex numbers, dates or times (numpy would
+    silently turn them into numbers: True → 1, 1+2j → 1, a date → days since 1970)."""
+    kind = getattr(getattr(value, "dtype", None), "kind", None)
+    if kind is None and isinstance(value, (list, tuple)) and value:
+        probe = value
+        while isinstance(probe, (list, tuple)) and probe:
+            probe = probe[0]
+        if isinstance(probe, (dict, type(None))) or (isinstance(probe, (int, float)) and not isinstance(probe, bool)):
+            return  # the common cases, judged by their first entry: no second conversion of a long list
+        kind = "b" if isinstance(probe, (bool, np.bool_)) else "c" if isinstance(probe, (complex, np.complexfloating)) \
+            else "M" if isinstance(probe, np.datetime64) else None
+        if kind is None:
+            try:
+                kind = np.asarray(value).dtype.kind
+            except (TypeError, ValueError):
+                return  # ragged or odd input: the conversion below names it
+    names = {"b": "booleans", "c": "complex numbers", "M": "dates", "m": "time spans", "U": "strings", "S": "bytes"}
+    if kind in names:
+        raise error(field, f"must be real numbers, got {names[kind]}")
 
 
 @dataclass(frozen=True, eq=False)
@@ -62,6 +90,7 @@ def as_torques(torques: Any, field: str = "torques") -> np.ndarray:
     """Validate torques: shape (3,) or (N, 3), finite numbers, N ≥ 1. Returns (N, 3) float64."""
     if isinstance(torques, (str, bytes)) or torques is None:
         raise TorqueError(field, "must be [x, y, z] numbers (N·mm) or an (N, 3) array")
+    reject_non_real(torques, field, TorqueError)
     try:
         arr = np.array(torques, dtype=float)
     except (TypeError, ValueError):
@@ -75,12 +104,19 @@ def as_torques(torques: Any, field: str = "torques") -> np.ndarray:
     if not np.all(np.isfinite(arr)):
         bad = int(np.argwhere(~np.isfinite(arr))[0, 0])
         raise TorqueError(f"{field}[{bad}]", "must be finite numbers (no NaN or infinity)")
+    big = np.abs(arr) > TORQUE_LIMIT_NMM
+    if big.any():
+        bad = int(np.argwhere(big)[0, 0])
+        raise TorqueError(f"{field}[{bad}]", f"has a component of magnitude {np.abs(arr[bad]).max():.3g} N·mm; "
+                          f"the limit is {TORQUE_LIMIT_NMM:g} N·mm (beyond it residuals cannot be computed in floating point)")
     return arr
 
 
 def build_problem(model: EyeModel, torques: Any, gazes: Any = None, *, field: str = "torques") -> AllocationProblem:
     """Validate inputs and compute G once per distinct gaze (a single G when all rows share one)."""
     t = as_torques(torques, field)
+    if gazes is not None and not isinstance(gazes, dict):
+        reject_non_real(gazes, "gazes" if field == "torques" else "gaze", GazeError)
     rot, batched = gaze_rotations(gazes, model.eye, "gazes" if field == "torques" else "gaze")
     if batched and rot.shape[0] != t.shape[0]:
         raise GazeError("gazes", f"has {rot.shape[0]} entries for {t.shape[0]} torques; give one gaze per torque or one for all")

@@ -191,7 +191,9 @@ def _augmented_matrices(G, A, alpha, eps, off):
     null = None
     if np.any(eps):
         P = (np.broadcast_to(eye, (K, n, n)) if PA is None else PA) - GPp @ GP
-        null = np.einsum("Nkj,Nj->Nk", P, np.broadcast_to(eps[None, :] * on, (K, n)))
+        E = eps[None, :] * on  # (M, n): ε with switched-off muscles zeroed, per pattern
+        # One projector for every row (K = 1) when nothing is switched off and G is shared.
+        null = np.einsum("kj,Mj->Mk", P[0], E) if K == 1 else np.einsum("Mkj,Mj->Mk", P, E)
     return F0, GPp, Gm_F0, null
 
 
