@@ -66,6 +66,30 @@ def _positive(field: str, value: Any) -> float:
     return v
 
 
+#: Accepted range of λ (a muscle's maximum force relative to the LR's, dimensionless). Human extraocular
+#: muscles span 0.5–1.3 (eye-geometry.md); the range leaves room for any model while keeping λ-scaled
+#: moment arms and forces (G ∝ λ, F ∝ 1/λ) far from overflow and underflow (λ = 1e-300 or 1e308
+#: made non-finite intermediates).
+LAMBDA_RANGE = (1e-3, 1e3)
+
+
+def _lambda(field: str, value: Any) -> float:
+    v = _positive(field, value)
+    lo, hi = LAMBDA_RANGE
+    if not lo <= v <= hi:
+        raise ModelError(field, f"must be within {lo:g} … {hi:g} (maximum force relative to the LR's), got {v:g}")
+    return v
+
+
+def _sources(value: Any) -> dict[str, str]:
+    """The optional ``sources`` mapping (citation per quantity); absent or null → empty."""
+    if value is None:
+        return {}
+    if not isinstance(value, Mapping) or not all(isinstance(k, str) and isinstance(v, str) for k, v in value.items()):
+        raise ModelError("sources", "must be an object of strings (a citation per quantity) or null")
+    return dict(value)
+
+
 def _ro(a: np.ndarray) -> np.ndarray:
     a = np.array(a, dtype=float)
     a.setflags(write=False)
@@ -190,7 +214,7 @@ class EyeModel:
                 "long_name": str(m.get("long_name", mname)),
                 "origin": _vec3(f"{where}.origin_mm", m["origin_mm"]),
                 "insertion": _vec3(f"{where}.insertion_mm", m["insertion_mm"]),
-                "lam": _positive(f"{where}.lambda", m["lambda"]),
+                "lam": _lambda(f"{where}.lambda", m["lambda"]),
                 "max_force": _positive(f"{where}.max_force_N", m["max_force_N"]),
             }
             pul = m.get("pulley_mm")
@@ -243,7 +267,7 @@ class EyeModel:
             globe_radius_mm=radius,
             wrap=wrap,
             muscle_set=muscle_set,
-            sources=dict(data.get("sources", {})),
+            sources=_sources(data.get("sources")),
         )
 
     def to_dict(self) -> dict[str, Any]:

@@ -23,6 +23,7 @@ from typing import Any
 
 import numpy as np
 
+from .._certify import safe_norm
 from .._model import EyeModel
 from .._options import OptionSpec, parse_bool, parse_choice
 from .._problem import AllocationProblem
@@ -73,6 +74,11 @@ class MinActivation(Strategy):
         F, sets, n_ref = search(G, target, resolved, tol, problem.model)
         failed = np.isnan(F).any(axis=1) | (full.status == "solver_error")
         F[failed] = full.forces[failed]
+        # The answer's own torque decides, as for every strategy: an "optimal" support must produce
+        # T within the tolerance, an unattainable one the least-residual torque τ*.
+        produced = np.einsum("Nik,Nk->Ni", Gb, F)
+        off = safe_norm(produced - target, axis=1) > tol * (1.0 + safe_norm(target, axis=1))
+        failed |= off
         status = np.where(attainable, "optimal", "unattainable").astype(object)
         status[failed] = "solver_error"
         return RawSolution(
@@ -158,9 +164,13 @@ def _enumerate(G, target, resolved, tol, model: EyeModel):
                 x, uq = _small_support(Gs, target[rows] - off_torque)
                 unique = np.broadcast_to(uq, (rows.size,)).copy()
                 F[:, Sl] = x
-                res = np.linalg.norm(np.einsum("Nik,Nk->Ni", Gb[rows], F) - target[rows], axis=1)
-                ok = unique & (res <= tol_abs[rows]) & np.all(F >= l - tol, axis=1) & np.all(F <= u + tol, axis=1)
+                inside = np.all(F >= l - tol, axis=1) & np.all(F <= u + tol, axis=1)
+                # Round onto the box first, then judge the torque of the forces actually returned: a
+                # support whose forces are within the force tolerance of zero (e.g. −5e-7 N with
+                # tolerance 1e-6) would otherwise be accepted and returned as all zeros.
                 F = np.clip(F, l, u)
+                res = np.linalg.norm(np.einsum("Nik,Nk->Ni", Gb[rows], F) - target[rows], axis=1)
+                ok = unique & inside & (res <= tol_abs[rows])
             general = np.flatnonzero(~unique)
             if general.size:
                 sub = rows[general]
