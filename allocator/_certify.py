@@ -55,10 +55,12 @@ class Thresholds:
     ``kkt``: largest accepted relative violation of any optimality condition. ``bound``: relative
     distance (of the box width uᵢ − lᵢ) within which a muscle may count as at its bound, and the
     relative amount by which a third-party solver's answer may leave the box before it is rejected
-    rather than rounded onto it."""
+    rather than rounded onto it. ``gap``: largest accepted relative duality gap of phase 1 (the least
+    weighted torque error is then certified to that relative accuracy, and T proven unattainable)."""
 
     kkt: float = 1e-7
     bound: float = 1e-7
+    gap: float = 1e-6
 
 
 THRESHOLDS = Thresholds()
@@ -143,13 +145,14 @@ def phase1_violation(G: np.ndarray, T: np.ndarray, F: np.ndarray, l: np.ndarray,
     # Each γ'ᵢ carries the rounding of r (cancellation in G F − T), at most ≈ 8 (n + 3) ε pᵢ: only
     # what exceeds it counts towards the gap (with axis weights spanning 1e12, that rounding is
     # the size of the true gradient, and the proof is as strong as floating point allows).
-    noise = 8.0 * (F.shape[0] + 3) * np.finfo(float).eps * p
+    noise = 2.0 * (F.shape[0] + 3) * np.finfo(float).eps * p
     terms = (u[:, None] - F) * np.maximum(gp - noise, 0.0) + (F - l[:, None]) * np.maximum(-gp - noise, 0.0)
     gap = np.sum(np.where(pinned, 0.0, np.maximum(terms, 0.0)), axis=0)
     r2 = np.sum(e * r, axis=0)
     with np.errstate(divide="ignore", invalid="ignore"):
         rel_gap = np.where(r2 > 0, gap / np.where(r2 > 0, r2, 1.0), np.inf)
-    viol = np.where(rel_gap <= 0.5, sign, np.maximum(sign, rel_gap))
+    # Reported on the kkt scale: viol ≤ kkt ⇔ sign ≤ kkt and gap ≤ th.gap.
+    viol = np.maximum(sign, rel_gap * (th.kkt / th.gap))
     undetermined = (np.abs(gp) <= th.kkt * p) & ~pinned
     return viol, undetermined
 
