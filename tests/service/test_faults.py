@@ -9,7 +9,6 @@ says so in ``backend`` ("reference:… (osqp failed)"); when nothing can solve, 
 
 from __future__ import annotations
 
-import importlib
 import signal
 import threading
 import time
@@ -19,15 +18,13 @@ import numpy as np
 import pytest
 
 import allocator
-from allocator.formulations import _qp_backends
+from allocator.formulations import _qp_backends, _qp_engine, _qp_solve
 from service import adapter
 from service.schemas.errors import ErrorResponse
 
 from .conftest import TestClient, create_app, make_client, start_live_server
 from .test_bad_inputs import LEAK
 
-# `import allocator.formulations.nonnegative_qp as nqp` would resolve to the strategies() function.
-nqp = importlib.import_module("allocator.formulations.nonnegative_qp")
 
 TORQUE = [1.0, 0.2, -0.5]
 GAZE = {"horizontal_deg": 12.0, "vertical_deg": -4.0}
@@ -58,7 +55,7 @@ GARBAGE = ["raises", "nan", "inf", "wrong_shape", "out_of_bounds", "in_bounds_bu
 
 @pytest.fixture(scope="module")
 def reference():
-    """What the project's own engine answers (backend active_set)."""
+    """What the project's own engine answers (backend dual_newton)."""
     return allocator.allocate(TORQUE, gaze=GAZE)
 
 
@@ -122,7 +119,7 @@ def test_when_the_reference_fails_too_the_answer_is_a_clear_json_500(monkeypatch
     def reference_fails(*args, **kwargs):
         raise FloatingPointError("reference blew up in /work/main/allocator/formulations/_qp_reference.py")
 
-    monkeypatch.setattr(nqp, "lexicographic_row", reference_fails)
+    monkeypatch.setattr(_qp_solve, "reference_row", reference_fails)
     c = make_client()
     with caplog.at_level("ERROR", logger="service.errors"):
         body = _error_500(c.post("/v1/allocate", json={"torque": TORQUE, "options": {"backend": "osqp"}}))
@@ -134,7 +131,7 @@ def test_when_the_engine_raises_the_answer_is_a_clear_json_500(monkeypatch):
     def engine_fails(*args, **kwargs):
         raise np.linalg.LinAlgError("singular matrix")
 
-    monkeypatch.setattr(nqp, "solve_exact", engine_fails)
+    monkeypatch.setattr(_qp_engine, "solve_exact", engine_fails)
     c = make_client()
     body = _error_500(c.post("/v1/allocate/batch", json={"torques": [TORQUE] * 3}))
     assert "singular" not in body["message"]

@@ -106,10 +106,12 @@ def test_library_errors_are_422_with_their_message(client):
 
 
 def test_library_error_choices_for_a_backend_that_is_not_installed(client, monkeypatch):
-    import allocator.formulations.nonnegative_qp as nqp
-    monkeypatch.setattr(nqp, "available_backends", lambda: ("active_set",))
+    from allocator.formulations import _qp_backends
+
+    only = {"dual_newton": _qp_backends.DualNewton()}
+    monkeypatch.setattr(_qp_backends, "_registry", lambda: only)
     out = error(client.post("/v1/allocate", json={"torque": [1, 0, 0], "options": {"backend": "osqp"}}), 422)
-    assert out["detail"][0]["choices"] == ["active_set"]
+    assert out["detail"][0]["choices"] == ["dual_newton", "active_set"]  # the installed one and its alias
     assert "not installed" in out["message"]
 
 

@@ -20,7 +20,8 @@ def test_strategies_lists_options_with_types_defaults_units(client):
     upper = next(o for o in qp.options if o.name == "upper")
     assert (upper.default, upper.unit) == (1.471, "N")
     backend = next(o for o in qp.options if o.name == "backend")
-    assert backend.choices == list(allocator.backends()) == body.backends
+    # The library's choices are the installed backends plus the accepted alias of the default.
+    assert backend.choices == list(allocator.backends()) + ["active_set"] and list(allocator.backends()) == body.backends
     assert {g.name: g.muscles_off for g in body.groups} == {
         g: list(allocator.group_off_muscles(g)) for g in allocator.GROUPS}
 
@@ -64,7 +65,7 @@ def test_health_and_readiness(client):
     assert client.get("/healthz").json() == {"status": "ok"}
     body = client.get("/readyz").json()
     assert body["status"] == "ready" and body["problems"] == []
-    assert body["model"] == "miller_demer" and "active_set" in body["backends"]
+    assert body["model"] == "miller_demer" and "dual_newton" in body["backends"]
 
 
 def test_readiness_reports_a_broken_solver(client, monkeypatch):
