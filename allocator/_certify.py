@@ -94,21 +94,20 @@ def force_scale(F: np.ndarray, l: np.ndarray, u: np.ndarray) -> np.ndarray:
 
 def near_bounds(F: np.ndarray, l: np.ndarray, u: np.ndarray, force_tol: float,
                 th: Thresholds = THRESHOLDS) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(near lower, near upper, pinned) masks (n, m): within max(force_tol, th.bound·(u − l)) of the bound."""
+    """(near lower, near upper, pinned) masks (n, m): within max(force_tol, th.bound·(u − l)) of the
+    bound. A pinned muscle (l = u) counts as near both (it takes part in no sign condition)."""
     span = np.maximum(u - l, 0.0)
     pinned = np.broadcast_to((span <= 0)[:, None], F.shape)
     eps = np.maximum(force_tol, th.bound * span)[:, None]
-    near_l = ((F - l[:, None]) <= eps) & ~pinned
-    near_u = ((u[:, None] - F) <= eps) & ~pinned
+    near_l = ((F - l[:, None]) <= eps) | pinned
+    near_u = ((u[:, None] - F) <= eps) | pinned
     return near_l, near_u, pinned
 
 
-def _sign_violation(x: np.ndarray, near_l: np.ndarray, near_u: np.ndarray, pinned: np.ndarray) -> np.ndarray:
+def _sign_violation(x: np.ndarray, near_l: np.ndarray, near_u: np.ndarray) -> np.ndarray:
     """Violation of "x = 0 inside, x ≥ 0 at a lower bound, x ≤ 0 at an upper bound" per entry (a muscle
-    near both bounds, or pinned, may have either sign)."""
-    v = np.where(near_l, np.maximum(-x, 0.0), np.abs(x))
-    v = np.where(near_u, np.where(near_l, 0.0, np.maximum(x, 0.0)), v)
-    return np.where(pinned, 0.0, v)
+    near both bounds, or pinned, may have either sign): |x| inside, max(−x, 0) near l, max(x, 0) near u."""
+    return np.maximum(np.where(near_l, 0.0, x), np.where(near_u, 0.0, -x))
 
 
 def box_violation(F: np.ndarray, l: np.ndarray, u: np.ndarray) -> np.ndarray:
@@ -133,7 +132,7 @@ def phase1_violation(G: np.ndarray, T: np.ndarray, F: np.ndarray, l: np.ndarray,
       counts only beyond its rounding, 8 (n + 3) ε pᵢ.
 
     The violation is the sign violation when the separation holds, else the relative gap (≥ ½).
-    A muscle is undetermined (free for phase 2) where |γ'ᵢ| ≤ kkt · pᵢ."""
+    A muscle is undetermined (free for phase 2) where |γ'ᵢ| ≤ kkt ‖gᵢ‖‖e‖ plus its rounding."""
     near_l, near_u, pinned = near_bounds(F, l, u, force_tol, th)
     r = T - _torque(G, F)
     e = a[:, None] * r
@@ -141,7 +140,7 @@ def phase1_violation(G: np.ndarray, T: np.ndarray, F: np.ndarray, l: np.ndarray,
     absG = np.abs(G)
     mag = _torque(absG, np.broadcast_to(force_scale(F, l, u), F.shape)) + np.abs(T)  # (3, m) N·mm
     p = np.maximum(_gradient(absG, a[:, None] * mag), _TINY)  # (n, m)
-    sign = np.max(_sign_violation(-gp, near_l, near_u, pinned) / p, axis=0, initial=0.0)
+    sign = np.max(_sign_violation(-gp, near_l, near_u) / p, axis=0, initial=0.0)
     # Each γ'ᵢ carries the rounding of r (cancellation in G F − T), at most ≈ 8 (n + 3) ε pᵢ: only
     # what exceeds it counts towards the gap (with axis weights spanning 1e12, that rounding is
     # the size of the true gradient, and the proof is as strong as floating point allows).
@@ -153,7 +152,11 @@ def phase1_violation(G: np.ndarray, T: np.ndarray, F: np.ndarray, l: np.ndarray,
         rel_gap = np.where(r2 > 0, gap / np.where(r2 > 0, r2, 1.0), np.inf)
     # Reported on the kkt scale: viol ≤ kkt ⇔ sign ≤ kkt and gap ≤ th.gap.
     viol = np.maximum(sign, rel_gap * (th.kkt / th.gap))
-    undetermined = (np.abs(gp) <= th.kkt * p) & ~pinned
+    # Undetermined: γ'ᵢ zero to within kkt of its own scale ‖gᵢ‖‖e‖, or to its rounding.
+    gn = np.sqrt(np.sum(G * G, axis=0))
+    gn = gn[:, None] if G.ndim == 2 else gn
+    scale = gn * np.sqrt(np.sum(e * e, axis=0))
+    undetermined = (np.abs(gp) <= th.kkt * scale + noise) & ~pinned
     return viol, undetermined
 
 
@@ -179,7 +182,7 @@ def _multiplier_violation(G: np.ndarray, wF: np.ndarray, w: np.ndarray, sF: floa
     def relviol(nu: np.ndarray) -> float:
         c = w[idx] * sF + np.abs(Gi).T @ np.abs(nu)
         mu = wF[idx] - Gi.T @ nu
-        v = _sign_violation(mu[:, None], near_l[idx, None], near_u[idx, None], np.zeros((idx.size, 1), bool))[:, 0]
+        v = _sign_violation(mu[:, None], near_l[idx, None], near_u[idx, None])[:, 0]
         return float(np.max(v / np.maximum(c, _TINY)))
 
     v0 = relviol(nu0)
