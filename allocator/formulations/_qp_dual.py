@@ -1,4 +1,5 @@
-"""Vectorised exact solver for the bounded minimum-effort QP (the project's own ``active_set`` backend).
+"""Vectorised exact solver for the bounded minimum-effort QP (the project's own ``dual_newton`` backend: a dual
+semi-smooth Newton method whose last step is an exact active-set solve; alias ``active_set``).
 
     minimise ½ Σ wᵢ Fᵢ²   subject to  G F = T,  l ≤ F ≤ u        (per row; G (3, n) shared or per row)
 
