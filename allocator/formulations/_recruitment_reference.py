@@ -3,7 +3,7 @@
 Units as in :mod:`.recruitment`: H (3, n) mm per unit of a, T (3,) N·mm, a activation (or N).
 
 Phase 1 — least weighted torque error over the box, ``min Σ aₖ(H x − T)ₖ²  s.t. l ≤ x ≤ u``, by the
-project's exact lexicographic reference (:func:`._qp_reference.lexicographic_row`: BVLS). Its
+project's exact lexicographic reference (:func:`._qp_reference.reference_row`: BVLS). Its
 produced torque τ* is unique, and its gradient Hᵀ(a ⊙ (τ* − T)) fixes every muscle it does not leave
 undetermined at the bound it points to; the undetermined muscles R carry the criterion:
 
@@ -28,7 +28,8 @@ from typing import Any
 import numpy as np
 from scipy.linalg import orth
 
-from ._qp_reference import lexicographic_row
+from ._qp_problem import BoundedQP, Tolerances
+from ._qp_reference import reference_row as qp_reference_row
 
 __all__ = ["reference_row", "cvxpy_available"]
 
@@ -116,7 +117,10 @@ def reference_row(
 ) -> tuple[np.ndarray | None, bool, str]:
     """One row: returns (x (n,) or None when the solver failed, attainable, backend label)."""
     n = w.size
-    x0, attainable, _ = lexicographic_row(H, T, np.ones(n), l, u, axis_weights, tol_abs)
+    # The QP reference takes the torque tolerance relative to 1 + ‖T‖ (tol_abs = tol · (1 + ‖T‖)).
+    qp = BoundedQP(H[None], np.asarray(T, dtype=float)[None], np.ones(n), l, u, axis_weights,
+                   Tolerances(torque_rel=tol_abs / (1.0 + float(np.linalg.norm(T))), force_N=Tolerances().force_N))
+    x0, attainable, _ = qp_reference_row(qp)
     var = u - l > 0
     if attainable:
         R = var

@@ -23,12 +23,15 @@ from typing import Any
 
 import numpy as np
 
+from .._certify import safe_norm
 from .._model import EyeModel
 from .._options import OptionSpec, parse_bool, parse_choice
 from .._problem import AllocationProblem
 from ._base import TOLERANCE_SPEC, RawSolution, Strategy, torque_scale
+from ._qp_backends import DEFAULT_BACKEND
 from ._qp_engine import solve_exact
-from ._qp_reference import lexicographic_row
+from ._qp_problem import BoundedQP, Tolerances
+from ._qp_reference import reference_row
 from .nonnegative_qp import bounds_options, resolve_bounds, solve_qp_rows
 
 __all__ = ["MinActivation"]
@@ -58,7 +61,7 @@ class MinActivation(Strategy):
         if method == "auto":
             method = "enumerate" if model.n_muscles <= ENUMERATE_MAX_MUSCLES else "milp"
         out["method"] = method
-        out["backend"] = "active_set"
+        out["backend"] = DEFAULT_BACKEND
         return out
 
     def solve(self, problem: AllocationProblem, resolved: dict[str, Any]) -> RawSolution:
@@ -73,6 +76,11 @@ class MinActivation(Strategy):
         F, sets, n_ref = search(G, target, resolved, tol, problem.model)
         failed = np.isnan(F).any(axis=1) | (full.status == "solver_error")
         F[failed] = full.forces[failed]
+        # The answer's own torque decides, as for every strategy: an "optimal" support must produce
+        # T within the tolerance, an unattainable one the least-residual torque τ*.
+        produced = np.einsum("Nik,Nk->Ni", Gb, F)
+        off = safe_norm(produced - target, axis=1) > tol * (1.0 + safe_norm(target, axis=1))
+        failed |= off
         status = np.where(attainable, "optimal", "unattainable").astype(object)
         status[failed] = "solver_error"
         return RawSolution(
@@ -158,20 +166,24 @@ def _enumerate(G, target, resolved, tol, model: EyeModel):
                 x, uq = _small_support(Gs, target[rows] - off_torque)
                 unique = np.broadcast_to(uq, (rows.size,)).copy()
                 F[:, Sl] = x
-                res = np.linalg.norm(np.einsum("Nik,Nk->Ni", Gb[rows], F) - target[rows], axis=1)
-                ok = unique & (res <= tol_abs[rows]) & np.all(F >= l - tol, axis=1) & np.all(F <= u + tol, axis=1)
+                inside = np.all(F >= l - tol, axis=1) & np.all(F <= u + tol, axis=1)
+                # Round onto the box first, then judge the torque of the forces actually returned: a
+                # support whose forces are within the force tolerance of zero (e.g. −5e-7 N with
+                # tolerance 1e-6) would otherwise be accepted and returned as all zeros.
                 F = np.clip(F, l, u)
+                res = np.linalg.norm(np.einsum("Nik,Nk->Ni", Gb[rows], F) - target[rows], axis=1)
+                ok = unique & inside & (res <= tol_abs[rows])
             general = np.flatnonzero(~unique)
             if general.size:
                 sub = rows[general]
                 Gr = G if G.shape[0] == 1 else G[sub]
                 # The batched exact engine on the restricted problem: it certifies attainable rows
                 # and proves the others unattainable; only rows it cannot certify go to the reference.
-                eng = solve_exact(Gr, target[sub], w, l, u, resolved["axis_weights"], tol_abs[sub], tol=tol)
+                qp = BoundedQP(Gr, target[sub], w, l, u, resolved["axis_weights"], Tolerances.from_strategy(tol))
+                eng = solve_exact(qp)
                 Fg, okg = eng.forces, eng.solved & eng.attainable
                 for j in np.flatnonzero(~eng.solved):
-                    i = sub[j]
-                    x, att, _ = lexicographic_row(Gb[i], target[i], w, l, u, resolved["axis_weights"], tol_abs[i])
+                    x, att, _ = reference_row(qp, int(j))
                     n_ref += 1
                     if att:
                         Fg[j], okg[j] = x, True
@@ -222,7 +234,8 @@ def _milp(G, target, resolved, tol, model: EyeModel):
                 break
             S = tuple(int(j) for j in np.flatnonzero(sol.x[n:] > 0.5))
             lr, ur = _restricted(resolved, S, n)
-            x, att, _ = lexicographic_row(Gi, target[i], w, lr, ur, resolved["axis_weights"], tol_abs[i])
+            x, att, _ = reference_row(BoundedQP(Gi[None], target[i][None], w, lr, ur, resolved["axis_weights"],
+                                                Tolerances.from_strategy(tol)))
             n_ref += 1
             if att:
                 sets[i].append(tuple(model.muscles[j] for j in S))

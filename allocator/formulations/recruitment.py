@@ -40,6 +40,7 @@ from .._options import PER_MUSCLE, WEIGHT_MAX, WEIGHT_MIN, OptionSpec, axis_vect
 from .._problem import AllocationProblem
 from ._base import TOLERANCE_SPEC, RawSolution, Strategy
 from ._qp_engine import solve_exact
+from ._qp_problem import BoundedQP, Tolerances
 from ._recruitment_lp import lp_rows
 from ._recruitment_poly import polynomial_kkt, polynomial_kkt_with, polynomial_rows, primal_polish
 from ._recruitment_reference import cvxpy_available, reference_row
@@ -268,7 +269,7 @@ def _unattainable(H, T, rows, w, l, u, axw, tol, tol_abs, A, cert) -> np.ndarray
     face leaves at most two undetermined muscles with independent columns has one least-residual
     force vector, the answer for every criterion. Returns the rows accepted (indices)."""
     Hr = H if H.shape[0] == 1 else H[rows]
-    eng = solve_exact(Hr, T[rows], np.ones(w.size), l, u, axw, tol_abs[rows], tol=tol)
+    eng = solve_exact(BoundedQP(Hr, T[rows], np.ones(w.size), l, u, axw, Tolerances.from_strategy(tol)))
     cand = np.flatnonzero(eng.solved & ~eng.attainable)
     if cand.size == 0:
         return rows[:0]
