@@ -16,7 +16,7 @@ from ._problem import GazeArray, as_torques, build_problem
 from ._result import BOUND_CODES, AllocationResult, BatchResult
 from ._small import SMALL_STRATEGIES, allocate_one, parse_gaze, parse_torque, scalar_options
 from .formulations import STRATEGIES, Strategy, make_strategy
-from .formulations._qp_backends import ALIASES, available_backends
+from .formulations._qp_backends import ALIASES, DEFAULT_BACKEND, available_backends
 
 __all__ = ["allocate", "allocate_batch", "strategies", "resolve_model", "parse_strategy_spec", "backends"]
 
@@ -101,7 +101,7 @@ def _resolved(name: str, options: dict[str, Any], model: EyeModel) -> tuple[Stra
     scalars = scalar_options(resolved, strat.tolerance())
     # A third-party backend's resolution also depends on what is installed (checked on every call);
     # those calls cost milli-seconds per row anyway, so they are not cached.
-    if resolved.get("backend", "active_set") != "active_set":
+    if resolved.get("backend", DEFAULT_BACKEND) != DEFAULT_BACKEND:
         key = None
     if key is not None:
         with _CACHE_LOCK:

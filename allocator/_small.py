@@ -6,7 +6,7 @@ This module computes the same quantities for one row with scalar arithmetic on t
 
 * G(gaze): the formulas of :mod:`._geometry` (wrap on the muscle's sphere or straight line, the
   moment ``(I × P)·r/|I × P|`` or ``(I × P)/|P − I|``, times λ), mm;
-* ``nonnegative_qp`` (backend ``active_set``): the dual semi-smooth Newton iteration of
+* ``nonnegative_qp`` (backend ``dual_newton``): the dual semi-smooth Newton iteration of
   :mod:`.formulations._qp_dual` — F = clip(W⁻¹Gᵀν, l, u), Newton steps ``−J⁻¹ r`` on the current
   free set with the same start, stopping rule (‖GF − T‖ ≤ tol·‖T‖) and Armijo test;
 * ``pseudo_inverse`` without constraint rows: F = G⁺T + (I − G⁺G)ε with G⁺ = Gᵀ(GGᵀ)⁻¹ (switched-off
@@ -34,6 +34,8 @@ from typing import Any
 
 import numpy as np
 
+from ._bounds import upper_source
+from .formulations._qp_backends import DEFAULT_BACKEND
 from ._gaze import MAX_FICK_DEG, listing_rotation_tuple, normalise_gaze
 from ._model import EyeModel
 from ._result import AllocationResult
@@ -621,7 +623,26 @@ def _result(strategy, model, geo, gaze, cols, T, F, status, backend, certificate
         solve_time_s=elapsed,
         switched_off=(),
         minimal_sets=minimal_sets,
+        upper=_upper_array(res),
+        upper_source=_upper_source(strategy, model, res),
     )
+
+
+def _upper_array(res: dict[str, Any]) -> np.ndarray:
+    """The resolved upper bounds (n,) N as a read-only array, made once per cached resolution."""
+    u = res.get("_u_array")
+    if u is None:
+        u = np.array(res["_u"], dtype=float)
+        u.setflags(write=False)
+        res["_u_array"] = u  # idempotent: every thread would store the same value
+    return u
+
+
+def _upper_source(strategy: Any, model: Any, res: dict[str, Any]) -> str:
+    src = res.get("_upper_source")
+    if src is None:
+        src = res["_upper_source"] = upper_source(strategy.options, model)
+    return src
 
 
 def parse_torque(torque: Any) -> tuple[float, float, float] | None:
@@ -675,13 +696,13 @@ def allocate_one(strategy, resolved: dict, model: EyeModel, T: tuple[float, floa
     name = strategy.name
     minimal_sets = None
     if name == "nonnegative_qp":
-        if resolved["backend"] != "active_set":
+        if resolved["backend"] != DEFAULT_BACKEND:
             return None
         out = _qp_forces(gx, gy, gz, T, resolved, tol)
         if out is None:
             return None
         F, cert = out
-        status, backend = "optimal", "active_set"
+        status, backend = "optimal", DEFAULT_BACKEND
     elif name == "pseudo_inverse":
         if resolved["A"].shape[0] or resolved["redistribute"]:
             return None

@@ -197,10 +197,11 @@ def test_small_batches_equal_batched_engine(model, monkeypatch, strategy, option
 
 def test_third_party_backend_resolution_is_not_cached(model, monkeypatch):
     """Whether a backend is installed is checked on every call (its resolution is not cached)."""
-    import allocator.formulations.nonnegative_qp as nqp
+    import allocator.formulations._qp_backends as qb
     from allocator import UnknownBackendError
 
     allocate([1.0, 0.0, 0.0], model=model, backend="osqp")
-    monkeypatch.setattr(nqp, "available_backends", lambda: ("active_set",))
+    only_default = {"dual_newton": qb._registry()["dual_newton"]}
+    monkeypatch.setattr(qb, "_registry", lambda: only_default)
     with pytest.raises(UnknownBackendError):
         allocate([1.0, 0.0, 0.0], model=model, backend="osqp")
