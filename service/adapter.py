@@ -1,5 +1,12 @@
 """The only place where the service touches arrays: validated schemas → ``allocator`` calls → plain
-JSON-ready values. Routes call these functions (in a worker thread) and do no maths themselves.
+JSON-ready values or JSON bytes. Routes call these functions (through
+:class:`~service.dependencies.Solver`: on the loop when cheap, in a solver process otherwise) and do
+no maths themselves.
+
+Responses are serialised with orjson, arrays straight from numpy (no per-row lists of dicts). orjson
+would write a NaN or an infinity as ``null``, against the response schemas, so every answer is
+checked first: a non-finite number in it is a 422 ``non_finite_result`` that names the input that
+caused it (the inline model, the options, or the torques) and the outputs affected.
 """
 
 from __future__ import annotations
@@ -9,13 +16,16 @@ from contextlib import contextmanager
 from functools import lru_cache
 from typing import Any
 
+import math
+
 import numpy as np
+import orjson
 from pydantic import BaseModel
-from pydantic_core import to_json
 
 import allocator
 from allocator import AllocatorError, EyeModel, ModelError
 
+from .errors import InputError
 from .schemas.common import FRAME, FickGaze
 from .schemas.eye_model import InlineEyeModel
 
@@ -23,12 +33,73 @@ __all__ = [
     "model_for",
     "inline_model_fields",
     "allocate_one",
+    "allocate_one_json",
     "allocate_many_json",
     "compare",
+    "compare_json",
+    "dumps",
+    "checked",
+    "NonFiniteResult",
     "describe_model",
     "describe_strategies",
     "readiness",
 ]
+
+
+class NonFiniteResult(InputError):
+    """A solve whose answer holds NaN or ±Infinity (422): the inputs are outside the numerically sound range."""
+
+    error = "non_finite_result"
+
+
+def dumps(obj: Any) -> bytes:
+    """JSON bytes of a response (numpy arrays and scalars written directly)."""
+    return orjson.dumps(obj, option=orjson.OPT_SERIALIZE_NUMPY)
+
+
+def _non_finite_paths(obj: Any, path: str, out: list[str], limit: int = 5) -> None:
+    if len(out) >= limit:
+        return
+    if isinstance(obj, float):
+        if not math.isfinite(obj):
+            out.append(path or "$")
+    elif isinstance(obj, dict):
+        for k, v in obj.items():
+            _non_finite_paths(v, f"{path}.{k}" if path else str(k), out, limit)
+    elif isinstance(obj, (list, tuple)):
+        for i, v in enumerate(obj):
+            _non_finite_paths(v, f"{path}[{i}]", out, limit)
+    elif isinstance(obj, np.ndarray) and obj.dtype.kind == "f":
+        bad = ~np.isfinite(obj)
+        if bad.any():
+            rows = np.unique(np.nonzero(bad)[0])[:limit].tolist()
+            out.append(f"{path} (row{'s' if len(rows) > 1 else ''} {', '.join(map(str, rows))})")
+
+
+def _culprit(req: Any) -> str:
+    """The input most likely to blame: an inline model, else options the client set, else the torques."""
+    if isinstance(getattr(req, "model", None), InlineEyeModel):
+        return "model"
+    options = getattr(req, "options", None)
+    if isinstance(options, BaseModel) and options.model_fields_set:
+        return "options"
+    return "torques" if hasattr(req, "torques") else "torque"
+
+
+def checked(obj: Any, req: Any) -> Any:
+    """``obj`` unchanged when every number in it is finite; else :class:`NonFiniteResult` naming the input."""
+    bad: list[str] = []
+    _non_finite_paths(obj, "", bad)
+    if bad:
+        field = _culprit(req)
+        raise NonFiniteResult(
+            field,
+            f"with these inputs the solve produced non-finite numbers (NaN or Infinity) in {', '.join(bad)}; "
+            f"the {'inline model' if field == 'model' else field} is outside the range where the allocation is "
+            "numerically meaningful (check λ, forces and coordinates, or the option values)",
+            kind="non_finite_result",
+        )
+    return obj
 
 
 @lru_cache(maxsize=16)
@@ -93,6 +164,11 @@ def allocate_one(req: Any, default_model: str) -> dict[str, Any]:
     return _allocation(r)
 
 
+def allocate_one_json(req: Any, default_model: str) -> bytes:
+    """POST /v1/allocate as JSON bytes (checked for non-finite numbers)."""
+    return dumps(checked(allocate_one(req, default_model), req))
+
+
 def _batch_gazes(gaze: BaseModel | None, gazes: list[BaseModel | None] | None,
                  gazes_deg: list[list[float]] | None) -> Any:
     """One gaze for all rows, or per-row gazes. Per-row Fick gazes become an (N, 2) array of
@@ -138,31 +214,36 @@ def allocate_many_json(req: Any, default_model: str) -> bytes:
     :class:`~service.schemas.batch.BatchResponse` (serialised here, off the event loop)."""
     b = _batch(req.torques, req.strategy, req.options, model_for(req.model, req.eye, default_model),
                req.gaze, req.gazes, req.gazes_deg)
-    # Arrays straight to lists (not BatchResult.to_dict(), which also converts the echoed torques).
-    out = {
+    return dumps(checked(batch_arrays(b, req.options), req))
+
+
+def batch_arrays(b: allocator.BatchResult, options: BaseModel) -> dict[str, Any]:
+    """:class:`~service.schemas.batch.BatchResponse` fields with the numeric arrays left as numpy arrays
+    (C-contiguous, for orjson); not BatchResult.to_dict(), which also converts the echoed torques."""
+    c = np.ascontiguousarray
+    return {
         "n": len(b),
         "muscles": list(b.muscles),
         "strategy": b.strategy,
-        "options": _options(req.options),
+        "options": _options(options),
         "model": b.model,
         "eye": b.eye,
         "wrap": b.wrap,
-        "forces": b.forces.tolist(),
-        "tensions": b.tensions.tolist(),
-        "produced_torque": b.produced_torque.tolist(),
-        "residual_torque": b.residual.tolist(),
-        "residual_norm": b.residual_norm.tolist(),
-        "status": b.status.tolist(),
+        "forces": c(b.forces, dtype=float),
+        "tensions": c(b.tensions, dtype=float),
+        "produced_torque": c(b.produced_torque, dtype=float),
+        "residual_torque": c(b.residual, dtype=float),
+        "residual_norm": c(b.residual_norm, dtype=float),
+        "status": [str(x) for x in b.status.tolist()],
         "status_counts": b.status_counts(),
-        "active_count": b.active.sum(axis=1).tolist(),
-        "internal_load": b.internal_load.tolist(),
-        "co_contraction": b.co_contraction.tolist(),
-        "objective": b.objective.tolist(),
-        "backend": b.backend.tolist(),
+        "active_count": c(b.active.sum(axis=1), dtype=np.int64),
+        "internal_load": c(b.internal_load, dtype=float),
+        "co_contraction": c(b.co_contraction, dtype=float),
+        "objective": c(b.objective, dtype=float),
+        "backend": [str(x) for x in b.backend.tolist()],
         "n_reference": int(b.n_reference),
-        "solve_time_ms": b.solve_time_s * 1e3,
+        "solve_time_ms": float(b.solve_time_s * 1e3),
     }
-    return to_json(out)
 
 
 def compare(req: Any, default_model: str) -> dict[str, Any]:
@@ -196,6 +277,11 @@ def compare(req: Any, default_model: str) -> dict[str, Any]:
         "torques": [list(t) for t in req.torques],
         "results": results,
     }
+
+
+def compare_json(req: Any, default_model: str) -> bytes:
+    """POST /v1/compare as JSON bytes (checked for non-finite numbers)."""
+    return dumps(checked(compare(req, default_model), req))
 
 
 def describe_model(q: Any, default_model: str) -> dict[str, Any]:

@@ -12,10 +12,10 @@ from fastapi.middleware.cors import CORSMiddleware
 
 import allocator
 
-from .dependencies import AbandonedSolves, require_json_body, require_token
+from .dependencies import SolveSlots, require_json_body, require_token
 from .errors import install_error_handlers
-from .middleware import BodyLimitMiddleware
-from .routers import allocate, batch, compare, health, hold, model, strategies
+from .middleware import BodyLimitMiddleware, InternalErrorMiddleware, TokenMiddleware
+from .routers import allocate, batch, compare, health, hold, model, strategies, stream
 from .settings import Settings
 
 __all__ = ["create_app", "V1_ROUTERS", "PUBLIC_ROUTERS"]
@@ -64,20 +64,25 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         separate_input_output_schemas=False,
     )
     app.state.settings = settings
-    app.state.abandoned_solves = AbandonedSolves()
+    app.state.solve_slots = SolveSlots(settings.max_concurrent_solves)
     for router in PUBLIC_ROUTERS:
         app.include_router(router)
     for router in V1_ROUTERS:
         # The token first: a client without it learns nothing about what the endpoint accepts.
         app.include_router(router, dependencies=[Depends(require_token), Depends(require_json_body)])
+    # WebSocket: the token is checked in the handshake by the route itself (see routers/stream.py).
+    app.include_router(stream.router)
     install_error_handlers(app)
+    # Each add_middleware wraps the previous ones: the last added runs first.
     app.add_middleware(BodyLimitMiddleware, limit=settings.body_limit_bytes)
+    app.add_middleware(TokenMiddleware, settings=settings)
+    app.add_middleware(InternalErrorMiddleware)
     if settings.cors_origins:
-        # Added last, so outermost: even a 413 from the body limit carries the CORS headers.
+        # Added last, so outermost: even a 413 from the body limit or a 500 carries the CORS headers.
         app.add_middleware(
             CORSMiddleware,
             allow_origins=settings.cors_origins,
-            allow_methods=["GET", "POST"],
+            allow_methods=["GET", "HEAD", "POST"],
             allow_headers=["Authorization", "Content-Type"],
         )
     return app

@@ -1,4 +1,8 @@
-"""FastAPI dependencies, as ``Annotated`` aliases: settings, the bearer-token check, the solve runner."""
+"""FastAPI dependencies, as ``Annotated`` aliases: settings, the bearer-token check, the solve runner.
+
+The token is also checked before the body is read, by :class:`service.middleware.TokenMiddleware`;
+the dependency here keeps it in the OpenAPI security scheme and guards any route the middleware
+does not see."""
 
 from __future__ import annotations
 
@@ -12,24 +16,21 @@ import anyio.to_thread
 from fastapi import Depends, Request
 from fastapi.security import HTTPAuthorizationCredentials, HTTPBearer
 
+from .costs import Cost
 from .errors import ServerBusy, SolveTimeout, Unauthorized, UnsupportedMediaType
 from .settings import Settings
+from .solver_pool import POOL, SolveKilled, SolverPool
 
 __all__ = [
     "SettingsDep",
     "SolverDep",
     "Solver",
-    "AbandonedSolves",
-    "MAX_ABANDONED_SOLVES",
+    "SolveSlots",
     "require_token",
+    "token_accepted",
     "require_json_body",
     "get_settings",
 ]
-
-#: Most abandoned solves (answered 504, still running in their threads) per worker process before new
-#: solves are refused with 503. Each holds a CPU until it ends; clients retrying a slow request would
-#: otherwise pile them up until every request times out.
-MAX_ABANDONED_SOLVES = 4
 
 T = TypeVar("T")
 
@@ -47,16 +48,32 @@ _bearer = HTTPBearer(
 )
 
 
+UNAUTHORIZED_MESSAGE = "this server needs the header 'Authorization: Bearer <API_TOKEN>'; it was missing or wrong"
+
+
+def token_accepted(settings: Settings, authorization: str | None) -> bool:
+    """Whether an ``Authorization`` header value passes (always, when API_TOKEN is unset); the same
+    parsing as FastAPI's HTTPBearer, then a constant-time comparison."""
+    if settings.api_token is None:
+        return True
+    scheme, _, given = (authorization or "").partition(" ")
+    given = given.strip()
+    if not scheme or not given or scheme.lower() != "bearer":
+        return False
+    return secrets.compare_digest(given.encode(), settings.api_token.get_secret_value().encode())
+
+
 def require_token(
-    settings: SettingsDep, credentials: Annotated[HTTPAuthorizationCredentials | None, Depends(_bearer)]
+    settings: SettingsDep, credentials: Annotated[HTTPAuthorizationCredentials | None, Depends(_bearer)],
+    request: Request,
 ) -> None:
     """Check the bearer token when API_TOKEN is set (constant-time comparison); otherwise accept."""
-    if settings.api_token is None:
+    if settings.api_token is None or request.scope.get("state", {}).get("token_checked"):
         return
     expected = settings.api_token.get_secret_value().encode()
     given = credentials.credentials.encode() if credentials is not None else b""
     if credentials is None or not secrets.compare_digest(given, expected):
-        raise Unauthorized("this server needs the header 'Authorization: Bearer <API_TOKEN>'; it was missing or wrong")
+        raise Unauthorized(UNAUTHORIZED_MESSAGE)
 
 
 def require_json_body(request: Request) -> None:
@@ -77,64 +94,69 @@ def require_json_body(request: Request) -> None:
     )
 
 
-class AbandonedSolves:
-    """How many solves of one app were answered 504 and still run in their threads (thread-safe)."""
+class SolveSlots:
+    """In-flight solves of one app in solver processes, against MAX_CONCURRENT_SOLVES (thread-safe)."""
 
-    def __init__(self) -> None:
+    def __init__(self, limit: int) -> None:
         self.lock = threading.Lock()
-        self.count = 0
+        self.limit = limit
+        self.busy = 0
 
+    def try_acquire(self) -> bool:
+        with self.lock:
+            if self.busy >= self.limit:
+                return False
+            self.busy += 1
+            return True
 
-class _Job:
-    __slots__ = ("abandoned", "done")
+    def release(self) -> None:
+        with self.lock:
+            self.busy -= 1
 
-    def __init__(self) -> None:
-        self.abandoned = self.done = False
+    @property
+    def saturated(self) -> bool:
+        return self.busy >= self.limit
 
 
 class Solver:
-    """Run a CPU-bound solve in a worker thread so the event loop keeps serving other requests.
+    """Run a solve where its estimated cost says (:mod:`service.costs`).
 
-    After ``SOLVE_TIMEOUT_S`` the request is answered 504. Python threads cannot be interrupted, so
-    the abandoned solve runs to completion in its thread and its result is dropped. While
-    :data:`MAX_ABANDONED_SOLVES` of them still run, new solves are answered 503 at once.
+    * Cheap (a single allocation, a small batch: estimated ≤ :data:`service.costs.INLINE_S`): called
+      directly on the event loop. It takes microseconds to a millisecond, less than a hop to a thread.
+    * Anything longer: in a solver process (:mod:`service.solver_pool`), waited for in a thread. After
+      ``SOLVE_TIMEOUT_S`` of solving the process is killed (the core is free within milliseconds) and
+      the request is answered 504. At most MAX_CONCURRENT_SOLVES of these run per worker; beyond that
+      a request is answered 503 with Retry-After at once, and /readyz says not ready.
     """
 
-    def __init__(self, timeout_s: float, abandoned: AbandonedSolves | None = None):
+    def __init__(self, timeout_s: float, slots: SolveSlots, cost: Cost | None = None,
+                 pool: SolverPool | None = None):
         self.timeout_s = timeout_s
-        self.abandoned = abandoned if abandoned is not None else AbandonedSolves()
+        self.slots = slots
+        self.cost = cost
+        self.pool = pool if pool is not None else POOL
 
     async def __call__(self, fn: Callable[..., T], *args: Any) -> T:
-        ab, job = self.abandoned, _Job()
-        if ab.count >= MAX_ABANDONED_SOLVES:
+        if self.cost is not None and self.cost.inline:
+            return fn(*args)
+        if not self.slots.try_acquire():
             raise ServerBusy(
-                f"{ab.count} earlier solves that exceeded SOLVE_TIMEOUT_S ({self.timeout_s:g} s) are still running "
-                "on this worker; try again later, with fewer rows"
+                f"all {self.slots.limit} solver processes of this worker are busy (MAX_CONCURRENT_SOLVES); "
+                "try again later"
             )
-
-        def run() -> T:
-            try:
-                return fn(*args)
-            finally:
-                with ab.lock:
-                    job.done = True
-                    if job.abandoned:
-                        ab.count -= 1
-
-        # move_on_after, not fail_after: a TimeoutError raised by the solve itself must stay a 500.
-        with anyio.move_on_after(self.timeout_s):
-            return await anyio.to_thread.run_sync(run, abandon_on_cancel=True)
-        with ab.lock:
-            if not job.done:
-                job.abandoned = True
-                ab.count += 1
-        raise SolveTimeout(
-            f"the solve took longer than {self.timeout_s:g} s (SOLVE_TIMEOUT_S); send fewer rows or raise the limit"
-        )
+        try:
+            return await anyio.to_thread.run_sync(self.pool.run, fn, args, self.timeout_s)
+        except SolveKilled:
+            raise SolveTimeout(
+                f"the solve took longer than {self.timeout_s:g} s (SOLVE_TIMEOUT_S) and was stopped; "
+                "send fewer rows or raise the limit"
+            ) from None
+        finally:
+            self.slots.release()
 
 
 def get_solver(settings: SettingsDep, request: Request) -> Solver:
-    return Solver(settings.solve_timeout_s, request.app.state.abandoned_solves)
+    return Solver(settings.solve_timeout_s, request.app.state.solve_slots, getattr(request.state, "cost", None))
 
 
 SolverDep = Annotated[Solver, Depends(get_solver)]

@@ -1,39 +1,137 @@
-"""A route class that parses JSON request bodies in a worker thread.
+"""A route class for the POST endpoints: parse, check the cheap limits, validate, in that order, and
+off the event loop when the body is large.
 
-Starlette parses the body with ``json.loads`` on the event loop; for a batch near BODY_LIMIT_BYTES
-that is a few hundred milliseconds during which no other request is answered. Routes of this class
-parse it in the thread pool instead (FastAPI's documented custom Request/APIRoute pattern).
-Validation of the parsed body still runs on the loop; for large batches the compact ``gazes_deg``
-form keeps that cheap.
+FastAPI would parse the body with ``json.loads`` and validate it on the event loop: for a 16 MiB
+batch of bad rows that froze every other request for half a minute, and a valid batch above
+BATCH_LIMIT was validated completely before the limit was looked at. Routes of this class instead:
+
+1. parse the body with pydantic-core's JSON parser (NaN/Infinity are parsed and then refused by the
+   schemas, as before; no Content-Type is read as JSON);
+2. check the cheap limits on the parsed value (row count, muscle count, method × rows against
+   COST_BUDGET_S; :mod:`service.costs`), which reads lengths only;
+3. validate with the route's own request schema (FastAPI's body field, so the published OpenAPI
+   schema and the error format are unchanged) and hand FastAPI the validated model, which it accepts
+   as is.
+
+Bodies above :data:`INLINE_BODY_BYTES` go through 1–3 in a worker thread; small ones (every single
+allocation) stay on the loop, where a thread hop would cost more than the work. The estimate is put
+on ``request.state.cost`` for :class:`~service.dependencies.Solver`.
 """
 
 from __future__ import annotations
 
-import json
+import re
 from collections.abc import Callable, Coroutine
 from typing import Any
 
 import anyio.to_thread
 from fastapi import Request, Response
+from fastapi.exceptions import RequestValidationError
 from fastapi.routing import APIRoute
+from pydantic_core import from_json
 
-__all__ = ["ThreadedJSONRoute"]
+from .costs import Cost, estimate
+from .dependencies import require_json_body
+
+__all__ = ["ValidatedJSONRoute", "validated_json_route", "INLINE_BODY_BYTES", "parse_json"]
+
+#: Bodies up to this size are parsed and validated on the event loop (a single allocation is ~100 bytes;
+#: 64 KiB is well under a millisecond of work), larger ones in a worker thread.
+INLINE_BODY_BYTES = 64 * 1024
+
+_POSITION = re.compile(r" at line (\d+) column (\d+)$")
+#: pydantic-core's parser messages → the sentence a client reads after "the request body is not valid JSON: ".
+_REASONS = {
+    "recursion limit exceeded": "it nests arrays and objects too deeply to parse (requests of this API nest "
+                                "at most 5 levels)",
+    "invalid unicode code point": "it is not UTF-8 encoded text (JSON must be UTF-8)",
+    "number out of range": "a number is out of range (integers of more than 4300 digits are not parsed; "
+                           "every number of this API is a float within a few thousand)",
+}
 
 
-class _ThreadedJSONRequest(Request):
+def _character(body: bytes, line: int, column: int) -> int:
+    start = 0
+    for _ in range(line - 1):
+        start = body.index(b"\n", start) + 1
+    return start + max(0, column - 1)
+
+
+def parse_json(body: bytes) -> Any:
+    """JSON text → Python value, or :class:`RequestValidationError` with the reason and the character."""
+    try:
+        return from_json(body, allow_inf_nan=True)
+    except ValueError as exc:
+        text = str(exc)
+        m = _POSITION.search(text)
+        reason = text[: m.start()] if m else text
+        pos: int | str = "?"
+        if m:
+            try:
+                pos = _character(body, int(m.group(1)), int(m.group(2)))
+            except ValueError:
+                pass
+        reason = _REASONS.get(reason, reason)
+        try:
+            body.decode("utf-8")  # only on this error path: the parser's message does not say it
+        except UnicodeDecodeError as bad:
+            reason, pos = _REASONS["invalid unicode code point"], bad.start
+        raise RequestValidationError(
+            [{"type": "json_invalid", "loc": ("body", pos), "msg": "JSON decode error", "input": {},
+              "ctx": {"error": reason}}]
+        ) from None
+
+
+class _ValidatedRequest(Request):
+    """A request whose ``json()`` is the already validated body model."""
+
+    validated: Any
+
     async def json(self) -> Any:
-        if not hasattr(self, "_json"):
-            body = await self.body()
-            # json.loads keeps accepting NaN/Infinity here; the schemas reject non-finite numbers.
-            self._json = await anyio.to_thread.run_sync(json.loads, body)
-        return self._json
+        return self.validated
 
 
-class ThreadedJSONRoute(APIRoute):
+class ValidatedJSONRoute(APIRoute):
+    """See the module docstring. ``cost_kind`` names the route for :func:`service.costs.estimate`."""
+
+    cost_kind = "allocate"
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        # No Content-Type is read as JSON (curl --data-binary, many scripts); others get 415 first.
+        kwargs["strict_content_type"] = False
+        super().__init__(*args, **kwargs)
+
+    def _prepare(self, body: bytes, settings: Any) -> tuple[Any, Cost]:
+        data = parse_json(body)
+        cost = estimate(self.cost_kind, data, batch_limit=settings.batch_limit, budget_s=settings.cost_budget_s)
+        assert self.body_field is not None
+        value, errors = self.body_field.validate(data, {}, loc=("body",))
+        if errors:
+            raise RequestValidationError(errors)
+        return value, cost
+
     def get_route_handler(self) -> Callable[[Request], Coroutine[Any, Any, Response]]:
         handler = super().get_route_handler()
 
         async def route_handler(request: Request) -> Response:
-            return await handler(_ThreadedJSONRequest(request.scope, request.receive))
+            require_json_body(request)  # 415 before anything is parsed
+            body = await request.body()
+            if not body:  # FastAPI answers "the request body is required"
+                return await handler(request)
+            settings = request.app.state.settings
+            if len(body) <= INLINE_BODY_BYTES:
+                value, cost = self._prepare(body, settings)
+            else:
+                value, cost = await anyio.to_thread.run_sync(self._prepare, body, settings)
+            request.state.cost = cost
+            out = _ValidatedRequest(request.scope, request.receive)
+            out._body = body
+            out.validated = value
+            return await handler(out)
 
         return route_handler
+
+
+def validated_json_route(kind: str) -> type[ValidatedJSONRoute]:
+    """The route class for a POST endpoint whose cost is estimated as ``kind`` (allocate, batch, compare, hold)."""
+    return type(f"ValidatedJSONRoute_{kind}", (ValidatedJSONRoute,), {"cost_kind": kind})

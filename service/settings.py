@@ -7,6 +7,7 @@ value stops the server at start-up with a message naming the variable.
 
 from __future__ import annotations
 
+import os
 from typing import Annotated, Any
 
 from pydantic import Field, SecretStr, field_validator
@@ -14,11 +15,17 @@ from pydantic_settings import BaseSettings, NoDecode, SettingsConfigDict
 
 from allocator import bundled_models
 
-__all__ = ["Settings", "DEFAULT_BODY_LIMIT_BYTES", "DEFAULT_BATCH_LIMIT"]
+__all__ = ["Settings", "DEFAULT_BODY_LIMIT_BYTES", "DEFAULT_BATCH_LIMIT", "DEFAULT_COST_BUDGET_S",
+           "DEFAULT_MAX_CONCURRENT_SOLVES"]
 
 #: 16 MiB: room for a full default batch (100 000 torques with a per-row gaze is about 9 MB of JSON).
 DEFAULT_BODY_LIMIT_BYTES = 16 * 1024 * 1024
 DEFAULT_BATCH_LIMIT = 100_000
+#: Default COST_BUDGET_S: one request may be estimated at most this many CPU seconds (the default
+#: SOLVE_TIMEOUT_S), e.g. 100 000 rows of min_activation by enumeration, or about 600 rows by MILP.
+DEFAULT_COST_BUDGET_S = 30.0
+#: Default MAX_CONCURRENT_SOLVES: the machine's cores (at least 2), so long solves use every core.
+DEFAULT_MAX_CONCURRENT_SOLVES = max(2, os.cpu_count() or 2)
 #: Hard ceiling for BATCH_LIMIT: beyond it one request's arrays stop fitting comfortably in memory.
 MAX_BATCH_LIMIT = 1_000_000
 
@@ -48,7 +55,20 @@ class Settings(BaseSettings):
     )
     solve_timeout_s: float = Field(
         30.0, gt=0, le=3600,
-        description="Seconds a request may spend solving before it is answered 504.",
+        description="Seconds a request may spend solving before it is answered 504 (its solve process is "
+        "then stopped).",
+    )
+    cost_budget_s: float = Field(
+        DEFAULT_COST_BUDGET_S, gt=0, le=36000,
+        description="Largest estimated CPU time of one request, s (rows × per-row cost of the strategy, method, "
+        "backend and muscle count; see docs/reliability.md). A request estimated above it is answered 422 "
+        "`over_cost_budget` before anything is solved.",
+    )
+    max_concurrent_solves: int = Field(
+        DEFAULT_MAX_CONCURRENT_SOLVES, ge=1, le=64,
+        description="Solves longer than a few milliseconds run in killable solver processes; at most this many "
+        "per worker at once. A request finding them all busy is answered 503 (Retry-After) and /readyz says not "
+        "ready.",
     )
 
     @field_validator("api_token", mode="before")

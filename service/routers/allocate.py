@@ -4,17 +4,17 @@ from __future__ import annotations
 
 from typing import Annotated, Any
 
-from fastapi import APIRouter, Body
+from fastapi import APIRouter, Body, Response
 
 from .. import adapter, examples
 from ..dependencies import SettingsDep, SolverDep
-from ..routing import ThreadedJSONRoute
+from ..routing import validated_json_route
 from ..schemas.allocate import AllocateRequest, AllocationResponse
 from ._responses import POST_ERRORS, ok_examples
 
 __all__ = ["router"]
 
-router = APIRouter(prefix="/v1", tags=["allocation"], route_class=ThreadedJSONRoute)
+router = APIRouter(prefix="/v1", tags=["allocation"], route_class=validated_json_route("allocate"))
 
 
 @router.post(
@@ -28,10 +28,13 @@ async def allocate(
     request: Annotated[AllocateRequest, Body(openapi_examples=examples.ALLOCATE)],  # type: ignore[valid-type]
     settings: SettingsDep,
     solve: SolverDep,
-) -> Any:
+) -> Response:
     """Tensions and forces per muscle for one torque (N·mm, head frame) at an optional gaze.
 
     `strategy` selects the formulation (default `nonnegative_qp`) and `options` are checked against
     it. A torque the muscles cannot produce is a 200 with status `unattainable` and its residual.
     """
-    return await solve(adapter.allocate_one, request, settings.default_model)
+    # Solved on the event loop when the estimate is a few milliseconds or less (the bundled models with
+    # the QP or the pseudo-inverse), in a killable solver process otherwise (service.dependencies.Solver).
+    body = adapter.dumps(adapter.checked(await solve(adapter.allocate_one, request, settings.default_model), request))
+    return Response(content=body, media_type="application/json")

@@ -8,14 +8,13 @@ from fastapi import APIRouter, Body, Response
 
 from .. import adapter, examples
 from ..dependencies import SettingsDep, SolverDep
-from ..routing import ThreadedJSONRoute
-from ..errors import BatchTooLarge
+from ..routing import validated_json_route
 from ..schemas.batch import BatchRequest, BatchResponse
 from ._responses import POST_ERRORS, ok_examples
 
 __all__ = ["router"]
 
-router = APIRouter(prefix="/v1", tags=["allocation"], route_class=ThreadedJSONRoute)
+router = APIRouter(prefix="/v1", tags=["allocation"], route_class=validated_json_route("batch"))
 
 
 @router.post(
@@ -35,11 +34,7 @@ async def allocate_batch(
     The answer is compact arrays (`tensions` [[…], …] in the order of `muscles`, `residual_torque`,
     `status`, …), computed by one vectorised library call and serialised off the event loop.
     """
-    n = len(request.torques)
-    if n > settings.batch_limit:
-        raise BatchTooLarge(
-            "torques", f"has {n} rows; this server accepts at most {settings.batch_limit} per request (BATCH_LIMIT)",
-            kind="batch_too_large",
-        )
+    # Serialised from the arrays (orjson); in a solver process unless the batch is small.
+    # BATCH_LIMIT and COST_BUDGET_S were checked on the parsed body, before validation (service.routing).
     body = await solve(adapter.allocate_many_json, request, settings.default_model)
     return Response(content=body, media_type="application/json")

@@ -4,17 +4,17 @@ from __future__ import annotations
 
 from typing import Annotated, Any
 
-from fastapi import APIRouter, Body
+from fastapi import APIRouter, Body, Response
 
 from .. import adapter, examples
 from ..dependencies import SettingsDep, SolverDep
-from ..routing import ThreadedJSONRoute
+from ..routing import validated_json_route
 from ..schemas.compare import CompareRequest, CompareResponse
 from ._responses import POST_ERRORS, ok_examples
 
 __all__ = ["router"]
 
-router = APIRouter(prefix="/v1", tags=["allocation"], route_class=ThreadedJSONRoute)
+router = APIRouter(prefix="/v1", tags=["allocation"], route_class=validated_json_route("compare"))
 
 
 @router.post(
@@ -28,7 +28,8 @@ async def compare(
     request: Annotated[CompareRequest, Body(openapi_examples=examples.COMPARE)],
     settings: SettingsDep,
     solve: SolverDep,
-) -> Any:
+) -> Response:
     """Each strategy entry (default: all three) allocates every torque; `results[k].allocations[i]`
     is entry k on torque i, in the same form as POST /v1/allocate."""
-    return await solve(adapter.compare, request, settings.default_model)
+    body = await solve(adapter.compare_json, request, settings.default_model)
+    return Response(content=body, media_type="application/json")

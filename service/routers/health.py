@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from fastapi import APIRouter
+from fastapi import APIRouter, Request
 from fastapi.responses import JSONResponse
 
 from .. import adapter, examples
@@ -24,6 +24,10 @@ async def healthz() -> Any:
     return {"status": "ok"}
 
 
+# HEAD for monitors that probe without a body (curl -I); not a separate operation in the schema.
+router.add_api_route("/healthz", healthz, methods=["HEAD"], include_in_schema=False)
+
+
 @router.get(
     "/readyz",
     operation_id="readyz",
@@ -35,9 +39,18 @@ async def healthz() -> Any:
         **ok_examples(examples.response_examples("ready")),
     },
 )
-def readyz(settings: SettingsDep) -> Any:
+def readyz(settings: SettingsDep, request: Request) -> Any:
     """Ready when the default model loads and the default strategy solves a small torque."""
+    # Also not ready while every solver process is busy (MAX_CONCURRENT_SOLVES): a load balancer then
+    # sends new work to another worker.
     body = adapter.readiness(settings.default_model)
+    slots = request.app.state.solve_slots
+    if slots.saturated:
+        body["status"] = "not_ready"
+        body["problems"].append(
+            f"all {slots.limit} solver processes of this worker are busy (MAX_CONCURRENT_SOLVES); "
+            "long solves are answered 503 until one is free"
+        )
     if body["status"] != "ready":
         return JSONResponse(body, status_code=503)
     return body

@@ -4,19 +4,20 @@ from __future__ import annotations
 
 from typing import Annotated, Any
 
-from fastapi import APIRouter, Body
+from fastapi import APIRouter, Body, Response
 from pydantic import BaseModel
 
 from allocator.dynamics.hold import hold as hold_gaze
 
 from .. import adapter
 from ..dependencies import SettingsDep, SolverDep
+from ..routing import validated_json_route
 from ..schemas.hold import HoldRequest, HoldResponse
 from ._responses import POST_ERRORS, ok_examples
 
 __all__ = ["router", "hold_one"]
 
-router = APIRouter(prefix="/v1", tags=["allocation"])
+router = APIRouter(prefix="/v1", tags=["allocation"], route_class=validated_json_route("hold"))
 
 EXAMPLES: dict[str, dict[str, Any]] = {
     "adducted": {
@@ -71,7 +72,7 @@ async def hold(
     request: Annotated[HoldRequest, Body(openapi_examples=EXAMPLES)],  # type: ignore[valid-type]
     settings: SettingsDep,
     solve: SolverDep,
-) -> Any:
+) -> Response:
     """Net hold torque kφ at a gaze (Fick angles with Listing's-law torsion, or an explicit rotation) and
     its allocation, N·mm and N in the head frame.
 
@@ -79,4 +80,5 @@ async def hold(
     subtracts the passive tensions' torque; `tissue` (default on: UPAT stiffness 2.225 N·mm/rad) sets k.
     A gaze the muscles cannot hold is a 200 with status `unattainable` and its residual.
     """
-    return await solve(hold_one, request, settings.default_model)
+    body = adapter.dumps(adapter.checked(await solve(hold_one, request, settings.default_model), request))
+    return Response(content=body, media_type="application/json")

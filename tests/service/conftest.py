@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import os
 import signal
 import socket
@@ -33,6 +34,15 @@ def make_client(**settings: Any) -> TestClient:
     settings.setdefault("api_token", None)
     # Server errors must come back as 500 responses, as a client would see them.
     return TestClient(create_app(Settings(**settings)), raise_server_exceptions=False)
+
+
+@pytest.fixture
+def solves_in_this_process(monkeypatch):
+    """Every solve on the event loop of this process, none in a solver process: for tests that inject a
+    fault into the library with monkeypatch, which a solver process (a separate interpreter) would not see."""
+    from service import costs
+
+    monkeypatch.setattr(costs, "INLINE_S", math.inf)
 
 
 @pytest.fixture(scope="module")

@@ -2,7 +2,7 @@
 
 The app is the real one; only POST /v1/allocate's solve is wrapped so that it first touches the file
 named by ``SLOW_MARKER`` (so a test knows the solve has started) and then sleeps ``SLOW_SOLVE_S``
-seconds. Everything else (settings from the environment, middleware, error handling) is unchanged.
+seconds; and every solve counts as long (a solver process). Everything else (settings from the environment, middleware, error handling) is unchanged.
 """
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ from typing import Any
 
 from fastapi import FastAPI
 
-from service import adapter
+from service import adapter, costs
 from service.app import create_app as real_create_app
 
 _real_allocate_one = adapter.allocate_one
@@ -30,4 +30,7 @@ def _slow_allocate_one(req: Any, default_model: str) -> dict[str, Any]:
 
 def create_app() -> FastAPI:
     adapter.allocate_one = _slow_allocate_one
+    # A slow solve is a long one: it must take the path of long solves (a solver process), not the
+    # event loop, as the real cost estimate would send it there.
+    costs.INLINE_S = -1.0
     return real_create_app()

@@ -74,7 +74,8 @@ def test_library_falls_back_to_the_reference_and_says_so(monkeypatch, reference,
 
 
 @pytest.mark.parametrize("kind", ["raises", "nan", "in_bounds_but_wrong"])
-def test_api_falls_back_and_the_result_names_the_backend_that_answered(monkeypatch, reference, kind):
+def test_api_falls_back_and_the_result_names_the_backend_that_answered(monkeypatch, reference, kind,
+                                                                       solves_in_this_process):
     monkeypatch.setattr(_qp_backends, "_qpsolvers_row", _garbage(kind))
     c = make_client()
     r = c.post("/v1/allocate", json={"torque": TORQUE, "gaze": GAZE, "options": {"backend": "clarabel"}})
@@ -97,7 +98,7 @@ def test_a_healthy_backend_answers_itself(reference):
     assert r.json()["backend"] == "osqp"
 
 
-def test_cvxpy_raising_anything_falls_back(monkeypatch, reference):
+def test_cvxpy_raising_anything_falls_back(monkeypatch, reference, solves_in_this_process):
     def boom(*args):
         raise ValueError("cvxpy internal state is broken")
 
@@ -116,7 +117,7 @@ def _error_500(r):
     return body
 
 
-def test_when_the_reference_fails_too_the_answer_is_a_clear_json_500(monkeypatch, caplog):
+def test_when_the_reference_fails_too_the_answer_is_a_clear_json_500(monkeypatch, caplog, solves_in_this_process):
     monkeypatch.setattr(_qp_backends, "_qpsolvers_row", _garbage("raises"))
 
     def reference_fails(*args, **kwargs):
@@ -130,7 +131,7 @@ def test_when_the_reference_fails_too_the_answer_is_a_clear_json_500(monkeypatch
     assert c.get("/healthz").status_code == 200
 
 
-def test_when_the_engine_raises_the_answer_is_a_clear_json_500(monkeypatch):
+def test_when_the_engine_raises_the_answer_is_a_clear_json_500(monkeypatch, solves_in_this_process):
     def engine_fails(*args, **kwargs):
         raise np.linalg.LinAlgError("singular matrix")
 
@@ -141,72 +142,103 @@ def test_when_the_engine_raises_the_answer_is_a_clear_json_500(monkeypatch):
     assert c.post("/v1/allocate", json={"torque": TORQUE, "strategy": "pseudo_inverse"}).status_code == 200
 
 
-def test_a_solve_over_the_time_limit_is_abandoned_without_blocking_others(monkeypatch):
-    """A solve held far beyond SOLVE_TIMEOUT_S is answered 504 while it is still running; meanwhile
-    and afterwards the same app answers other requests."""
-    started, release = threading.Event(), threading.Event()
-    real = adapter.allocate_one
-    SLOW = [0.25, 0.0, 0.0]
+#: A genuinely long request: min_activation by MILP (HiGHS, ~35 ms a row here) over 300 rows is several
+#: CPU seconds, within the default COST_BUDGET_S, so it reaches a solver process.
+LONG = {"torques": [[0.5, 0.1 * (i % 7), -0.3] for i in range(300)], "strategy": "min_activation",
+        "options": {"method": "milp"}}
 
-    def sometimes_slow(req, default_model):
-        if list(req.torque) == SLOW:
-            started.set()
-            release.wait(timeout=30)  # bounded: the test never hangs
-        return real(req, default_model)
 
-    monkeypatch.setattr(adapter, "allocate_one", sometimes_slow)
-    out: dict[str, httpx.Response] = {}
+def _pid_gone(pid: int) -> bool:
+    import os
+
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return True
+    try:  # a zombie (killed, not yet reaped) uses no CPU either
+        with open(f"/proc/{pid}/stat") as f:
+            return f.read().split(") ", 1)[1][0] == "Z"
+    except OSError:
+        return True
+
+
+def test_a_solve_over_the_time_limit_is_stopped_and_others_are_served():
+    """A solve beyond SOLVE_TIMEOUT_S is answered 504 and its solver process is killed (the CPU is freed
+    within a second of the deadline); meanwhile and afterwards the app answers other requests."""
+    from service.solver_pool import POOL
+
+    out: dict[str, object] = {}
     with TestClient(create_app(_settings(solve_timeout_s=1.0))) as c:  # one event loop for every request
-        slow = threading.Thread(target=lambda: out.setdefault("slow", c.post("/v1/allocate", json={"torque": SLOW})))
+        POOL.warm(1)  # the forkserver start is not part of the measured solve
+        killed = POOL.killed
+        slow = threading.Thread(target=lambda: out.update(
+            slow=c.post("/v1/allocate/batch", json=LONG), t=time.monotonic()))
+        t0 = time.monotonic()
         slow.start()
-        assert started.wait(timeout=30)
-        # While the solve is held: other solves and health checks are answered.
+        time.sleep(0.3)
+        # While the long solve runs in its process: health checks and quick solves are answered.
         assert c.get("/healthz").status_code == 200
         quick = c.post("/v1/allocate", json={"torque": [0.0, 0.0, 1.0]})
         assert quick.status_code == 200 and quick.json()["status"] == "optimal"
-        slow.join(timeout=30)
-        assert not release.is_set()  # the 504 came while the solve was still running
+        assert slow.is_alive()  # answered while the long solve was still running
+        slow.join(timeout=60)
         r = out["slow"]
         assert r.status_code == 504, r.text
         body = r.json()
         assert body["error"] == "solve_timeout" and "SOLVE_TIMEOUT_S" in body["message"] and "1 s" in body["message"]
-        release.set()  # the abandoned solve finishes in its thread; its result is dropped
+        assert out["t"] - t0 < 1.0 + 2.0  # the deadline plus the process start, not the 10 s of the solve
+        assert POOL.killed == killed + 1
         assert c.post("/v1/allocate", json={"torque": [0.0, 0.0, 1.0]}).status_code == 200
 
 
-def test_abandoned_solves_are_bounded_then_new_solves_get_503(monkeypatch):
-    """Each 504 leaves its solve running; at MAX_ABANDONED_SOLVES of them the worker refuses new
-    solves at once (503, Retry-After) instead of piling up more, and recovers when they end."""
-    from service.dependencies import MAX_ABANDONED_SOLVES
+def test_a_killed_solve_stops_using_cpu():
+    """The solver process of a timed-out solve is gone (or a zombie) right after the 504."""
+    from service import solver_pool
 
-    release = threading.Event()
-    real = adapter.allocate_one
-    SLOW = [0.25, 0.0, 0.0]
+    pids: list[int] = []
+    real_worker = solver_pool._Worker
 
-    def sometimes_slow(req, default_model):
-        if list(req.torque) == SLOW:
-            release.wait(timeout=30)
-        return real(req, default_model)
+    class Spy(real_worker):  # records the pids of the solver processes started for this test
+        def __init__(self, ctx):
+            super().__init__(ctx)
+            pids.append(self.process.pid)
 
-    monkeypatch.setattr(adapter, "allocate_one", sometimes_slow)
-    app = create_app(_settings(solve_timeout_s=0.3))
+    solver_pool.POOL.shutdown()  # no idle process: the request starts (and records) its own
+    solver_pool._Worker = Spy
     try:
-        with TestClient(app) as c:
-            for _ in range(MAX_ABANDONED_SOLVES):
-                assert c.post("/v1/allocate", json={"torque": SLOW}).status_code == 504
-            assert app.state.abandoned_solves.count == MAX_ABANDONED_SOLVES
-            r = c.post("/v1/allocate", json={"torque": [0.0, 0.0, 1.0]})
-            assert r.status_code == 503 and r.headers["retry-after"] == "5", r.text
-            assert r.json()["error"] == "server_busy" and "SOLVE_TIMEOUT_S" in r.json()["message"]
-            assert c.get("/healthz").status_code == 200 and c.get("/v1/strategies").status_code == 200
-            release.set()
-            deadline = time.monotonic() + 20
-            while app.state.abandoned_solves.count and time.monotonic() < deadline:
-                time.sleep(0.01)
-            assert app.state.abandoned_solves.count == 0
-            assert c.post("/v1/allocate", json={"torque": [0.0, 0.0, 1.0]}).status_code == 200
+        c = make_client(solve_timeout_s=0.5)
+        r = c.post("/v1/allocate/batch", json=LONG)
+        assert r.status_code == 504, r.text
+        assert pids and all(_pid_gone(p) for p in pids), pids
     finally:
-        release.set()
+        solver_pool._Worker = real_worker
+
+
+def test_in_flight_solves_count_against_the_limit_and_readyz_says_busy():
+    """With MAX_CONCURRENT_SOLVES long solves running, another long one is answered 503 at once
+    (Retry-After), /readyz says not ready, quick solves on the loop still answer; all recovers after."""
+    app = create_app(_settings(solve_timeout_s=3.0, max_concurrent_solves=1))
+    out: dict[str, object] = {}
+    with TestClient(app) as c:
+        from service.solver_pool import POOL
+
+        POOL.warm(1)
+        t = threading.Thread(target=lambda: out.update(r=c.post("/v1/allocate/batch", json=LONG)))
+        t.start()
+        deadline = time.monotonic() + 10
+        while not app.state.solve_slots.busy and time.monotonic() < deadline:
+            time.sleep(0.01)
+        r = c.post("/v1/allocate/batch", json=LONG)
+        assert r.status_code == 503 and r.headers["retry-after"] == "5", r.text
+        assert r.json()["error"] == "server_busy" and "MAX_CONCURRENT_SOLVES" in r.json()["message"]
+        ready = c.get("/readyz")
+        assert ready.status_code == 503 and "MAX_CONCURRENT_SOLVES" in ready.json()["problems"][-1]
+        assert c.get("/healthz").status_code == 200
+        assert c.post("/v1/allocate", json={"torque": [0.0, 0.0, 1.0]}).status_code == 200
+        t.join(timeout=60)
+        assert out["r"].status_code == 504
+        assert app.state.solve_slots.busy == 0
+        assert c.get("/readyz").status_code == 200
 
 
 def _settings(**kw):

@@ -11,7 +11,7 @@ from service.schemas.compare import CompareResponse
 
 
 @pytest.fixture()
-def calls(monkeypatch):
+def calls(monkeypatch, solves_in_this_process):
     """Count the library entry points the service calls."""
     seen = {"allocate": 0, "allocate_batch": 0, "rows": []}
     real_one, real_batch = allocator.allocate, allocator.allocate_batch

@@ -1,36 +1,34 @@
-"""Solves run off the event loop: while one is in progress, the same app keeps answering."""
+"""Long solves run off the event loop (in a solver process): while one is in progress, the same app
+keeps answering, and quick solves (on the loop) are not held up behind it."""
 
 from __future__ import annotations
 
 import threading
+import time
 
-from service import adapter
 from service.settings import Settings
+from service.solver_pool import POOL
 
 from .conftest import TestClient, create_app
 
+#: min_activation by MILP over 30 rows: one to a few CPU seconds (machine load), in a solver process.
+LONG = {"torques": [[0.5, 0.1 * (i % 7), -0.3] for i in range(30)], "strategy": "min_activation",
+        "options": {"method": "milp"}}
 
-def test_other_requests_are_served_while_a_solve_is_running(monkeypatch):
-    started, release = threading.Event(), threading.Event()
-    real = adapter.allocate_one
 
-    def blocked_solve(req, default_model):
-        started.set()
-        # Hold the worker thread until the test has been answered elsewhere (bounded, never hangs).
-        release.wait(timeout=30)
-        return real(req, default_model)
-
-    monkeypatch.setattr(adapter, "allocate_one", blocked_solve)
-    results = {}
+def test_other_requests_are_served_while_a_solve_is_running():
+    results: dict[str, object] = {}
     with TestClient(create_app(Settings(api_token=None))) as client:  # one event loop for every request
-        worker = threading.Thread(
-            target=lambda: results.setdefault("slow", client.post("/v1/allocate", json={"torque": [1, 0, 0]})))
+        POOL.warm(1)
+        worker = threading.Thread(target=lambda: results.update(
+            slow=client.post("/v1/allocate/batch", json=LONG), done=time.monotonic()))
         worker.start()
-        assert started.wait(timeout=30)
+        time.sleep(0.3)
         assert client.get("/healthz").status_code == 200
         fast = client.post("/v1/compare", json={"torques": [[0, 0, 1]]})
         assert fast.status_code == 200
-        assert not release.is_set() and worker.is_alive()  # answered while the first solve was still held
-        release.set()
-        worker.join(timeout=30)
-    assert results["slow"].status_code == 200 and results["slow"].json()["status"] == "optimal"
+        answered = time.monotonic()
+        worker.join(timeout=120)
+    assert results["slow"].status_code == 200, results["slow"].text
+    assert answered < results["done"]  # answered while the long solve was still running
+    assert results["slow"].json()["status_counts"] == {"optimal": 30}

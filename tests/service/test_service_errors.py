@@ -105,7 +105,7 @@ def test_library_errors_are_422_with_their_message(client):
     assert out["detail"][0]["field"] == "options.alpha"
 
 
-def test_library_error_choices_for_a_backend_that_is_not_installed(client, monkeypatch):
+def test_library_error_choices_for_a_backend_that_is_not_installed(client, monkeypatch, solves_in_this_process):
     import allocator.formulations.nonnegative_qp as nqp
     monkeypatch.setattr(nqp, "available_backends", lambda: ("active_set",))
     out = error(client.post("/v1/allocate", json={"torque": [1, 0, 0], "options": {"backend": "osqp"}}), 422)
@@ -191,15 +191,11 @@ def test_unhandled_error_is_500_with_error_id_and_no_traceback(client, monkeypat
     assert out["error_id"] in caplog.text and "secret internal detail" in caplog.text
 
 
-def test_slow_solve_is_504(monkeypatch):
-    c = make_client(solve_timeout_s=0.2)
-
-    def slow(req, default_model):
-        time.sleep(1.0)
-        return {}
-
-    monkeypatch.setattr(adapter, "allocate_one", slow)
-    out = error(c.post("/v1/allocate", json={"torque": [1, 0, 0]}), 504)
+def test_slow_solve_is_504():
+    c = make_client(solve_timeout_s=0.3)
+    # min_activation by MILP, 200 rows: seconds of CPU in a solver process, stopped after 0.3 s.
+    long = {"torques": [[0.5, 0.0, -0.3]] * 200, "strategy": "min_activation", "options": {"method": "milp"}}
+    out = error(c.post("/v1/allocate/batch", json=long), 504)
     assert out["error"] == "solve_timeout" and "SOLVE_TIMEOUT_S" in out["message"]
 
 

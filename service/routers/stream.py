@@ -1,0 +1,216 @@
+"""WebSocket /v1/stream — continuous sample streams (an eye tracker at 1 kHz and more).
+
+One connection carries a session: an optional ``config`` message (strategy, options, model, eye,
+error policy), then any number of samples or blocks, each answered in order. Protocol (JSON text
+messages; docs/streaming.md has a client):
+
+* ``{"type": "config", "strategy": …, "options": {…}, "model": …, "eye": …, "close_on_error": false}``
+  → ``{"type": "config", "seq": k, "strategy": …, "muscles": [...]}``. Fields as in POST
+  /v1/allocate/batch; later samples use them until the next config.
+* a sample ``{"torque": [x, y, z], "gaze": {…} | [h, v], "id": any}`` → ``{"type": "sample", "seq": k,
+  "id": …, "tensions": {muscle: N}, "residual_torque": [x, y, z], "residual_norm": N·mm, "status": …}``
+* a block ``{"torques": [[x, y, z], …], "gazes_deg": [[h, v], …] | "gazes": [...] | "gaze": {…}, "id": any}``
+  → ``{"type": "block", "seq": k, "id": …, "muscles": [...], "tensions": [[N, …], …],
+  "residual_torque": [[…], …], "residual_norm": [...], "status": [...]}`` (rows in the order sent,
+  tension columns in the order of ``muscles``).
+* ``{"type": "close"}`` → the server closes the connection (code 1000).
+
+Torques are N·mm in the head frame of the model ([x, y, z]: +x elevation, +y extorsion, +z adduction
+for a right eye), gazes degrees (Fick angles, Listing's law), tensions N. ``seq`` counts the client's
+messages from 0. A bad message is answered ``{"type": "error", "seq": k, "id": …, "error": …,
+"message": …, "detail": [...]}`` and the stream goes on, unless the session's config set
+``close_on_error`` (then the server closes with code 1007 after the error message).
+
+Every block is validated as a batch request (the session config merged with the block), so the
+rules, limits and messages are those of POST /v1/allocate/batch; a block may have at most
+:data:`STREAM_BLOCK_ROWS` rows and its estimated cost at most :data:`STREAM_BLOCK_S`. With
+API_TOKEN set, the handshake must carry ``Authorization: Bearer <API_TOKEN>``; otherwise the server
+closes at once with code 1008.
+"""
+
+from __future__ import annotations
+
+import logging
+import uuid
+from typing import Any
+
+import anyio.to_thread
+from fastapi import APIRouter, WebSocket, WebSocketDisconnect
+from fastapi.exceptions import RequestValidationError
+from pydantic import TypeAdapter
+
+from allocator import AllocatorError
+
+from .. import adapter
+from ..costs import estimate
+from ..dependencies import token_accepted
+from ..errors import InputError, ServiceError, error_body, validation_details
+from ..routing import INLINE_BODY_BYTES, parse_json
+from ..schemas.batch import BatchRequest
+
+__all__ = ["router", "STREAM_BLOCK_ROWS", "STREAM_BLOCK_S"]
+
+router = APIRouter(prefix="/v1", tags=["allocation"])
+
+#: Most rows in one block message (a second of a 1 kHz tracker).
+STREAM_BLOCK_ROWS = 1000
+#: Largest estimated CPU time of one block, s: a session shares its worker's event loop with others.
+STREAM_BLOCK_S = 0.25
+#: Fields a config message may set (those of a batch request that are not per row).
+CONFIG_FIELDS = ("strategy", "options", "model", "eye")
+
+_BATCH = TypeAdapter(BatchRequest)
+log = logging.getLogger("service.errors")
+
+
+class _Session:
+    def __init__(self, default_model: str, batch_limit: int) -> None:
+        self.config: dict[str, Any] = {}
+        self.close_on_error = False
+        self.default_model = default_model
+        self.batch_limit = batch_limit
+
+    def configure(self, msg: dict[str, Any]) -> dict[str, Any]:
+        unknown = sorted(set(msg) - set(CONFIG_FIELDS) - {"type", "close_on_error", "id"})
+        if unknown:
+            raise InputError(unknown[0], f"is not a config field (config fields: {', '.join(CONFIG_FIELDS)}, "
+                                         "close_on_error)")
+        policy = msg.get("close_on_error", self.close_on_error)
+        if not isinstance(policy, bool):
+            raise InputError("close_on_error", "must be true or false")
+        config = {k: msg[k] for k in CONFIG_FIELDS if k in msg}
+        # Validated now (with a stand-in torque), so a bad config is reported here, not on every sample.
+        req = self._validate({**config, "torques": [[0.0, 0.0, 0.0]]})
+        model = adapter.model_for(req.model, req.eye, self.default_model)
+        self.config, self.close_on_error = config, policy
+        return {"strategy": req.strategy, "model": model.name, "eye": model.eye, "muscles": list(model.muscles),
+                "close_on_error": policy}
+
+    def _validate(self, data: dict[str, Any]) -> Any:
+        try:
+            return _BATCH.validate_python(data)
+        except Exception as exc:
+            errors = getattr(exc, "errors", None)
+            if errors is None:
+                raise
+            raise RequestValidationError(
+                [{**e, "loc": ("body", *e.get("loc", ()))} for e in exc.errors(include_url=False)]
+            ) from None
+
+    def block(self, msg: dict[str, Any]) -> tuple[Any, Any]:
+        """A sample or block message → (validated batch request, cost); raises a 4xx-kind error."""
+        if "torque" in msg:
+            extra = sorted(set(msg) - {"torque", "gaze", "id", "type"})
+            if extra:
+                raise InputError(extra[0], "is not a sample field (a sample is {torque, gaze, id})")
+            data: dict[str, Any] = {**self.config, "torques": [msg["torque"]]}
+            gaze = msg.get("gaze")
+            if isinstance(gaze, list):
+                data["gazes_deg"] = [gaze]
+            elif gaze is not None:
+                data["gaze"] = gaze
+        elif "torques" in msg:
+            data = {**self.config, **{k: v for k, v in msg.items() if k not in ("id", "type")}}
+            rows = len(msg["torques"]) if isinstance(msg["torques"], list) else 0
+            if rows > STREAM_BLOCK_ROWS:
+                raise InputError("torques", f"has {rows} rows; a stream block may have at most {STREAM_BLOCK_ROWS} "
+                                            "(send smaller blocks, or POST /v1/allocate/batch)")
+        else:
+            raise InputError("body", "a message is a sample {torque, gaze}, a block {torques, gazes_deg}, "
+                                     "{type: config, …} or {type: close}")
+        cost = estimate("batch", data, batch_limit=self.batch_limit, budget_s=STREAM_BLOCK_S)
+        return self._validate(data), cost
+
+    def solve(self, req: Any) -> dict[str, Any]:
+        b = adapter._batch(req.torques, req.strategy, req.options,
+                           adapter.model_for(req.model, req.eye, self.default_model),
+                           req.gaze, req.gazes, req.gazes_deg)
+        return adapter.checked({
+            "muscles": list(b.muscles),
+            "tensions": b.tensions,
+            "residual_torque": b.residual,
+            "residual_norm": b.residual_norm,
+            "status": [str(s) for s in b.status.tolist()],
+        }, req)
+
+
+def _error(exc: Exception) -> dict[str, Any]:
+    """A stream error message's body, as the HTTP routes would answer the same problem."""
+    if isinstance(exc, RequestValidationError):
+        errors = list(exc.errors())
+        detail = validation_details(errors)
+        message = detail[0]["msg"] if detail else "the message is invalid"
+        if len(errors) > 1:
+            message += f" (and {len(errors) - 1} more)"
+        return error_body("validation_error", message, detail)
+    if isinstance(exc, AllocatorError):
+        d = {"field": exc.field, "msg": exc.message, "type": type(exc).__name__}
+        if exc.choices is not None:
+            d["choices"] = list(exc.choices)
+        return error_body("invalid_input", exc.message, [d])
+    if isinstance(exc, InputError):
+        return error_body(exc.error, exc.message, [{"field": exc.field, "msg": exc.message, "type": exc.kind}])
+    assert isinstance(exc, ServiceError)
+    return error_body(exc.error, exc.message)
+
+
+@router.websocket("/stream", name="stream")
+async def stream(websocket: WebSocket) -> None:
+    """The session loop: one answer per message, in order (see the module docstring)."""
+    settings = websocket.app.state.settings
+    if not token_accepted(settings, websocket.headers.get("authorization")):
+        await websocket.close(code=1008, reason="unauthorized: send the header 'Authorization: Bearer <API_TOKEN>'")
+        return
+    await websocket.accept()
+    session = _Session(settings.default_model, settings.batch_limit)
+    seq = -1
+    try:
+        while True:
+            text = await websocket.receive_text()
+            seq += 1
+            mid = None
+            try:
+                raw = text.encode()
+                if len(raw) > INLINE_BODY_BYTES:
+                    msg = await anyio.to_thread.run_sync(parse_json, raw)
+                else:
+                    msg = parse_json(raw)
+                if not isinstance(msg, dict):
+                    raise InputError("body", "a message must be a JSON object")
+                mid = msg.get("id")
+                kind = msg.get("type")
+                if kind == "close":
+                    await websocket.close(code=1000)
+                    return
+                if kind == "config":
+                    out = {"type": "config", "seq": seq, **session.configure(msg)}
+                elif kind not in (None, "sample", "block"):
+                    raise InputError("type", f"unknown message type {str(kind)[:40]!r} (valid choices: config, "
+                                             "sample, block, close)", ["config", "sample", "block", "close"])
+                else:
+                    req, cost = session.block(msg)
+                    result = session.solve(req) if cost.inline else await anyio.to_thread.run_sync(session.solve, req)
+                    if "torque" in msg:
+                        names = result["muscles"]
+                        out = {"type": "sample", "seq": seq, "id": mid,
+                               "tensions": dict(zip(names, result["tensions"][0].tolist())),
+                               "residual_torque": result["residual_torque"][0],
+                               "residual_norm": result["residual_norm"][0], "status": result["status"][0]}
+                    else:
+                        out = {"type": "block", "seq": seq, "id": mid, **result}
+            except (RequestValidationError, AllocatorError, ServiceError, Exception) as exc:
+                if isinstance(exc, (RequestValidationError, AllocatorError, ServiceError)):
+                    body = _error(exc)
+                else:  # a bug, not the client's: logged with an id, the stream goes on
+                    error_id = uuid.uuid4().hex
+                    log.error("error_id=%s /v1/stream message %d failed", error_id, seq, exc_info=exc)
+                    body = error_body("internal_error", f"internal error {error_id}; the server log has the details",
+                                      error_id=error_id)
+                await websocket.send_text(adapter.dumps({"type": "error", "seq": seq, "id": mid, **body}).decode())
+                if session.close_on_error:
+                    await websocket.close(code=1007, reason="closed after an invalid message (close_on_error)")
+                    return
+                continue
+            await websocket.send_text(adapter.dumps(out).decode())
+    except WebSocketDisconnect:
+        return

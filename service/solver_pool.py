@@ -1,0 +1,174 @@
+"""Solver processes that can be stopped: long solves run here so that a timed-out one stops using CPU.
+
+A Python thread cannot be interrupted, so a solve abandoned after SOLVE_TIMEOUT_S in a thread would
+keep a core busy until it ends (minutes, for a MILP over many rows). A process can be killed: each
+long solve is sent to an idle solver process (``multiprocessing`` forkserver children, with the
+library already imported), and on timeout that process gets SIGKILL, which frees the core at once,
+and is replaced by a fresh one on the next request.
+
+Solver processes are shared by every app in the OS process (one uvicorn worker has one app; tests
+create many) and are daemonic, so they end with their parent. Their standard output goes to
+/dev/null: some native solvers (HiGHS) print progress to file descriptor 1, which is the server's
+log stream.
+"""
+
+from __future__ import annotations
+
+import logging
+import multiprocessing
+import os
+import pickle
+import threading
+import time
+import traceback
+from collections.abc import Callable
+from multiprocessing.connection import Connection
+from typing import Any
+
+__all__ = ["SolverPool", "SolveKilled", "WorkerCrashed", "POOL"]
+
+log = logging.getLogger("service.solver_pool")
+
+#: Modules imported once by the forkserver, so that a new solver process starts in milliseconds.
+PRELOAD = ["numpy", "scipy.optimize", "allocator", "service.adapter", "service.routers.hold"]
+#: Idle solver processes kept for reuse.
+MAX_IDLE = 4
+
+
+class SolveKilled(Exception):
+    """The solve ran past its deadline and its process was killed."""
+
+
+class WorkerCrashed(RuntimeError):
+    """The solver process died or raised something that cannot be sent back (the text is its traceback)."""
+
+
+def _rebuild(cls: type[BaseException], args: tuple[Any, ...], state: dict[str, Any]) -> BaseException:
+    # The library's typed errors take (field, message, choices) but keep only (message,) in args, so the
+    # default exception pickling cannot rebuild them; their attributes are carried separately.
+    exc = cls.__new__(cls)
+    BaseException.__init__(exc, *args)
+    exc.__dict__.update(state)
+    return exc
+
+
+def _serve(conn: Connection) -> None:
+    """Solver process main loop: receive ``(fn, args)``, send back ``("ok", value)`` or the exception."""
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(devnull, 1)
+    try:
+        from threadpoolctl import threadpool_limits
+
+        threadpool_limits(1)  # one core per solve: MAX_CONCURRENT_SOLVES of them share the machine
+    except Exception:  # noqa: BLE001 - an optimisation only
+        pass
+    while True:
+        try:
+            fn, args = conn.recv()
+        except (EOFError, OSError):
+            return
+        try:
+            out: tuple[Any, ...] = ("ok", fn(*args))
+        except BaseException as exc:  # noqa: BLE001 - everything goes back to the parent
+            try:
+                payload = (type(exc), exc.args, dict(exc.__dict__))
+                pickle.loads(pickle.dumps(payload))
+                out = ("raise", *payload)
+            except Exception:  # noqa: BLE001
+                out = ("crash", "".join(traceback.format_exception(exc)))
+        try:
+            conn.send(out)
+        except (BrokenPipeError, OSError):
+            return
+
+
+class _Worker:
+    def __init__(self, ctx: Any) -> None:
+        self.conn, child = ctx.Pipe()
+        self.process = ctx.Process(target=_serve, args=(child,), daemon=True, name="eye-alloc-solver")
+        self.process.start()
+        child.close()
+
+    def kill(self) -> None:
+        self.process.kill()
+        self.process.join(timeout=5)
+        self.conn.close()
+
+
+class SolverPool:
+    """Run ``fn(*args)`` in a solver process with a deadline (blocking; call it from a thread)."""
+
+    def __init__(self) -> None:
+        self._lock = threading.Lock()
+        self._idle: list[_Worker] = []
+        self._ctx: Any = None
+        #: Processes killed so far (a count for tests and logs).
+        self.killed = 0
+
+    def _context(self) -> Any:
+        with self._lock:
+            if self._ctx is None:
+                ctx = multiprocessing.get_context("forkserver")
+                ctx.set_forkserver_preload(PRELOAD)
+                self._ctx = ctx
+            return self._ctx
+
+    def _take(self) -> _Worker:
+        with self._lock:
+            while self._idle:
+                w = self._idle.pop()
+                if w.process.is_alive():
+                    return w
+                w.conn.close()
+        return _Worker(self._context())
+
+    def _give_back(self, w: _Worker) -> None:
+        with self._lock:
+            if len(self._idle) < MAX_IDLE:
+                self._idle.append(w)
+                return
+        w.kill()
+
+    def warm(self, n: int) -> None:
+        """Start ``n`` idle solver processes now (the first starts the forkserver: about a second)."""
+        started = [_Worker(self._context()) for _ in range(n)]
+        for w in started:
+            self._give_back(w)
+
+    def run(self, fn: Callable[..., Any], args: tuple[Any, ...], timeout_s: float) -> Any:
+        """``fn(*args)`` in a solver process; :class:`SolveKilled` after ``timeout_s`` seconds of solving
+        (the process is killed before this returns); the solve's own exception is re-raised here."""
+        w = self._take()
+        try:
+            w.conn.send((fn, args))
+            t0 = time.monotonic()
+            if not w.conn.poll(timeout_s):
+                w.kill()
+                with self._lock:
+                    self.killed += 1
+                log.warning("solver process %s killed after %.3g s", w.process.pid, time.monotonic() - t0)
+                raise SolveKilled(timeout_s)
+            out = w.conn.recv()
+        except (EOFError, OSError, BrokenPipeError) as exc:
+            w.kill()
+            raise WorkerCrashed(f"solver process {w.process.pid} died (exit code {w.process.exitcode})") from exc
+        except BaseException:
+            if w.process.is_alive() and not w.conn.closed:
+                w.kill()
+            raise
+        self._give_back(w)
+        if out[0] == "ok":
+            return out[1]
+        if out[0] == "raise":
+            raise _rebuild(*out[1:])
+        raise WorkerCrashed(out[1])
+
+    def shutdown(self) -> None:
+        with self._lock:
+            idle, self._idle = self._idle, []
+        for w in idle:
+            w.kill()
+
+
+#: The solver processes of this OS process.
+POOL = SolverPool()
