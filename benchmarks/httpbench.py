@@ -1,5 +1,13 @@
-"""HTTP path: single ``POST /v1/allocate`` latency against an echo endpoint on the same app, and one
-``POST /v1/allocate/batch`` of 1e5 rows end to end. Loopback only, bounded counts.
+"""HTTP path: ``POST /v1/allocate`` under a real load generator (wrk) against a bare FastAPI echo app
+on the same uvicorn settings, 1 and 2 workers; single-request latency against an echo endpoint on the
+same app; and one ``POST /v1/allocate/batch`` of 1e5 rows end to end. Loopback only, bounded
+durations (``WRK_DURATION_S``, default 5 s per run) and counts.
+
+wrk (Debian package ``wrk``) is run when it is installed; without it that part is reported as
+skipped. Each wrk run sends a rotating set of seeded bodies, each with its own torque and gaze (a gaze
+per sample, as an eye tracker sends them), and the echo app gets the same bodies. Runs alternate
+echo / allocate so both see the same machine load. ``python -m benchmarks.httpbench`` prints the wrk
+table alone.
 
 The server is the production app (``service.app.create_app``, default settings except a batch limit
 large enough for the batch) with one extra route mounted by this module only: ``POST /bench/echo``
@@ -12,10 +20,13 @@ from __future__ import annotations
 
 import json
 import os
+import re
+import shutil
 import socket
 import statistics
 import subprocess
 import sys
+import tempfile
 import time
 
 import numpy as np
@@ -42,6 +53,26 @@ def bench_app():
     return app
 
 
+def echo_app():
+    """App factory for uvicorn: a bare FastAPI app whose only route echoes the JSON body (the anchor)."""
+    from fastapi import FastAPI, Request, Response
+
+    app = FastAPI()
+
+    async def echo(request: Request) -> Response:
+        return Response(await request.body(), media_type="application/json")
+
+    echo.__annotations__ = {"request": Request, "return": Response}
+    app.add_api_route("/v1/allocate", echo, methods=["POST"])
+
+    async def healthz() -> dict:
+        return {"status": "ok"}
+
+    healthz.__annotations__ = {"return": dict}
+    app.add_api_route("/healthz", healthz, methods=["GET"])
+    return app
+
+
 def _free_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
@@ -51,12 +82,12 @@ def _free_port() -> int:
 class Server:
     """uvicorn serving :func:`bench_app` on 127.0.0.1 in a subprocess."""
 
-    def __init__(self, batch_limit: int):
+    def __init__(self, batch_limit: int = 100_000, factory: str = "benchmarks.httpbench:bench_app", workers: int = 1):
         self.port = _free_port()
         env = dict(os.environ, BENCH_BATCH_LIMIT=str(batch_limit), API_TOKEN="")
         self.proc = subprocess.Popen(
-            [sys.executable, "-m", "uvicorn", "benchmarks.httpbench:bench_app", "--factory", "--host", "127.0.0.1",
-             "--port", str(self.port), "--log-level", "warning", "--no-access-log"],
+            [sys.executable, "-m", "uvicorn", factory, "--factory", "--host", "127.0.0.1",
+             "--port", str(self.port), "--log-level", "warning", "--no-access-log", "--workers", str(workers)],
             env=env, cwd=os.path.dirname(os.path.dirname(os.path.abspath(__file__))),
             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
         )
@@ -133,7 +164,11 @@ def run(torques: np.ndarray, *, n_single: int = 400, batch_rows: int = 100_000, 
                 "min_ms": xs[0] * 1e3, "count": len(xs)}
 
     e, a = stats(echo), stats(alloc)
+    rng = np.random.default_rng(12)
+    n = min(500, len(torques))
+    wrk = run_wrk(torques[:n], rng.uniform(-30.0, 30.0, size=(n, 2)))
     return {
+        "wrk": wrk,
         "single": {"echo": e, "allocate": a, "ratio_median": a["median_ms"] / e["median_ms"]},
         "batch": {
             "rows": batch_rows,
@@ -146,3 +181,98 @@ def run(torques: np.ndarray, *, n_single: int = 400, batch_rows: int = 100_000, 
             "n_reference": data.get("n_reference"),
         },
     }
+
+
+# ----------------------------------------------------------------------------------------- wrk
+
+_LUA = """
+local bodies = {}
+for line in io.lines("%s") do bodies[#bodies + 1] = line end
+local i = 0
+wrk.method = "POST"
+wrk.headers["Content-Type"] = "application/json"
+request = function()
+  i = i %% #bodies + 1
+  return wrk.format(nil, "/v1/allocate", nil, bodies[i])
+end
+"""
+
+
+def _ms(text: str) -> float:
+    m = re.fullmatch(r"([\d.]+)(us|ms|s)", text)
+    if not m:
+        raise ValueError(f"wrk latency {text!r}")
+    return float(m.group(1)) * {"us": 1e-3, "ms": 1.0, "s": 1e3}[m.group(2)]
+
+
+def _wrk(url: str, script: str, connections: int, duration_s: float) -> dict:
+    threads = min(2, connections)
+    out = subprocess.run(
+        ["wrk", "-t", str(threads), "-c", str(connections), "-d", f"{duration_s:g}s", "--latency", "-s", script, url],
+        capture_output=True, text=True, timeout=duration_s + 60, check=True,
+    ).stdout
+    rps = float(re.search(r"Requests/sec:\s+([\d.]+)", out).group(1))
+    lat = dict(re.findall(r"^\s+(50|90|99)%\s+(\S+)$", out, re.M))
+    bad = re.search(r"Non-2xx or 3xx responses:\s+(\d+)", out)
+    errors = re.search(r"Socket errors: (.*)$", out, re.M)
+    return {"requests_per_s": rps, "p50_ms": _ms(lat["50"]), "p90_ms": _ms(lat["90"]), "p99_ms": _ms(lat["99"]),
+            "non_2xx": int(bad.group(1)) if bad else 0, "socket_errors": errors.group(1) if errors else None}
+
+
+def run_wrk(torques: np.ndarray, gazes: np.ndarray, *, workers: tuple[int, ...] = (1, 2),
+            duration_s: float | None = None) -> dict:
+    """wrk against the echo app and the service, each with ``workers`` uvicorn workers: 16 connections
+    (throughput) and 1 connection (latency). ``torques`` (n, 3) N·mm, ``gazes`` (n, 2) degrees."""
+    if shutil.which("wrk") is None:
+        return {"skipped": "wrk is not installed (apt-get install wrk)"}
+    duration_s = float(os.environ.get("WRK_DURATION_S", "5")) if duration_s is None else duration_s
+    lines = [json.dumps({"torque": [float(x) for x in t],
+                         "gaze": {"horizontal_deg": float(g[0]), "vertical_deg": float(g[1])}})
+             for t, g in zip(torques, gazes)]
+    out: dict = {"duration_s": duration_s, "bodies": len(lines), "runs": {}}
+    with tempfile.TemporaryDirectory() as tmp:
+        data = os.path.join(tmp, "bodies.jsonl")
+        with open(data, "w") as f:
+            f.write("\n".join(lines) + "\n")
+        script = os.path.join(tmp, "post.lua")
+        with open(script, "w") as f:
+            f.write(_LUA % data)
+        for w in workers:
+            with Server(factory="benchmarks.httpbench:echo_app", workers=w) as echo, \
+                    Server(factory="service.app:create_app", workers=w) as svc:
+                # Warm-up: imports, the first solves, every worker's first connection.
+                _wrk(svc.url, script, 4, 2.0)
+                _wrk(echo.url, script, 4, 1.0)
+                row: dict = {}
+                for c in (16, 1):
+                    row[f"echo_c{c}"] = _wrk(echo.url, script, c, duration_s)
+                    row[f"allocate_c{c}"] = _wrk(svc.url, script, c, duration_s)
+                row["throughput_ratio_c16"] = row["allocate_c16"]["requests_per_s"] / row["echo_c16"]["requests_per_s"]
+                row["p50_ratio_c1"] = row["allocate_c1"]["p50_ms"] / row["echo_c1"]["p50_ms"]
+                out["runs"][str(w)] = row
+    return out
+
+
+def wrk_markdown(res: dict) -> str:
+    if "skipped" in res:
+        return f"wrk: skipped ({res['skipped']})\n"
+    L = [f"wrk, {res['duration_s']:g} s per run, {res['bodies']} rotating bodies (a torque and a gaze each), "
+         "loopback; echo = bare FastAPI app echoing the body, same uvicorn settings.", "",
+         "| workers | app | c16 req/s | c16 p50 ms | c1 req/s | c1 p50 ms | c1 p99 ms | non-2xx |",
+         "|---:|---|---:|---:|---:|---:|---:|---:|"]
+    for w, row in res["runs"].items():
+        for app in ("echo", "allocate"):
+            a, b = row[f"{app}_c16"], row[f"{app}_c1"]
+            L.append(f"| {w} | {app} | {a['requests_per_s']:.0f} | {a['p50_ms']:.2f} | {b['requests_per_s']:.0f} | "
+                     f"{b['p50_ms']:.2f} | {b['p99_ms']:.2f} | {a['non_2xx'] + b['non_2xx']} |")
+        L.append(f"| {w} | **ratio** | **{row['throughput_ratio_c16']:.2f}×** | | | **{row['p50_ratio_c1']:.2f}×** | | |")
+    return "\n".join(L) + "\n"
+
+
+if __name__ == "__main__":
+    rng = np.random.default_rng(12)
+    T = rng.uniform(-3.0, 3.0, size=(500, 3))
+    G = rng.uniform(-30.0, 30.0, size=(500, 2))
+    result = run_wrk(T, G)
+    print(json.dumps(result, indent=1))
+    print(wrk_markdown(result))

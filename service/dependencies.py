@@ -29,13 +29,18 @@ __all__ = [
     "require_token",
     "token_accepted",
     "require_json_body",
+    "check_json_content_type",
     "get_settings",
 ]
 
 T = TypeVar("T")
 
 
-def get_settings(request: Request) -> Settings:
+# Every dependency is ``async def``: FastAPI runs a plain ``def`` dependency in the thread pool, a thread
+# hop per dependency per request that cost more than a whole small solve.
+
+
+async def get_settings(request: Request) -> Settings:
     """The settings the app was created with (``create_app(settings)`` stores them on ``app.state``)."""
     return request.app.state.settings
 
@@ -63,7 +68,7 @@ def token_accepted(settings: Settings, authorization: str | None) -> bool:
     return secrets.compare_digest(given.encode(), settings.api_token.get_secret_value().encode())
 
 
-def require_token(
+async def require_token(
     settings: SettingsDep, credentials: Annotated[HTTPAuthorizationCredentials | None, Depends(_bearer)],
     request: Request,
 ) -> None:
@@ -76,7 +81,7 @@ def require_token(
         raise Unauthorized(UNAUTHORIZED_MESSAGE)
 
 
-def require_json_body(request: Request) -> None:
+def check_json_content_type(request: Request) -> None:
     """Refuse (415) a request body declared as anything but JSON (``application/json`` or
     ``application/*+json``; no Content-Type is read as JSON too).
 
@@ -92,6 +97,11 @@ def require_json_body(request: Request) -> None:
     raise UnsupportedMediaType(
         f"the request body is declared as {declared[:80]!r}; send JSON with the header 'Content-Type: application/json'"
     )
+
+
+async def require_json_body(request: Request) -> None:
+    """The dependency form of :func:`check_json_content_type`."""
+    check_json_content_type(request)
 
 
 class SolveSlots:
@@ -155,7 +165,7 @@ class Solver:
             self.slots.release()
 
 
-def get_solver(settings: SettingsDep, request: Request) -> Solver:
+async def get_solver(settings: SettingsDep, request: Request) -> Solver:
     return Solver(settings.solve_timeout_s, request.app.state.solve_slots, getattr(request.state, "cost", None))
 
 

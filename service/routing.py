@@ -31,7 +31,7 @@ from fastapi.routing import APIRoute
 from pydantic_core import from_json
 
 from .costs import Cost, estimate
-from .dependencies import require_json_body
+from .dependencies import check_json_content_type
 
 __all__ = ["ValidatedJSONRoute", "validated_json_route", "INLINE_BODY_BYTES", "parse_json"]
 
@@ -114,7 +114,7 @@ class ValidatedJSONRoute(APIRoute):
         handler = super().get_route_handler()
 
         async def route_handler(request: Request) -> Response:
-            require_json_body(request)  # 415 before anything is parsed
+            check_json_content_type(request)  # 415 before anything is parsed
             body = await request.body()
             if not body:  # FastAPI answers "the request body is required"
                 return await handler(request)
