@@ -96,7 +96,8 @@ def _per_row(strategy: Any, options: Any, muscles: int) -> float:
     return base * max(1.0, (muscles / REFERENCE_MUSCLES) ** 2)
 
 
-def estimate(kind: str, body: Any, *, batch_limit: int, budget_s: float) -> Cost:
+def estimate(kind: str, body: Any, *, batch_limit: int, budget_s: float,
+             limit_name: str = "COST_BUDGET_S per request") -> Cost:
     """The cost of a parsed request body of route ``kind`` (allocate, batch, compare, hold); raises
     :class:`~service.errors.BatchTooLarge` over BATCH_LIMIT rows and :class:`OverBudget` over
     ``budget_s``. A body of the wrong shape costs the minimum: validation will say what is wrong."""
@@ -128,7 +129,7 @@ def estimate(kind: str, body: Any, *, batch_limit: int, budget_s: float) -> Cost
         raise OverBudget(
             "body",
             f"the request is estimated at {seconds:.3g} CPU s ({what}, {per_row * 1e3:.3g} ms per row); this server "
-            f"accepts at most {budget_s:g} s per request (COST_BUDGET_S); {hint}",
+            f"accepts at most {budget_s:g} s ({limit_name}); {hint}",
             kind="over_cost_budget",
         )
     return Cost(seconds, rows, m)

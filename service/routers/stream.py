@@ -25,7 +25,7 @@ Every block is validated as a batch request (the session config merged with the 
 rules, limits and messages are those of POST /v1/allocate/batch; a block may have at most
 :data:`STREAM_BLOCK_ROWS` rows and its estimated cost at most :data:`STREAM_BLOCK_S`. With
 API_TOKEN set, the handshake must carry ``Authorization: Bearer <API_TOKEN>``; otherwise the server
-closes at once with code 1008.
+refuses the handshake with a 401 and the usual error body.
 """
 
 from __future__ import annotations
@@ -37,13 +37,14 @@ from typing import Any
 import anyio.to_thread
 from fastapi import APIRouter, WebSocket, WebSocketDisconnect
 from fastapi.exceptions import RequestValidationError
+from fastapi.responses import JSONResponse
 from pydantic import TypeAdapter
 
 from allocator import AllocatorError
 
 from .. import adapter
 from ..costs import estimate
-from ..dependencies import token_accepted
+from ..dependencies import UNAUTHORIZED_MESSAGE, token_accepted
 from ..errors import InputError, ServiceError, error_body, validation_details
 from ..routing import INLINE_BODY_BYTES, parse_json
 from ..schemas.batch import BatchRequest
@@ -118,7 +119,8 @@ class _Session:
         else:
             raise InputError("body", "a message is a sample {torque, gaze}, a block {torques, gazes_deg}, "
                                      "{type: config, …} or {type: close}")
-        cost = estimate("batch", data, batch_limit=self.batch_limit, budget_s=STREAM_BLOCK_S)
+        cost = estimate("batch", data, batch_limit=self.batch_limit, budget_s=STREAM_BLOCK_S,
+                        limit_name="per stream block; send smaller blocks or POST /v1/allocate/batch")
         return self._validate(data), cost
 
     def solve(self, req: Any) -> dict[str, Any]:
@@ -159,7 +161,14 @@ async def stream(websocket: WebSocket) -> None:
     """The session loop: one answer per message, in order (see the module docstring)."""
     settings = websocket.app.state.settings
     if not token_accepted(settings, websocket.headers.get("authorization")):
-        await websocket.close(code=1008, reason="unauthorized: send the header 'Authorization: Bearer <API_TOKEN>'")
+        # Refused in the handshake: a 401 with the usual error body where the server can send one
+        # (the ASGI denial-response extension; uvicorn has it), else a close before accepting (HTTP 403).
+        if "websocket.http.response" in websocket.scope.get("extensions", {}):
+            await websocket.send_denial_response(JSONResponse(
+                error_body("unauthorized", UNAUTHORIZED_MESSAGE), status_code=401,
+                headers={"WWW-Authenticate": "Bearer"}))
+        else:
+            await websocket.close(code=1008, reason="unauthorized: send 'Authorization: Bearer <API_TOKEN>'")
         return
     await websocket.accept()
     session = _Session(settings.default_model, settings.batch_limit)
