@@ -166,9 +166,12 @@ def run(torques: np.ndarray, *, n_single: int = 400, batch_rows: int = 100_000, 
     e, a = stats(echo), stats(alloc)
     rng = np.random.default_rng(12)
     n = min(500, len(torques))
-    wrk = run_wrk(torques[:n], rng.uniform(-30.0, 30.0, size=(n, 2)))
+    gz = rng.uniform(-30.0, 30.0, size=(n, 2))
+    wrk = run_wrk(torques[:n], gz)
+    stream = run_stream(torques[:n], gz)
     return {
         "wrk": wrk,
+        "stream": stream,
         "single": {"echo": e, "allocate": a, "ratio_median": a["median_ms"] / e["median_ms"]},
         "batch": {
             "rows": batch_rows,
@@ -269,10 +272,51 @@ def wrk_markdown(res: dict) -> str:
     return "\n".join(L) + "\n"
 
 
+# -------------------------------------------------------------------------------------- stream
+
+def _stream_rate(url: str, messages: list[str], samples_per_message: int, window: int) -> dict:
+    """Send ``messages`` over one WebSocket keeping ``window`` unanswered; samples/s over the whole run."""
+    from websockets.sync.client import connect
+
+    with connect(url, open_timeout=30, max_size=None) as ws:
+        t0 = time.perf_counter()
+        sent = received = 0
+        errors = 0
+        while received < len(messages):
+            while sent < len(messages) and sent - received < window:
+                ws.send(messages[sent])
+                sent += 1
+            answer = json.loads(ws.recv(timeout=60))
+            errors += answer.get("type") == "error"
+            received += 1
+        elapsed = time.perf_counter() - t0
+    return {"messages": len(messages), "samples": len(messages) * samples_per_message, "elapsed_s": elapsed,
+            "samples_per_s": len(messages) * samples_per_message / elapsed, "errors": errors}
+
+
+def run_stream(torques: np.ndarray, gazes: np.ndarray, *, block: int = 200, blocks: int = 250,
+               singles: int = 1000, window: int = 4) -> dict:
+    """/v1/stream on one uvicorn worker: blocks of ``block`` samples (a gaze each), and single samples."""
+    n = len(torques)
+    idx = [np.arange(k * block, (k + 1) * block) % n for k in range(blocks)]
+    block_msgs = [json.dumps({"torques": torques[i].tolist(), "gazes_deg": gazes[i].tolist()}) for i in idx]
+    single_msgs = [json.dumps({"torque": torques[k % n].tolist(), "gaze": gazes[k % n].tolist()})
+                   for k in range(singles)]
+    with Server(factory="service.app:create_app") as svc:
+        url = svc.url.replace("http://", "ws://") + "/v1/stream"
+        _stream_rate(url, block_msgs[:10], block, window)  # warm-up
+        return {"block": block, "blocks": _stream_rate(url, block_msgs, block, window),
+                "singles": _stream_rate(url, single_msgs, 1, window)}
+
+
 if __name__ == "__main__":
     rng = np.random.default_rng(12)
     T = rng.uniform(-3.0, 3.0, size=(500, 3))
     G = rng.uniform(-30.0, 30.0, size=(500, 2))
     result = run_wrk(T, G)
-    print(json.dumps(result, indent=1))
+    stream = run_stream(T, G)
+    print(json.dumps({"wrk": result, "stream": stream}, indent=1))
     print(wrk_markdown(result))
+    b, s1 = stream["blocks"], stream["singles"]
+    print(f"stream, one worker: blocks of {stream['block']}: {b['samples_per_s']:.0f} samples/s "
+          f"({b['samples']} samples, {b['errors']} errors); one sample per message: {s1['samples_per_s']:.0f} samples/s")

@@ -2,7 +2,7 @@
 
 The app is the real one; only POST /v1/allocate's solve is wrapped so that it first touches the file
 named by ``SLOW_MARKER`` (so a test knows the solve has started) and then sleeps ``SLOW_SOLVE_S``
-seconds; and every solve counts as long (a solver process). Everything else (settings from the environment, middleware, error handling) is unchanged.
+seconds (the torque FAILING_TORQUE raises instead); and every solve counts as long (a solver process). Everything else (settings from the environment, middleware, error handling) is unchanged.
 """
 
 from __future__ import annotations
@@ -20,7 +20,13 @@ from service.app import create_app as real_create_app
 _real_allocate_one = adapter.allocate_one
 
 
+#: A torque whose solve raises (an injected internal error, for the 500 tests).
+FAILING_TORQUE = [0.125, 0.0, 0.0]
+
+
 def _slow_allocate_one(req: Any, default_model: str) -> dict[str, Any]:
+    if list(req.torque) == FAILING_TORQUE:
+        raise RuntimeError("injected failure")
     marker = os.environ.get("SLOW_MARKER")
     if marker:
         Path(marker).write_text(str(time.time()))

@@ -26,7 +26,9 @@ from .conftest import ROOT, TOKEN, make_client, start_live_server
 
 BATCH_LIMIT = 50
 BODY_LIMIT = 16 * 1024
-SETTINGS = {"batch_limit": BATCH_LIMIT, "body_limit_bytes": BODY_LIMIT, "api_token": TOKEN}
+#: A small cost budget, so that the catalogue can reach it with small bodies.
+COST_BUDGET = 1.0
+SETTINGS = {"batch_limit": BATCH_LIMIT, "body_limit_bytes": BODY_LIMIT, "api_token": TOKEN, "cost_budget_s": COST_BUDGET}
 AUTH = {"Authorization": f"Bearer {TOKEN}"}
 SPEC = json.loads((ROOT / "openapi" / "openapi.json").read_text())
 #: What must never appear in a response: a traceback, a source file, a path on the server.
@@ -69,6 +71,15 @@ def _model(**changes: Any) -> dict[str, Any]:
     d.pop("sources")
     for m in d["muscles"]:
         m.update(changes.get(m["name"], {}))
+    return d
+
+
+def _big_model(n: int) -> dict[str, Any]:
+    """An inline model of ``n`` actuators M0…, copies of the default's six muscles (valid geometry)."""
+    d = _model()
+    base = d["muscles"]
+    d.update(name="many_actuators", muscle_set="custom",
+             muscles=[{**copy.deepcopy(base[i % 6]), "name": f"M{i}"} for i in range(n)])
     return d
 
 
@@ -177,6 +188,33 @@ CASES: list[Bad] = [
     J("compare_too_many_torques", C, {"torques": [T] * 17}, 422, V, "torques", "at most 16"),
     J("compare_unknown_strategy", C, {"torques": [T], "strategies": [{"strategy": "greedy"}]}, 422, V,
       "strategies[0].strategy", "unknown strategy 'greedy'"),
+    # --- cheap limits before expensive ones, and the cost budget (issue 13)
+    J("batch_over_limit_of_invalid_rows", B, {"torques": [["a", "b", "c"]] * (BATCH_LIMIT + 1)}, 422,
+      "batch_too_large", "torques", f"at most {BATCH_LIMIT}", "BATCH_LIMIT"),
+    J("milp_batch_over_cost_budget", B, {"torques": [T] * 40, "strategy": "min_activation",
+                                         "options": {"method": "milp"}}, 422, "over_cost_budget", "body",
+      "COST_BUDGET_S", f"at most {COST_BUDGET:g} s", "send at most"),
+    J("cvxpy_batch_on_a_12_muscle_model_over_cost_budget", B, {"torques": [T] * 50, "options": {"backend": "cvxpy"},
+                                                               "model": _big_model(12)}, 422, "over_cost_budget",
+      "body", "COST_BUDGET_S", "12-muscle"),
+    J("compare_multiplies_the_cost", C, {"torques": [T] * 16, "strategies": [
+        {"strategy": "min_activation", "options": {"method": "milp"}}] * 3}, 422, "over_cost_budget", "body",
+      "COST_BUDGET_S"),
+    J("min_activation_on_a_big_custom_model_over_budget", A, {"torque": T, "strategy": "min_activation",
+                                                              "model": _big_model(16)}, 422, "over_cost_budget",
+      "body", "16-muscle", "another method or strategy"),
+    J("invalid_body_over_budget_is_refused_first", B, {"torques": [T] * 40, "strategy": "min_activation",
+                                                       "options": {"method": "milp", "colour": 1}}, 422,
+      "over_cost_budget", "body", "COST_BUDGET_S"),
+    R("integer_of_5000_digits", A, '{"torque": [1' + "0" * 5000 + ', 0, 0]}', 422, V, "body", "out of range",
+      "4300 digits"),
+    Bad("bad_json_without_content_type", A, 422, V, "body", ("not valid JSON",), raw=b'{"torque": [1, 0'),
+    R("bad_json_without_token", A, '{"torque": [1, 0', 401, "unauthorized", None, "Authorization: Bearer",
+      auth=False),
+    J("over_size_body_without_token", B, {"torques": [T] * (BODY_LIMIT // 10)}, 401, "unauthorized", None,
+      "missing or wrong", auth=False),
+    J("invalid_batch_without_token", B, {"torques": [["a"]] * 10}, 401, "unauthorized", None, "Authorization",
+      auth=False, headers={"Authorization": "Basic dXNlcjpwYXNz"}),
     J("hold_missing_gaze", H, {}, 422, V, "gaze", "is required"),
     J("hold_physiology_wrong_type", H, {"gaze": {"horizontal_deg": 5, "vertical_deg": 0}, "physiology": "yes"}, 422,
       V, "physiology", "must be true, false"),
@@ -270,7 +308,7 @@ def in_process():
 @pytest.fixture(scope="module")
 def over_http(tmp_path_factory):
     server = start_live_server(tmp_path_factory.mktemp("bad"), BATCH_LIMIT=str(BATCH_LIMIT),
-                               BODY_LIMIT_BYTES=str(BODY_LIMIT))
+                               BODY_LIMIT_BYTES=str(BODY_LIMIT), COST_BUDGET_S=str(COST_BUDGET))
     with httpx.Client(base_url=server.url, timeout=30.0) as c:
         yield c
     assert server.stop() == 0

@@ -10,6 +10,8 @@ says so in ``backend`` ("reference:… (osqp failed)"); when nothing can solve, 
 from __future__ import annotations
 
 import importlib
+import json
+import os
 import signal
 import threading
 import time
@@ -239,6 +241,136 @@ def test_in_flight_solves_count_against_the_limit_and_readyz_says_busy():
         assert out["r"].status_code == 504
         assert app.state.solve_slots.busy == 0
         assert c.get("/readyz").status_code == 200
+
+
+def test_a_500_closes_the_kept_alive_connection_and_the_next_request_works(tmp_path):
+    """Real uvicorn: a 500 says ``Connection: close`` (it is not a dropped connection), the client's
+    next request on its pool gets a fresh connection and an answer; HEAD /healthz and a POST without
+    Content-Type work on the same server."""
+    from .slow_app import FAILING_TORQUE
+
+    server = start_live_server(tmp_path, app="tests.service.slow_app:create_app", SLOW_SOLVE_S="0")
+    try:
+        with httpx.Client(base_url=server.url, headers=server.headers, timeout=30) as c:
+            assert c.post("/v1/allocate", json={"torque": TORQUE}).status_code == 200
+            r = c.post("/v1/allocate", json={"torque": FAILING_TORQUE})
+            _error_500(r)
+            assert r.headers["connection"] == "close"
+            ok = c.post("/v1/allocate", json={"torque": TORQUE})
+            assert ok.status_code == 200 and ok.json()["status"] == "optimal"
+            head = c.head("/healthz")
+            assert head.status_code == 200 and head.content == b""
+            raw = c.post("/v1/allocate", content=b'{"torque": [1, 0, 0]}')  # no Content-Type: read as JSON
+            assert raw.status_code == 200 and "content-type" not in raw.request.headers, raw.text
+    finally:
+        server.stop()
+    assert "injected failure" in server.log()  # the log has the traceback; the body had only the id
+
+
+def test_a_500_carries_the_cors_headers(monkeypatch, solves_in_this_process):
+    def boom(*args, **kwargs):
+        raise RuntimeError("boom")
+
+    monkeypatch.setattr(allocator, "allocate", boom)
+    c = make_client(cors_origins=["http://lab.test"])
+    r = c.post("/v1/allocate", json={"torque": TORQUE}, headers={"Origin": "http://lab.test"})
+    _error_500(r)
+    assert r.headers["access-control-allow-origin"] == "http://lab.test"
+    assert r.headers["connection"] == "close"
+
+
+def _write_to_stdout() -> str:
+    # What HiGHS does: print to file descriptor 1, below Python's sys.stdout.
+    os.write(1, b"HighsMipSolverData: progress\n")
+    return "done"
+
+
+def test_solver_processes_print_nothing_to_the_servers_stdout(capfd):
+    from service.solver_pool import POOL
+
+    assert POOL.run(_write_to_stdout, (), 60.0) == "done"
+    c = make_client()
+    r = c.post("/v1/allocate/batch", json={"torques": [TORQUE] * 5, "strategy": "min_activation",
+                                           "options": {"method": "milp"}})
+    assert r.status_code == 200, r.text
+    out = capfd.readouterr().out
+    assert "Highs" not in out, out
+
+
+def test_a_large_invalid_body_is_validated_off_the_event_loop():
+    """1.5 MB of invalid rows (seconds of validation) while /healthz keeps answering; then a 422."""
+    body = json.dumps({"torques": [["a", "b", "c"]] * 90_000}).encode()
+    out: dict[str, object] = {}
+    with TestClient(create_app(_settings())) as c:
+        t = threading.Thread(target=lambda: out.update(r=c.post(
+            "/v1/allocate/batch", content=body, headers={"content-type": "application/json"})))
+        t.start()
+        answered_meanwhile = 0
+        while t.is_alive():
+            assert c.get("/healthz").status_code == 200
+            answered_meanwhile += t.is_alive()
+            time.sleep(0.05)
+        t.join()
+    r = out["r"]
+    assert r.status_code == 422 and "270000 problems" in r.text.replace("269999 more problems", "270000 problems")
+    assert answered_meanwhile >= 3  # health checks were answered while the body was being validated
+
+
+def test_a_non_finite_result_is_a_422_naming_the_input(monkeypatch, solves_in_this_process):
+    """A NaN or infinity anywhere in an answer is never sent (orjson would write null): the request is
+    answered 422 non_finite_result, naming the input blamed and the outputs affected."""
+    real = adapter.batch_arrays
+
+    def poisoned(*a, **k):  # the library's arrays are read-only: poison the response fields
+        d = real(*a, **k)
+        d["residual_norm"] = d["residual_norm"].copy()
+        d["residual_norm"][1] = np.inf
+        return d
+
+    monkeypatch.setattr(adapter, "batch_arrays", poisoned)
+    c = make_client()
+    r = c.post("/v1/allocate/batch", json={"torques": [TORQUE, TORQUE, TORQUE], "options": {"upper": 0.9}})
+    assert r.status_code == 422, r.text
+    body = r.json()
+    assert body["error"] == "non_finite_result" and body["detail"][0]["field"] == "options"
+    assert "residual_norm (row 1)" in body["message"] and "Infinity" in body["message"]
+    real_one = adapter._allocation
+
+    def poisoned_one(res):
+        d = real_one(res)
+        d["forces"]["SR"] = float("nan")
+        return d
+
+    monkeypatch.setattr(adapter, "_allocation", poisoned_one)
+    r = c.post("/v1/allocate", json={"torque": TORQUE})
+    assert r.status_code == 422 and r.json()["detail"][0]["field"] == "torque", r.text
+    assert "forces.SR" in r.json()["message"]
+
+
+def _strict(text: str):
+    def refuse(token):
+        raise ValueError(f"non-finite JSON token {token}")
+
+    return json.loads(text, parse_constant=refuse)
+
+
+def test_no_answer_carries_a_non_finite_number_for_a_tiny_lambda():
+    """The issue's case (an inline model with λ = 1e-300): whatever the library answers, the body is
+    strict JSON on the single and the batch route, with a status for every row, or a 422."""
+    from .test_bad_inputs import _model
+
+    model = _model()
+    for m in model["muscles"]:
+        m["lambda"] = 1e-300
+    c = make_client()
+    for path, body in (("/v1/allocate", {"torque": TORQUE, "model": model}),
+                       ("/v1/allocate/batch", {"torques": [TORQUE, [0, 0, 1]], "model": model})):
+        r = c.post(path, json=body)
+        assert r.status_code in (200, 422), r.text
+        data = _strict(r.text)
+        if r.status_code == 422:
+            assert data["error"] in ("non_finite_result", "invalid_input", "validation_error")
+            assert data["detail"][0]["field"].startswith("model")
 
 
 def _settings(**kw):
