@@ -294,19 +294,37 @@ def _stream_rate(url: str, messages: list[str], samples_per_message: int, window
             "samples_per_s": len(messages) * samples_per_message / elapsed, "errors": errors}
 
 
-def run_stream(torques: np.ndarray, gazes: np.ndarray, *, block: int = 200, blocks: int = 250,
-               singles: int = 1000, window: int = 4) -> dict:
-    """/v1/stream on one uvicorn worker: blocks of ``block`` samples (a gaze each), and single samples."""
+def run_stream(torques: np.ndarray, gazes: np.ndarray, *, blocks: tuple[int, ...] = (200, 1000),
+               samples: int = 60_000, singles: int = 1000, window: int = 4) -> dict:
+    """/v1/stream on one uvicorn worker: ``samples`` samples (a gaze each) in blocks of each size in
+    ``blocks``, and ``singles`` one-sample messages; one connection, ``window`` messages in flight."""
     n = len(torques)
-    idx = [np.arange(k * block, (k + 1) * block) % n for k in range(blocks)]
-    block_msgs = [json.dumps({"torques": torques[i].tolist(), "gazes_deg": gazes[i].tolist()}) for i in idx]
+
+    def block_msgs(block: int) -> list[str]:
+        idx = [np.arange(k * block, (k + 1) * block) % n for k in range(max(1, samples // block))]
+        return [json.dumps({"torques": torques[i].tolist(), "gazes_deg": gazes[i].tolist()}) for i in idx]
+
     single_msgs = [json.dumps({"torque": torques[k % n].tolist(), "gaze": gazes[k % n].tolist()})
                    for k in range(singles)]
+    out: dict = {"window": window}
     with Server(factory="service.app:create_app") as svc:
         url = svc.url.replace("http://", "ws://") + "/v1/stream"
-        _stream_rate(url, block_msgs[:10], block, window)  # warm-up
-        return {"block": block, "blocks": _stream_rate(url, block_msgs, block, window),
-                "singles": _stream_rate(url, single_msgs, 1, window)}
+        for block in blocks:
+            msgs = block_msgs(block)
+            _stream_rate(url, msgs[:5], block, window)  # warm-up
+            out[f"block_{block}"] = {"block": block, **_stream_rate(url, msgs, block, window)}
+        out["singles"] = _stream_rate(url, single_msgs, 1, window)
+    return out
+
+
+def stream_markdown(res: dict) -> str:
+    L = ["| message | samples | s | samples/s | errors |", "|---|---:|---:|---:|---:|"]
+    for k, v in res.items():
+        if not isinstance(v, dict):
+            continue
+        name = f"block of {v['block']}" if "block" in v else "one sample"
+        L.append(f"| {name} | {v['samples']} | {v['elapsed_s']:.2f} | {v['samples_per_s']:.0f} | {v['errors']} |")
+    return "\n".join(L) + "\n"
 
 
 if __name__ == "__main__":
@@ -317,6 +335,4 @@ if __name__ == "__main__":
     stream = run_stream(T, G)
     print(json.dumps({"wrk": result, "stream": stream}, indent=1))
     print(wrk_markdown(result))
-    b, s1 = stream["blocks"], stream["singles"]
-    print(f"stream, one worker: blocks of {stream['block']}: {b['samples_per_s']:.0f} samples/s "
-          f"({b['samples']} samples, {b['errors']} errors); one sample per message: {s1['samples_per_s']:.0f} samples/s")
+    print(stream_markdown(stream))

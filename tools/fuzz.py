@@ -6,7 +6,7 @@ as ``tests/service`` does), runs schemathesis's engine over every operation of t
 ``--examples`` generated cases per operation and phase), prints a summary per operation and exits 1
 on any server error (5xx), schema violation or other failed check.
 
-    .venv/bin/python -m tools.fuzz [--examples 300] [--seed 20200410]
+    .venv/bin/python -m tools.fuzz [--examples 300] [--seed 20200410 [--seed 7 ...]]
 """
 
 from __future__ import annotations
@@ -69,8 +69,18 @@ def run(url: str, headers: dict[str, str], *, examples: int, seed: int) -> tuple
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--examples", type=int, default=DEFAULT_EXAMPLES, help="max generated cases per operation and phase")
-    p.add_argument("--seed", type=int, default=DEFAULT_SEED)
+    p.add_argument("--seed", type=int, action="append",
+                   help=f"seed of one run; repeat for several runs, each against a fresh server (default {DEFAULT_SEED})")
     args = p.parse_args(argv)
+    seeds = args.seed or [DEFAULT_SEED]
+    results = [_one(args.examples, seed) for seed in seeds]
+    print(f"fuzz: {len(seeds)} seed(s) {', '.join(map(str, seeds))}: "
+          f"{'OK' if all(r == 0 for r in results) else 'FAILED'}")
+    return 0 if all(r == 0 for r in results) else 1
+
+
+def _one(examples: int, seed: int) -> int:
+    args = argparse.Namespace(examples=examples, seed=seed)
     with tempfile.TemporaryDirectory() as tmp:
         server = start_live_server(Path(tmp))
         try:
