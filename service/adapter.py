@@ -76,6 +76,28 @@ def _non_finite_paths(obj: Any, path: str, out: list[str], limit: int = 5) -> No
             out.append(f"{path} (row{'s' if len(rows) > 1 else ''} {', '.join(map(str, rows))})")
 
 
+def _finite(obj: Any) -> bool:
+    """Whether every number in a response value is finite (the fast check; paths only on failure)."""
+    t = type(obj)
+    if t is float:
+        return obj - obj == 0.0  # NaN and ±inf give NaN
+    if t is dict:
+        for v in obj.values():
+            if not _finite(v):
+                return False
+        return True
+    if t is list or t is tuple:
+        for v in obj:
+            if not _finite(v):
+                return False
+        return True
+    if t is np.ndarray:
+        return obj.dtype.kind != "f" or bool(np.isfinite(obj).all())
+    if isinstance(obj, np.floating):
+        return bool(np.isfinite(obj))
+    return True
+
+
 def _culprit(req: Any) -> str:
     """The input most likely to blame: an inline model, else options the client set, else the torques."""
     if isinstance(getattr(req, "model", None), InlineEyeModel):
@@ -88,6 +110,8 @@ def _culprit(req: Any) -> str:
 
 def checked(obj: Any, req: Any) -> Any:
     """``obj`` unchanged when every number in it is finite; else :class:`NonFiniteResult` naming the input."""
+    if _finite(obj):
+        return obj
     bad: list[str] = []
     _non_finite_paths(obj, "", bad)
     if bad:

@@ -20,6 +20,7 @@ on ``request.state.cost`` for :class:`~service.dependencies.Solver`.
 
 from __future__ import annotations
 
+import inspect
 import re
 from collections.abc import Callable, Coroutine
 from typing import Any
@@ -31,7 +32,7 @@ from fastapi.routing import APIRoute
 from pydantic_core import from_json
 
 from .costs import Cost, estimate
-from .dependencies import check_json_content_type
+from .dependencies import Solver, check_json_content_type, require_json_body, require_token
 
 __all__ = ["ValidatedJSONRoute", "validated_json_route", "INLINE_BODY_BYTES", "parse_json"]
 
@@ -100,6 +101,14 @@ class ValidatedJSONRoute(APIRoute):
         # No Content-Type is read as JSON (curl --data-binary, many scripts); others get 415 first.
         kwargs["strict_content_type"] = False
         super().__init__(*args, **kwargs)
+        # The direct call: an endpoint ``(request, settings, solve)`` whose only other dependencies are
+        # the token and Content-Type checks, both already done (TokenMiddleware, route_handler), is
+        # called with its arguments built here. FastAPI's dependency resolution costs more per request
+        # than a small solve. Any other dependency keeps FastAPI's own handler.
+        params = set(inspect.signature(self.endpoint).parameters)
+        self._direct = (params == {"request", "settings", "solve"}
+                        and inspect.iscoroutinefunction(self.endpoint)
+                        and all(d.dependency in (require_token, require_json_body) for d in self.dependencies))
 
     def _prepare(self, body: bytes, settings: Any) -> tuple[Any, Cost]:
         data = parse_json(body)
@@ -124,6 +133,9 @@ class ValidatedJSONRoute(APIRoute):
             else:
                 value, cost = await anyio.to_thread.run_sync(self._prepare, body, settings)
             request.state.cost = cost
+            if self._direct:
+                solver = Solver(settings.solve_timeout_s, request.app.state.solve_slots, cost)
+                return await self.endpoint(request=value, settings=settings, solve=solver)
             out = _ValidatedRequest(request.scope, request.receive)
             out._body = body
             out.validated = value
