@@ -7,6 +7,9 @@ requests beyond its settings, so several uvicorn workers can serve it side by si
 
 from __future__ import annotations
 
+from collections.abc import AsyncIterator
+from contextlib import asynccontextmanager
+
 from fastapi import APIRouter, Depends, FastAPI
 from fastapi.middleware.cors import CORSMiddleware
 
@@ -17,6 +20,7 @@ from .errors import install_error_handlers
 from .middleware import BodyLimitMiddleware, InternalErrorMiddleware, TokenMiddleware
 from .routers import allocate, batch, compare, health, hold, model, strategies, stream
 from .settings import Settings
+from .solver_pool import POOL
 
 __all__ = ["create_app", "V1_ROUTERS", "PUBLIC_ROUTERS"]
 
@@ -53,10 +57,18 @@ TAGS = [
 ]
 
 
+@asynccontextmanager
+async def _lifespan(app: FastAPI) -> AsyncIterator[None]:
+    # A solver process ready before the first long request (not awaited: the server answers at once).
+    POOL.warm_in_background()
+    yield
+
+
 def create_app(settings: Settings | None = None) -> FastAPI:
     """Build the service. ``settings`` default: read from the environment (see :class:`Settings`)."""
     settings = settings if settings is not None else Settings()
     app = FastAPI(
+        lifespan=_lifespan,
         title="Eye-muscle force allocator",
         version=allocator.__version__,
         description=DESCRIPTION,

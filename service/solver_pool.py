@@ -135,6 +135,21 @@ class SolverPool:
         for w in started:
             self._give_back(w)
 
+    def warm_in_background(self) -> None:
+        """Start the forkserver and one idle solver process in a daemon thread, unless one is idle: the
+        first long request then does not wait for the imports (seconds on a loaded machine)."""
+        with self._lock:
+            if self._idle:
+                return
+
+        def start() -> None:
+            try:
+                self.warm(1)
+            except Exception:  # noqa: BLE001 - the first long request will start one and report
+                log.exception("could not start a solver process in advance")
+
+        threading.Thread(target=start, name="eye-alloc-solver-warm", daemon=True).start()
+
     def run(self, fn: Callable[..., Any], args: tuple[Any, ...], timeout_s: float) -> Any:
         """``fn(*args)`` in a solver process; :class:`SolveKilled` after ``timeout_s`` seconds of solving
         (the process is killed before this returns); the solve's own exception is re-raised here."""
