@@ -222,6 +222,20 @@ def _wrk(url: str, script: str, connections: int, duration_s: float) -> dict:
             "non_2xx": int(bad.group(1)) if bad else 0, "socket_errors": errors.group(1) if errors else None}
 
 
+def _library_ms(torques: np.ndarray, gazes: np.ndarray) -> float:
+    """Median time of the library call a request makes (``allocator.allocate``, a new gaze each), ms,
+    measured in this process between the wrk runs: the part of the latency that is not HTTP."""
+    import allocator
+
+    model = allocator.resolve_model("miller_demer", None)
+    times = []
+    for t, g in zip(torques, gazes):
+        t0 = time.perf_counter()
+        allocator.allocate(t.tolist(), model=model, gaze={"horizontal_deg": float(g[0]), "vertical_deg": float(g[1])})
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times) * 1e3
+
+
 def run_wrk(torques: np.ndarray, gazes: np.ndarray, *, workers: tuple[int, ...] = (1, 2),
             duration_s: float | None = None) -> dict:
     """wrk against the echo app and the service, each with ``workers`` uvicorn workers: 16 connections
@@ -250,6 +264,7 @@ def run_wrk(torques: np.ndarray, gazes: np.ndarray, *, workers: tuple[int, ...] 
                 for c in (16, 1):
                     row[f"echo_c{c}"] = _wrk(echo.url, script, c, duration_s)
                     row[f"allocate_c{c}"] = _wrk(svc.url, script, c, duration_s)
+                row["library_ms_per_call"] = _library_ms(torques, gazes)
                 row["throughput_ratio_c16"] = row["allocate_c16"]["requests_per_s"] / row["echo_c16"]["requests_per_s"]
                 row["p50_ratio_c1"] = row["allocate_c1"]["p50_ms"] / row["echo_c1"]["p50_ms"]
                 out["runs"][str(w)] = row
@@ -269,6 +284,7 @@ def wrk_markdown(res: dict) -> str:
             L.append(f"| {w} | {app} | {a['requests_per_s']:.0f} | {a['p50_ms']:.2f} | {b['requests_per_s']:.0f} | "
                      f"{b['p50_ms']:.2f} | {b['p99_ms']:.2f} | {a['non_2xx'] + b['non_2xx']} |")
         L.append(f"| {w} | **ratio** | **{row['throughput_ratio_c16']:.2f}×** | | | **{row['p50_ratio_c1']:.2f}×** | | |")
+        L.append(f"| {w} | library call alone | | | | {row['library_ms_per_call']:.2f} | | |")
     return "\n".join(L) + "\n"
 
 
@@ -276,9 +292,11 @@ def wrk_markdown(res: dict) -> str:
 
 def _stream_rate(url: str, messages: list[str], samples_per_message: int, window: int) -> dict:
     """Send ``messages`` over one WebSocket keeping ``window`` unanswered; samples/s over the whole run."""
+    import orjson  # what a lab client decoding 1000-row answers at this rate would use
     from websockets.sync.client import connect
 
-    with connect(url, open_timeout=30, max_size=None) as ws:
+    # compression=None: permessage-deflate of 100-kB messages cost more than the solves (measured).
+    with connect(url, open_timeout=30, max_size=None, compression=None) as ws:
         t0 = time.perf_counter()
         sent = received = 0
         errors = 0
@@ -286,7 +304,7 @@ def _stream_rate(url: str, messages: list[str], samples_per_message: int, window
             while sent < len(messages) and sent - received < window:
                 ws.send(messages[sent])
                 sent += 1
-            answer = json.loads(ws.recv(timeout=60))
+            answer = orjson.loads(ws.recv(timeout=60))
             errors += answer.get("type") == "error"
             received += 1
         elapsed = time.perf_counter() - t0

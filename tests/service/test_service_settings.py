@@ -11,7 +11,7 @@ from service.settings import Settings
 from .conftest import make_client
 
 ENV = ("HOST", "PORT", "WORKERS", "BATCH_LIMIT", "BODY_LIMIT_BYTES", "DEFAULT_MODEL", "API_TOKEN", "CORS_ORIGINS",
-       "SOLVE_TIMEOUT_S")
+       "SOLVE_TIMEOUT_S", "COST_BUDGET_S", "MAX_CONCURRENT_SOLVES")
 
 
 @pytest.fixture()
@@ -26,18 +26,20 @@ def test_defaults(env):
     assert (s.host, s.port, s.workers, s.batch_limit) == ("127.0.0.1", 8000, 1, 100_000)
     assert s.body_limit_bytes == 16 * 1024 * 1024 and s.default_model == "miller_demer"
     assert s.api_token is None and s.cors_origins == [] and s.solve_timeout_s == 30.0
+    assert s.cost_budget_s == 30.0 and s.max_concurrent_solves >= 2
 
 
 def test_every_variable_is_read_from_the_environment(env):
     values = {"HOST": "0.0.0.0", "PORT": "9001", "WORKERS": "3", "BATCH_LIMIT": "10", "BODY_LIMIT_BYTES": "4096",
               "DEFAULT_MODEL": "volkmann", "API_TOKEN": "abc", "CORS_ORIGINS": "http://a.test, http://b.test",
-              "SOLVE_TIMEOUT_S": "2.5"}
+              "SOLVE_TIMEOUT_S": "2.5", "COST_BUDGET_S": "7.5", "MAX_CONCURRENT_SOLVES": "3"}
     for k, v in values.items():
         env.setenv(k, v)
     s = Settings()
     assert (s.host, s.port, s.workers, s.batch_limit, s.body_limit_bytes) == ("0.0.0.0", 9001, 3, 10, 4096)
     assert s.default_model == "volkmann" and s.api_token.get_secret_value() == "abc"
     assert s.cors_origins == ["http://a.test", "http://b.test"] and s.solve_timeout_s == 2.5
+    assert s.cost_budget_s == 7.5 and s.max_concurrent_solves == 3
     assert "abc" not in repr(s)  # the token is a secret
 
 
@@ -47,7 +49,8 @@ def test_empty_token_means_no_token(env):
 
 
 @pytest.mark.parametrize(("name", "value"), [("PORT", "0"), ("DEFAULT_MODEL", "nope"), ("BATCH_LIMIT", "0"),
-                                             ("SOLVE_TIMEOUT_S", "-1"), ("WORKERS", "x")])
+                                             ("SOLVE_TIMEOUT_S", "-1"), ("WORKERS", "x"), ("COST_BUDGET_S", "0"),
+                                             ("MAX_CONCURRENT_SOLVES", "0")])
 def test_bad_values_stop_start_up_naming_the_variable(env, name, value):
     env.setenv(name, value)
     with pytest.raises(ValidationError, match=name.lower()):
