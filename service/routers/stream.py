@@ -15,6 +15,8 @@ messages; docs/streaming.md has a client):
   tension columns in the order of ``muscles``).
 * ``{"type": "close"}`` → the server closes the connection (code 1000).
 
+Messages are text frames (binary frames are read as UTF-8 JSON too); answers are text frames.
+
 Torques are N·mm in the head frame of the model ([x, y, z]: +x elevation, +y extorsion, +z adduction
 for a right eye), gazes degrees (Fick angles, Listing's law), tensions N. ``seq`` counts the client's
 messages from 0. A bad message is answered ``{"type": "error", "seq": k, "id": …, "error": …,
@@ -175,11 +177,14 @@ async def stream(websocket: WebSocket) -> None:
     seq = -1
     try:
         while True:
-            text = await websocket.receive_text()
+            message = await websocket.receive()
+            if message["type"] == "websocket.disconnect":
+                return
             seq += 1
             mid = None
             try:
-                raw = text.encode()
+                # Text frames are JSON; a binary frame is read as UTF-8 JSON too.
+                raw = message.get("bytes") or (message.get("text") or "").encode()
                 if len(raw) > INLINE_BODY_BYTES:
                     msg = await anyio.to_thread.run_sync(parse_json, raw)
                 else:

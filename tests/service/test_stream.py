@@ -90,6 +90,10 @@ def test_a_bad_config_is_reported_and_the_old_one_kept():
         assert r["status"] == "optimal" and max(r["tensions"].values()) <= 0.5 + 1e-9
         ws.send_json({"type": "unknown"})
         assert "valid choices" in ws.receive_json()["message"]
+        ws.send_bytes(b'{"torque": [0.2, 0, 0]}')  # a binary frame is JSON too
+        assert ws.receive_json()["status"] == "optimal"
+        ws.send_bytes(b"\xff\xfe")
+        assert "UTF-8" in ws.receive_json()["message"]
         ws.send_json({"type": "close"})
         assert ws.receive()["code"] == 1000
 
