@@ -73,6 +73,19 @@ def echo_app():
     return app
 
 
+def stub_app():
+    """App factory for uvicorn, benchmark double: the production app with ``allocator.allocate``
+    returning one precomputed result. It measures the service's own path (validation, routing,
+    serialisation, HTTP) apart from the library call, which is the library's benchmark."""
+    import allocator
+
+    from service.app import create_app
+
+    result = allocator.allocate([1.0, 0.2, -0.5], gaze={"horizontal_deg": 10.0, "vertical_deg": 5.0})
+    allocator.allocate = lambda *a, **k: result
+    return create_app()
+
+
 def _free_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
@@ -256,14 +269,17 @@ def run_wrk(torques: np.ndarray, gazes: np.ndarray, *, workers: tuple[int, ...] 
             f.write(_LUA % data)
         for w in workers:
             with Server(factory="benchmarks.httpbench:echo_app", workers=w) as echo, \
-                    Server(factory="service.app:create_app", workers=w) as svc:
+                    Server(factory="service.app:create_app", workers=w) as svc, \
+                    Server(factory="benchmarks.httpbench:stub_app", workers=w) as stub:
                 # Warm-up: imports, the first solves, every worker's first connection.
                 _wrk(svc.url, script, 4, 2.0)
+                _wrk(stub.url, script, 4, 1.0)
                 _wrk(echo.url, script, 4, 1.0)
                 row: dict = {}
                 for c in (16, 1):
                     row[f"echo_c{c}"] = _wrk(echo.url, script, c, duration_s)
                     row[f"allocate_c{c}"] = _wrk(svc.url, script, c, duration_s)
+                    row[f"stub_c{c}"] = _wrk(stub.url, script, c, duration_s)
                 row["library_ms_per_call"] = _library_ms(torques, gazes)
                 row["throughput_ratio_c16"] = row["allocate_c16"]["requests_per_s"] / row["echo_c16"]["requests_per_s"]
                 row["p50_ratio_c1"] = row["allocate_c1"]["p50_ms"] / row["echo_c1"]["p50_ms"]
@@ -275,16 +291,19 @@ def wrk_markdown(res: dict) -> str:
     if "skipped" in res:
         return f"wrk: skipped ({res['skipped']})\n"
     L = [f"wrk, {res['duration_s']:g} s per run, {res['bodies']} rotating bodies (a torque and a gaze each), "
-         "loopback; echo = bare FastAPI app echoing the body, same uvicorn settings.", "",
+         "loopback; echo = bare FastAPI app echoing the body, same uvicorn settings; stub = the service with "
+         "the library call replaced by a precomputed result (the service's own path).", "",
          "| workers | app | c16 req/s | c16 p50 ms | c1 req/s | c1 p50 ms | c1 p99 ms | non-2xx |",
          "|---:|---|---:|---:|---:|---:|---:|---:|"]
     for w, row in res["runs"].items():
-        for app in ("echo", "allocate"):
+        for app in ("echo", "allocate", "stub"):
             a, b = row[f"{app}_c16"], row[f"{app}_c1"]
             L.append(f"| {w} | {app} | {a['requests_per_s']:.0f} | {a['p50_ms']:.2f} | {b['requests_per_s']:.0f} | "
                      f"{b['p50_ms']:.2f} | {b['p99_ms']:.2f} | {a['non_2xx'] + b['non_2xx']} |")
         L.append(f"| {w} | **ratio** | **{row['throughput_ratio_c16']:.2f}×** | | | **{row['p50_ratio_c1']:.2f}×** | | |")
         L.append(f"| {w} | library call alone | | | | {row['library_ms_per_call']:.2f} | | |")
+        L.append(f"| {w} | stub / echo | {row['stub_c16']['requests_per_s'] / row['echo_c16']['requests_per_s']:.2f}× | | | "
+                 f"{row['stub_c1']['p50_ms'] / row['echo_c1']['p50_ms']:.2f}× | | |")
     return "\n".join(L) + "\n"
 
 
