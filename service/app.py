@@ -10,19 +10,21 @@ side.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import AsyncIterator, Callable
+from contextlib import asynccontextmanager
 
 from fastapi import APIRouter, Depends, FastAPI
 from fastapi.middleware.cors import CORSMiddleware
 
 import allocator
 
-from .dependencies import AbandonedSolves, require_json_body, require_token
+from .dependencies import SolveSlots, require_json_body, require_token
 from .errors import install_error_handlers
-from .middleware import BodyLimitMiddleware
-from .routers import allocate, batch, compare, docs, health, hold, model, strategies
+from .middleware import BodyLimitMiddleware, InternalErrorMiddleware, TokenMiddleware
+from .routers import allocate, batch, compare, docs, health, hold, model, stream, strategies
 from .schemas.requests import RequestSchemas, request_schemas
 from .settings import Settings
+from .solver_pool import POOL
 
 __all__ = ["create_app", "V1_ROUTERS", "PUBLIC_ROUTERS", "v1_routers"]
 
@@ -65,12 +67,20 @@ def v1_routers(schemas: RequestSchemas) -> tuple[APIRouter, ...]:
     return tuple(r if isinstance(r, APIRouter) else r(schemas) for r in V1_ROUTERS)
 
 
+@asynccontextmanager
+async def _lifespan(app: FastAPI) -> AsyncIterator[None]:
+    # A solver process ready before the first long request (not awaited: the server answers at once).
+    POOL.warm_in_background()
+    yield
+
+
 def create_app(settings: Settings | None = None) -> FastAPI:
     """Build the service. ``settings`` default: read from the environment (see :class:`Settings`).
     The request schemas are generated from the library's strategy registry as it is now."""
     settings = settings if settings is not None else Settings()
     schemas = request_schemas()
     app = FastAPI(
+        lifespan=_lifespan,
         title="Eye-muscle force allocator",
         version=allocator.__version__,
         description=DESCRIPTION,
@@ -80,7 +90,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         redoc_url=None,
     )
     app.state.settings = settings
-    app.state.abandoned_solves = AbandonedSolves()
+    app.state.solve_slots = SolveSlots(settings.max_concurrent_solves)
     app.state.request_schemas = schemas
     docs.install(app)
     for router in PUBLIC_ROUTERS:
@@ -88,14 +98,19 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     for router in v1_routers(schemas):
         # The token first: a client without it learns nothing about what the endpoint accepts.
         app.include_router(router, dependencies=[Depends(require_token), Depends(require_json_body)])
+    # WebSocket: the token is checked in the handshake by the route itself (see routers/stream.py).
+    app.include_router(stream.router)
     install_error_handlers(app)
+    # Each add_middleware wraps the previous ones: the last added runs first.
     app.add_middleware(BodyLimitMiddleware, limit=settings.body_limit_bytes)
+    app.add_middleware(TokenMiddleware, settings=settings)
+    app.add_middleware(InternalErrorMiddleware)
     if settings.cors_origins:
-        # Added last, so outermost: even a 413 from the body limit carries the CORS headers.
+        # Added last, so outermost: even a 413 from the body limit or a 500 carries the CORS headers.
         app.add_middleware(
             CORSMiddleware,
             allow_origins=settings.cors_origins,
-            allow_methods=["GET", "POST"],
+            allow_methods=["GET", "HEAD", "POST"],
             allow_headers=["Authorization", "Content-Type"],
         )
     return app

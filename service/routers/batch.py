@@ -6,8 +6,7 @@ from fastapi import APIRouter, Body, Response
 
 from .. import adapter, examples
 from ..dependencies import SettingsDep, SolverDep
-from ..errors import BatchTooLarge
-from ..routing import ThreadedJSONRoute
+from ..routing import validated_json_route
 from ..schemas.batch import BatchResponse
 from ..schemas.requests import RequestSchemas
 from ._responses import POST_ERRORS, ok_examples
@@ -19,7 +18,7 @@ __all__ = ["build"]
 
 def build(schemas: RequestSchemas) -> APIRouter:
     """The router, with the request union of ``schemas`` (built from the strategy registry)."""
-    router = APIRouter(prefix="/v1", tags=["allocation"], route_class=ThreadedJSONRoute)
+    router = APIRouter(prefix="/v1", tags=["allocation"], route_class=validated_json_route("batch"))
 
     @router.post(
         "/allocate/batch",
@@ -37,12 +36,8 @@ def build(schemas: RequestSchemas) -> APIRouter:
         The answer is compact arrays (`tensions` [[…], …] in the order of `muscles`, `residual_torque`,
         `status`, …), computed by one vectorised library call and serialised off the event loop.
         """
-        n = len(request.torques)
-        if n > settings.batch_limit:
-            raise BatchTooLarge(
-                "torques", f"has {n} rows; this server accepts at most {settings.batch_limit} per request (BATCH_LIMIT)",
-                kind="batch_too_large",
-            )
+        # Serialised from the arrays (orjson); in a solver process unless the batch is small.
+        # BATCH_LIMIT and COST_BUDGET_S were checked on the parsed body, before validation (service.routing).
         body = await solve(adapter.allocate_many_json, request, settings.default_model)
         return Response(content=body, media_type="application/json")
 

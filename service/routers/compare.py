@@ -2,11 +2,11 @@
 
 from typing import Annotated, Any
 
-from fastapi import APIRouter, Body
+from fastapi import APIRouter, Body, Response
 
 from .. import adapter, examples
 from ..dependencies import SettingsDep, SolverDep
-from ..routing import ThreadedJSONRoute
+from ..routing import validated_json_route
 from ..schemas.compare import CompareResponse
 from ..schemas.requests import RequestSchemas
 from ._responses import POST_ERRORS, ok_examples
@@ -18,7 +18,7 @@ __all__ = ["build"]
 
 def build(schemas: RequestSchemas) -> APIRouter:
     """The router, with the compare request of ``schemas`` (built from the strategy registry)."""
-    router = APIRouter(prefix="/v1", tags=["allocation"], route_class=ThreadedJSONRoute)
+    router = APIRouter(prefix="/v1", tags=["allocation"], route_class=validated_json_route("compare"))
 
     @router.post(
         "/compare",
@@ -31,9 +31,10 @@ def build(schemas: RequestSchemas) -> APIRouter:
         request: Annotated[schemas.compare, Body(openapi_examples=examples.COMPARE)],  # type: ignore[name-defined]
         settings: SettingsDep,
         solve: SolverDep,
-    ) -> Any:
+    ) -> Response:
         """Each strategy entry (default: every strategy, default options) allocates every torque;
         `results[k].allocations[i]` is entry k on torque i, in the same form as POST /v1/allocate."""
-        return await solve(adapter.compare, request, settings.default_model)
+        body = await solve(adapter.compare_json, request, settings.default_model)
+        return Response(content=body, media_type="application/json")
 
     return router

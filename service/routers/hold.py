@@ -2,13 +2,14 @@
 
 from typing import Annotated, Any
 
-from fastapi import APIRouter, Body
+from fastapi import APIRouter, Body, Response
 from pydantic import BaseModel
 
 from allocator.dynamics.hold import hold as hold_gaze
 
 from .. import adapter, examples
 from ..dependencies import SettingsDep, SolverDep
+from ..routing import validated_json_route
 from ..schemas.hold import HoldResponse
 from ..schemas.requests import RequestSchemas
 from ._responses import POST_ERRORS, ok_examples
@@ -44,7 +45,7 @@ def hold_one(req: Any, default_model: str) -> dict[str, Any]:
 
 def build(schemas: RequestSchemas) -> APIRouter:
     """The router, with the request union of ``schemas`` (built from the strategy registry)."""
-    router = APIRouter(prefix="/v1", tags=["allocation"])
+    router = APIRouter(prefix="/v1", tags=["allocation"], route_class=validated_json_route("hold"))
 
     @router.post(
         "/hold",
@@ -57,13 +58,14 @@ def build(schemas: RequestSchemas) -> APIRouter:
         request: Annotated[schemas.hold, Body(openapi_examples=examples.HOLD)],  # type: ignore[name-defined]
         settings: SettingsDep,
         solve: SolverDep,
-    ) -> Any:
+    ) -> Response:
         """Net hold torque kφ at a gaze (Fick angles with Listing's-law torsion, or an explicit rotation) and
         its allocation, N·mm and N in the head frame.
         `physiology` (default on: Thelen 2003 force–length curves) scales upper bounds by the active curve and
         subtracts the passive tensions' torque; `tissue` (default on: UPAT stiffness 2.225 N·mm/rad) sets k.
         A gaze the muscles cannot hold is a 200 with status `unattainable` and its residual.
         """
-        return await solve(hold_one, request, settings.default_model)
+        body = adapter.dumps(adapter.checked(await solve(hold_one, request, settings.default_model), request))
+        return Response(content=body, media_type="application/json")
 
     return router

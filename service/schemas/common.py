@@ -11,6 +11,8 @@ from __future__ import annotations
 import math
 from typing import Annotated, Any, Literal, Union
 
+import sys
+
 from pydantic import BaseModel, ConfigDict, Discriminator, Field, Tag, field_validator
 from pydantic_core import PydanticCustomError
 
@@ -54,6 +56,37 @@ class RequestModel(BaseModel):
     """Base of request bodies: unknown fields are errors, numbers must be finite."""
 
     model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
+
+    def __reduce__(self) -> Any:
+        # Long solves go to solver processes by pickle. The request classes generated from the strategy
+        # registry (service.schemas.requests) are not module attributes, so pickle's by-reference lookup
+        # fails for them: they travel by name and are rebuilt from the same registry in the child.
+        cls = type(self)
+        if getattr(sys.modules.get(cls.__module__), cls.__qualname__, None) is cls:
+            return super().__reduce__()
+        return (_rebuild_generated, (cls.__qualname__, self.__getstate__()))
+
+
+#: Request classes generated at run time (options and request models), by name: what a solver process
+#: rebuilds a pickled request from. The first of a name wins (every app of one registry shares them).
+GENERATED: dict[str, type[RequestModel]] = {}
+
+
+def generated(cls: type[RequestModel]) -> type[RequestModel]:
+    """Record a generated request class (see :data:`GENERATED`) and return it."""
+    GENERATED.setdefault(cls.__qualname__, cls)
+    return cls
+
+
+def _rebuild_generated(name: str, state: dict[str, Any]) -> RequestModel:
+    if name not in GENERATED:  # a fresh solver process: generate the registry's request schemas once
+        from .requests import request_schemas
+
+        request_schemas()
+    cls = GENERATED[name]
+    obj = cls.__new__(cls)
+    obj.__setstate__(state)
+    return obj
 
 
 class ResponseModel(BaseModel):

@@ -20,7 +20,7 @@ from pydantic import Field, StrictBool, create_model
 from allocator.model import HUMAN_MUSCLES
 from allocator.formulations import OptionSpec, Strategy
 
-from .common import MuscleName, RequestModel, finite, tagged_union
+from .common import MuscleName, RequestModel, finite, generated, tagged_union
 
 __all__ = ["options_model", "option_type", "option_description", "camel"]
 
@@ -81,8 +81,8 @@ def _axes_model(name: str, unit: str, limits: tuple[tuple[str, float], ...]) -> 
                               + (f" Range: {probe.range_text()}." if probe.range_text() else "")))
         for a in AXES
     }
-    return create_model(camel(name), __base__=RequestModel, __doc__=f"Per-axis {name} (head frame); axes not named "
-                        "keep the default.", **fields)
+    return generated(create_model(camel(name), __base__=RequestModel, __doc__=f"Per-axis {name} (head frame); axes not named "
+                        "keep the default.", **fields))
 
 
 def option_type(spec: OptionSpec) -> Any:
@@ -130,5 +130,5 @@ def _field(spec: OptionSpec) -> tuple[Any, Any]:
 def options_model(cls: type[Strategy]) -> type[RequestModel]:
     """The request model of ``cls``'s options, named ``<Class>Options`` (e.g. ``NonnegativeQPOptions``)."""
     fields = {s.name: _field(s) for s in cls.options_spec}
-    return create_model(f"{cls.__name__}Options", __base__=RequestModel,
-                        __doc__=f"Options of strategy {cls.name}: {cls.description}", **fields)
+    return generated(create_model(f"{cls.__name__}Options", __base__=RequestModel,
+                        __doc__=f"Options of strategy {cls.name}: {cls.description}", **fields))

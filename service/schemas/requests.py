@@ -21,7 +21,7 @@ from allocator.formulations import DEFAULT_STRATEGY, STRATEGIES, Strategy
 
 from .allocate import AllocateFields
 from .batch import BatchFields
-from .common import RequestModel, tagged_union
+from .common import RequestModel, generated, tagged_union
 from .compare import MAX_COMPARE_STRATEGIES, CompareEntryFields, CompareFields
 from .hold import HoldFields
 from .options import options_model
@@ -50,7 +50,7 @@ def strategy_union(base: type[RequestModel], suffix: str, classes: tuple[type[St
     for cls in classes:
         opts = options_model(cls)
         has_default = cls.name == default
-        members[cls.name] = create_model(
+        members[cls.name] = generated(create_model(
             f"{cls.__name__}{suffix}",
             __base__=base,
             __doc__=f"{summary} with strategy {cls.name}: {cls.description}",
@@ -59,7 +59,7 @@ def strategy_union(base: type[RequestModel], suffix: str, classes: tuple[type[St
                                                 + (" Default." if has_default else ""))),
             options=(opts, Field(default_factory=opts, description=f"Options of {cls.name}; absent ones take the "
                                  "library's defaults (GET /v1/strategies).")),
-        )
+        ))
     names = tuple(members)
 
     def pick(v: Any) -> str | None:
@@ -86,7 +86,7 @@ def _build(classes: tuple[type[Strategy], ...]) -> RequestSchemas:
     hold, _ = strategy_union(HoldFields, "Hold", classes, default, "Hold a gaze")
     entry, members = strategy_union(CompareEntryFields, "Entry", classes, None, "One compare entry")
     every: Callable[[], list[Any]] = lambda: [m(strategy=n) for n, m in members.items()]  # noqa: E731
-    compare = create_model(
+    compare = generated(create_model(
         "CompareRequest",
         __base__=CompareFields,
         __doc__="Torques and the strategies to run them through (default: every strategy with default options).",
@@ -95,5 +95,5 @@ def _build(classes: tuple[type[Strategy], ...]) -> RequestSchemas:
             description=f"1…{MAX_COMPARE_STRATEGIES} strategies with their options (default: every strategy, "
             "default options).",
         )),
-    )
+    ))
     return RequestSchemas(strategies=names, default=default, allocate=allocate, batch=batch, compare=compare, hold=hold)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import os
 import signal
 import socket
@@ -33,6 +34,15 @@ def make_client(**settings: Any) -> TestClient:
     settings.setdefault("api_token", None)
     # Server errors must come back as 500 responses, as a client would see them.
     return TestClient(create_app(Settings(**settings)), raise_server_exceptions=False)
+
+
+@pytest.fixture
+def solves_in_this_process(monkeypatch):
+    """Every solve on the event loop of this process, none in a solver process: for tests that inject a
+    fault into the library with monkeypatch, which a solver process (a separate interpreter) would not see."""
+    from service import costs
+
+    monkeypatch.setattr(costs, "INLINE_S", math.inf)
 
 
 @pytest.fixture(scope="module")
@@ -79,7 +89,7 @@ def start_live_server(tmp_path: Path, app: str = "service.app:create_app", **env
     log_path = tmp_path / f"uvicorn-{port}.log"
     full_env = {**os.environ, "API_TOKEN": TOKEN, "PYTHONUNBUFFERED": "1", **env}
     for name in ("HOST", "PORT", "WORKERS", "BATCH_LIMIT", "BODY_LIMIT_BYTES", "DEFAULT_MODEL", "CORS_ORIGINS",
-                 "SOLVE_TIMEOUT_S"):
+                 "SOLVE_TIMEOUT_S", "COST_BUDGET_S", "MAX_CONCURRENT_SOLVES"):
         if name not in env:
             full_env.pop(name, None)
     log = log_path.open("wb")
