@@ -312,3 +312,17 @@ def parse_strategy_spec(spec: str) -> tuple[str, dict[str, Any]]:
                 options[key] = f"{options[key]},{p}"
         options = {k: _parse_value(v) for k, v in options.items()}
     return name.strip(), options
+
+
+def fast_path_accepts(torque: Any, gaze: Any = None, *, strategy: str = "nonnegative_qp",
+                      options: dict[str, Any] | None = None, model: Any = None) -> bool:
+    """Whether :func:`allocate` answers this request on the small-problem fast path (``True``) or hands
+    it to the batched engine (``False``: unattainable torques, rotation-vector gazes, other backends…).
+    Both give the same result; this only says which path ran (benchmarks report the share)."""
+    m = resolve_model(model, None)
+    strat, _, scalars = _resolved(strategy, dict(options or {}), m)
+    T = parse_torque(torque)
+    g = parse_gaze(gaze)
+    if T is None or g is False or scalars is None:
+        return False
+    return allocate_one(strat, scalars, m, T, g) is not None

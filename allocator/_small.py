@@ -38,6 +38,7 @@ from ._bounds import upper_source
 from .formulations._qp_backends import DEFAULT_BACKEND
 from ._gaze import MAX_FICK_DEG, listing_rotation_tuple, normalise_gaze
 from ._model import EyeModel
+from ._problem import TORQUE_LIMIT_NMM
 from ._result import AllocationResult
 
 __all__ = ["allocate_one", "SMALL_STRATEGIES"]
@@ -47,6 +48,10 @@ _ARMIJO = 1e-4
 _MAX_ITER = 40
 _FIRST_ITER = 8
 _EPS = np.finfo(float).eps
+
+#: Wrap modes whose G this module computes (those of :func:`._geometry.muscle_paths`); a model with
+#: another (``opensim_sphere``, :mod:`.._wrap_opensim`) always goes through the batched engine.
+SMALL_WRAPS = ("virtual_globe", "globe")
 
 
 class _Geometry:
@@ -657,7 +662,7 @@ def parse_torque(torque: Any) -> tuple[float, float, float] | None:
         if isinstance(v, bool) or not isinstance(v, (float, int)):
             return None
         f = float(v)
-        if not math.isfinite(f):
+        if not math.isfinite(f) or abs(f) > TORQUE_LIMIT_NMM:
             return None
         out.append(f)
     return out[0], out[1], out[2]
@@ -686,6 +691,8 @@ def parse_gaze(gaze: Any) -> dict[str, Any] | None | bool:
 
 def allocate_one(strategy, resolved: dict, model: EyeModel, T: tuple[float, float, float], gaze) -> AllocationResult | None:
     """One request through the fast path, or None when the batched engine must answer it."""
+    if model.wrap not in SMALL_WRAPS:  # its G formulas are those of muscle_paths, not of other wrap modes
+        return None
     geo = _geometry(model)
     R = _rotation(gaze, geo.left)
     if R is None:

@@ -1,11 +1,14 @@
 """QP backends, public tier 2: the bounded-QP solvers behind ``nonnegative_qp``/``min_activation``.
 
-:data:`ALL_BACKENDS` every backend name the library knows, :func:`available_backends` those whose
+:data:`ALL_BACKENDS` every backend name the library knows, :data:`ALIASES` accepted former names, :func:`available_backends` those whose
 imports succeed (also :func:`allocator.backends`), :func:`solve_row_with` one backend's single-row
-lexicographic solve (used by the benchmarks' baselines), :func:`worker_count` the engine's threads.
+lexicographic solve (used by the benchmarks' baselines), :func:`worker_count` the engine's threads,
+:func:`fast_path_accepts` whether one :func:`allocator.allocate` call takes the small-problem fast path.
 """
 
-from .formulations._qp_backends import ALL_BACKENDS, available_backends, solve_row_with
+from ._api import fast_path_accepts
+
+from .formulations._qp_backends import ALIASES, ALL_BACKENDS, available_backends, solve_row_with
 from .formulations._qp_engine import worker_count
 
-__all__ = ["ALL_BACKENDS", "available_backends", "solve_row_with", "worker_count"]
+__all__ = ["ALIASES", "ALL_BACKENDS", "available_backends", "fast_path_accepts", "solve_row_with", "worker_count"]

@@ -81,7 +81,8 @@ def _interleaved_chunks(a: Callable[[int, int], object], b: Callable[[int, int],
 
 
 def run(model, W, log, quick: bool = False) -> dict:
-    from allocator import _api, _small, allocate, allocate_batch
+    from allocator import allocate, allocate_batch
+    from allocator.solvers import fast_path_accepts
 
     n = model.n_muscles
     w, l, u, a = np.ones(n), np.zeros(n), np.full(n, UPPER), np.ones(3)
@@ -124,8 +125,7 @@ def run(model, W, log, quick: bool = False) -> dict:
 
         k = 3 * rounds
         d, m = _interleaved_chunks(lambda s, e: daqp_rows(Gs[s:e], T[s:e], w, l, u, a), calls, S, 20, k)
-        strat, _, scalars = _api._resolved(strategy, {}, model)
-        fast = sum(_small.allocate_one(strat, scalars, model, tuple(t), g) is not None for t, g in zip(torques, gazes))
+        fast = sum(fast_path_accepts(list(t), g, strategy=strategy, model=model) for t, g in zip(torques, gazes))
         row(f"single_{strategy}", m, d, k, samples=S, fast_path_share=fast / S)
 
     # Shared gaze (primary position), N = 1e5, end to end.

@@ -64,7 +64,11 @@ class RequestModel(BaseModel):
         cls = type(self)
         if getattr(sys.modules.get(cls.__module__), cls.__qualname__, None) is cls:
             return super().__reduce__()
-        return (_rebuild_generated, (cls.__qualname__, self.__getstate__()))
+        from allocator.formulations import STRATEGIES
+
+        # The registry's classes go along by reference, so that a strategy registered at run time (a
+        # plug-in) is registered in the solver process too.
+        return (_rebuild_generated, (cls.__qualname__, self.__getstate__(), tuple(STRATEGIES.values())))
 
 
 #: Request classes generated at run time (options and request models), by name: what a solver process
@@ -78,10 +82,15 @@ def generated(cls: type[RequestModel]) -> type[RequestModel]:
     return cls
 
 
-def _rebuild_generated(name: str, state: dict[str, Any]) -> RequestModel:
-    if name not in GENERATED:  # a fresh solver process: generate the registry's request schemas once
+def _rebuild_generated(name: str, state: dict[str, Any], strategies: tuple[type, ...] = ()) -> RequestModel:
+    if name not in GENERATED:  # a fresh solver process: generate the sender's request schemas once
+        from allocator.formulations import STRATEGIES, register_strategy
+
         from .requests import request_schemas
 
+        for s in strategies:
+            if STRATEGIES.get(s.name) is not s:
+                register_strategy(s, replace=True)
         request_schemas()
     cls = GENERATED[name]
     obj = cls.__new__(cls)

@@ -9,6 +9,7 @@ import pytest
 import allocator
 from allocator import _errors
 from allocator.formulations import KINDS, STRATEGIES, TOLERANCE_SPEC, OptionSpec, make_strategy
+from allocator.solvers import ALIASES
 
 
 @pytest.mark.parametrize("name", list(STRATEGIES))
@@ -57,7 +58,8 @@ def test_check_names_the_field_of_each_number():
 def test_strategies_publish_limits_and_the_library_enforces_them():
     listed = {s["name"]: {o["name"]: o for o in s["options"]} for s in allocator.strategies()}
     assert listed["nonnegative_qp"]["upper"]["le"] == 100.0 and listed["nonnegative_qp"]["lower"]["ge"] == 0.0
-    assert listed["nonnegative_qp"]["backend"]["choices"] == list(allocator.backends())
+    # The installed backends, then the accepted former names (aliases).
+    assert listed["nonnegative_qp"]["backend"]["choices"] == list(allocator.backends()) + list(ALIASES)
     with pytest.raises(allocator.OptionError, match=r"options\.weights\.SO: must be ≤ 1e\+06"):
         allocator.allocate([0, 0, 1], weights={"SO": 2e6})
 

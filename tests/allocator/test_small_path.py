@@ -205,3 +205,22 @@ def test_third_party_backend_resolution_is_not_cached(model, monkeypatch):
     monkeypatch.setattr(qb, "_registry", lambda: only_default)
     with pytest.raises(UnknownBackendError):
         allocate([1.0, 0.0, 0.0], model=model, backend="osqp")
+
+
+@pytest.mark.parametrize("strategy", ["nonnegative_qp", "pseudo_inverse", "min_activation"])
+def test_fast_path_equals_engine_on_every_wrap_mode(strategy):
+    """A model whose wrap mode the fast path has no formulas for (UPAT's opensim_sphere) must still get
+    the engine's answer from allocate() (a merge once let the fast path use virtual-globe G there)."""
+    from allocator import EyeModel, allocate_batch
+
+    rng = np.random.default_rng(15)
+    for name in ("upat", "miller_demer"):
+        m = EyeModel.named(name)
+        T = rng.uniform(-3, 3, size=(24, 3))
+        hv = rng.uniform(-30, 30, size=(24, 2))
+        gazes = [{"horizontal_deg": float(h), "vertical_deg": float(v)} for h, v in hv]
+        batch = allocate_batch(T, model=m, gazes=gazes, strategy=strategy)  # > 16 rows: the engine
+        for i in range(T.shape[0]):
+            one = allocate(T[i].tolist(), gaze=gazes[i], model=m, strategy=strategy)
+            assert one.status == batch.status[i], (name, i)
+            np.testing.assert_allclose(one.forces, batch.forces[i], atol=1e-12, err_msg=f"{name} row {i}")

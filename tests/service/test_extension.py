@@ -17,7 +17,7 @@ import pytest
 
 import allocator
 from allocator.formulations import STRATEGIES, register_strategy, unregister_strategy
-from allocator.formulations._qp_backends import ALL_BACKENDS
+from allocator.solvers import ALIASES, ALL_BACKENDS
 from allocator.formulations.min_activation import METHODS
 from service.schemas.requests import request_schemas
 
@@ -185,7 +185,7 @@ def test_the_service_options_and_choices_are_the_specs(client):
             if spec.choices is not None:
                 enum = p["enum"] if "enum" in p else next(x["enum"] for x in p["anyOf"] if "enum" in x)
                 assert enum == list(spec.choices), (name, spec.name)
-    assert schemas["NonnegativeQPOptions"]["properties"]["backend"]["enum"] == list(ALL_BACKENDS)
+    assert schemas["NonnegativeQPOptions"]["properties"]["backend"]["enum"] == list(ALL_BACKENDS) + list(ALIASES)
     assert schemas["MinActivationOptions"]["properties"]["method"]["enum"] == list(METHODS)
     group = schemas["PseudoInverseOptions"]["properties"]["group"]
     assert next(x["enum"] for x in group["anyOf"] if "enum" in x) == list(allocator.GROUPS)
