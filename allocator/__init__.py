@@ -1,6 +1,6 @@
 """Eye-muscle force allocation (Kim, Imran & Yi, IEEE Access 2020).
 
-Units: mm, N, N·mm; head-fixed frame of eye-geometry.md (x temporal for the right eye, y anterior,
+Units: mm, N, N·mm; head-fixed frame of docs/model-and-frame.md (x temporal for the right eye, y anterior,
 z superior; +x elevation, +y extorsion, +z adduction for the right eye).
 
 Public API, two tiers (each public module has its own ``__all__``; names starting with ``_`` and

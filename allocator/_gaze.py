@@ -1,4 +1,4 @@
-"""Gaze specifications → rotation matrices of the globe (head-fixed frame of eye-geometry.md).
+"""Gaze specifications → rotation matrices of the globe (head-fixed frame of docs/model-and-frame.md).
 
 A gaze is one of
 

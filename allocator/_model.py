@@ -71,7 +71,7 @@ def _positive(field: str, value: Any) -> float:
 
 
 #: Accepted range of λ (a muscle's maximum force relative to the LR's, dimensionless). Human extraocular
-#: muscles span 0.5–1.3 (eye-geometry.md); the range leaves room for any model while keeping λ-scaled
+#: muscles span 0.5–1.3 (docs/model-and-frame.md); the range leaves room for any model while keeping λ-scaled
 #: moment arms and forces (G ∝ λ, F ∝ 1/λ) far from overflow and underflow (λ = 1e-300 or 1e308
 #: made non-finite intermediates).
 LAMBDA_RANGE = (1e-3, 1e3)
@@ -105,7 +105,7 @@ class EyeModel:
     """One eye's muscle geometry and strengths.
 
     Frame: head-fixed, origin at the globe centre, x temporal (for the right eye), y anterior, z
-    superior, right-handed, mm (eye-geometry.md). A left eye (:meth:`mirrored`) keeps the same head
+    superior, right-handed, mm (docs/model-and-frame.md). A left eye (:meth:`mirrored`) keeps the same head
     axes, with every point's x negated; its torques are therefore in the same head frame (for a left
     eye +z is abduction and +y intorsion — see :meth:`anatomical_components`).
 
@@ -169,7 +169,7 @@ class EyeModel:
                   wrap: str = "opensim_sphere") -> EyeModel:
         """Read an OpenSim 3.x or 4.x model file (see :func:`allocator.opensim.read_osim`): the six muscles
         of ``eye`` (UPAT names such as ``r_Lateral_Rectus`` by default; ``muscle_names`` maps our names
-        ``LR, MR, SR, IR, SO, IO`` to the file's), in the head frame of eye-geometry.md, mm."""
+        ``LR, MR, SR, IR, SO, IO`` to the file's), in the head frame of docs/model-and-frame.md, mm."""
         from .opensim import read_osim
 
         return read_osim(path, eye=eye, muscle_names=muscle_names, wrap=wrap)
@@ -347,7 +347,7 @@ class EyeModel:
 
     # ---------------------------------------------------------------- variants
     def mirrored(self) -> EyeModel:
-        """The other eye: every point's x negated (eye-geometry.md); same head axes."""
+        """The other eye: every point's x negated (docs/model-and-frame.md); same head axes."""
         d = self.to_dict()
         for m in d["muscles"]:
             for key in ("origin_mm", "insertion_mm", "pulley_mm", "wrap_centre_mm"):
@@ -401,7 +401,7 @@ class EyeModel:
     @property
     def reference_muscle(self) -> str:
         """The muscle whose maximum force is the unit of λ: the first with λ = 1 (the LR in the bundled
-        models, eye-geometry.md); the first muscle if no λ is 1 (a custom model with another scale)."""
+        models, docs/model-and-frame.md); the first muscle if no λ is 1 (a custom model with another scale)."""
         ones = np.flatnonzero(np.abs(self.lam - 1.0) <= 1e-12)
         return self.muscles[int(ones[0]) if ones.size else 0]
 

@@ -1,6 +1,6 @@
 """Allocation results. Diagnostics are computed once, here, from the forces a strategy returned.
 
-Definitions (all in the head frame of eye-geometry.md):
+Definitions (all in the head frame of docs/model-and-frame.md):
 
 * ``forces`` F (N): the paper's activation-force vector, in LR-equivalent newtons (G is λ-scaled).
 * ``tensions`` λᵢFᵢ (N): the pull of each muscle on the globe.

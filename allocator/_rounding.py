@@ -28,9 +28,9 @@ SIGNIFICANT = 10
 def round_float(x: float) -> float:
     """x with :data:`SIGNIFICANT` significant digits, 0.0 below :data:`ROUND_OFF`; NaN/inf unchanged."""
     x = float(x)
-    if not math.isfinite(x) or x == 0.0:
+    if not math.isfinite(x):
         return x
-    if abs(x) < ROUND_OFF:
+    if abs(x) < ROUND_OFF:  # includes -0.0, whose sign is round-off noise too
         return 0.0
     return float(f"{x:.{SIGNIFICANT}g}")
 

@@ -3,7 +3,7 @@
 Gazes: Fick angles in degrees (horizontal + adduction, vertical + elevation) with Listing's-law
 torsion, or rotation matrices; :func:`gaze_rotations` turns any accepted gaze into (N, 3, 3) matrices.
 Paths: origin → pulley → tangent point → arc → insertion on the wrap sphere (:class:`MusclePaths`).
-Units: deg, mm; head frame of eye-geometry.md.
+Units: deg, mm; head frame of docs/model-and-frame.md.
 """
 
 from ._limits import GAZE_LIMIT_DEG, GAZE_LIMIT_REASON

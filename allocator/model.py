@@ -2,7 +2,7 @@
 
 :class:`EyeModel` and :func:`bundled_models` are also at the top level (:mod:`allocator`).
 :attr:`EyeModel.reference_max_force` is the default upper force bound of every strategy
-(:func:`allocator.model.default_upper`). Units: mm, N; head frame of eye-geometry.md.
+(:func:`allocator.model.default_upper`). Units: mm, N; head frame of docs/model-and-frame.md.
 """
 
 from ._api import resolve_model

@@ -1,4 +1,4 @@
-"""Batch comparison of allocation strategies (N·mm, N; head frame of eye-geometry.md).
+"""Batch comparison of allocation strategies (N·mm, N; head frame of docs/model-and-frame.md).
 
 * :func:`compare` — requests × strategies → :class:`Comparison` (per-request rows, per-strategy summary);
   one :func:`allocator.allocate_batch` call per strategy, or per strategy and partition on Dask.

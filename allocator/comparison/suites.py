@@ -10,7 +10,7 @@
   ``step_deg``) against the passive orbital tissues, modelled as a linear rotational spring:
   T = K θ with θ the rotation vector of the Listing's-law globe rotation (rad, head frame) and K in
   N·mm/rad (default 2.225 N·mm/rad = 2.225e-3 N·m/rad, the elastic coefficient of the UPAT OpenSim eye
-  model, Filip et al. arXiv 1807.07332, as in eye-geometry.md).
+  model, Filip et al. arXiv 1807.07332, as in docs/model-and-frame.md).
 """
 
 from __future__ import annotations

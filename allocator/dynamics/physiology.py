@@ -24,7 +24,7 @@ Forces (N): passive tension ``P_i = F_max,i · f_PE(l̃_i)`` (the pull on the gl
 bound on the allocator's LR-equivalent force is ``u_i = F_max,i · f_L(l̃_i) / λ_i`` (so the tension
 λ_i F_i never exceeds the muscle's length-scaled maximum). Parameters come from the model
 (``max_force_N``, ``optimal_fiber_length_mm``, ``tendon_slack_length_mm``: UPAT eye model, Filip et al.
-arXiv 1807.07332, Table 2, via eye-geometry.md). The passive torque on the globe is
+arXiv 1807.07332, Table 2, via docs/model-and-frame.md). The passive torque on the globe is
 ``T_pm = Σ_i (g_i/λ_i) P_i`` (N·mm, head frame) with g_i the λ-scaled column i of G.
 
 Tonic activation floor (``tonic_activation`` a_t, a fraction of full activation, default 0 = off):

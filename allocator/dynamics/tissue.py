@@ -3,7 +3,7 @@
     T_tissue = −k φ − c ω          (N·mm, head frame)
 
 φ (rad) is the rotation vector of the globe's orientation relative to primary position (axis × angle,
-head frame) and ω (rad/s) the angular velocity. Coefficients (eye-geometry.md):
+head frame) and ω (rad/s) the angular velocity. Coefficients (docs/model-and-frame.md):
 
 * preset ``upat`` (default): k = 2.225 × 10⁻³ N·m/rad = 2.225 N·mm/rad, c = 2 × 10⁻³ N·m·s/rad
   = 2 N·mm·s/rad — the UPAT OpenSim eye model (Filip, Stanev, Moustakas, arXiv 1807.07332);

@@ -14,7 +14,7 @@ What is read, for one eye (``eye="right"`` or ``"left"``):
   identity ``LinearFunction``s, or ``GimbalJoint``), its centre, frames and coordinate axes;
 * the body's mass (kg → g); the globe radius is the wrap-sphere radius most muscles use.
 
-Head frame (eye-geometry.md): x temporal for the right eye (the subject's right, for either eye), y
+Head frame (docs/model-and-frame.md): x temporal for the right eye (the subject's right, for either eye), y
 anterior, z superior, origin at the joint centre, mm. The map of OpenSim's ground axes to it is derived,
 not assumed: anterior from the recti's origins to their insertions, superior from the IR to the SR
 insertion, the subject's right from the MR to the LR insertion (reversed for a left eye); each is snapped

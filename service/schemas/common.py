@@ -1,6 +1,6 @@
 """Shared request/response building blocks: finite numbers, torques, gazes, muscles, eyes, models.
 
-Frame of every vector (eye-geometry.md): head-fixed, origin at the globe centre, x temporal for the
+Frame of every vector (docs/model-and-frame.md): head-fixed, origin at the globe centre, x temporal for the
 right eye, y anterior, z superior; torque components by the right-hand rule: +x elevation,
 +y extorsion, +z adduction (right eye; for a left eye +y is intorsion and +z abduction, the axes are
 the same). Units: mm, N, N·mm, degrees.

@@ -17,7 +17,7 @@ def test_bundled_sets_and_default(model):
     assert model.muscles == HUMAN_MUSCLES
     assert model.globe_radius_mm == 11.99 and model.globe_mass_g == 7.5
     np.testing.assert_allclose(model.lam, [1.00, 1.07, 0.80, 0.97, 0.41, 0.38])
-    # λ equals max force relative to the LR's (eye-geometry.md), to the paper's two decimals.
+    # λ equals max force relative to the LR's (docs/model-and-frame.md), to the paper's two decimals.
     np.testing.assert_allclose(model.max_force / model.max_force[0], model.lam, atol=0.005)
     assert all("SEE++" in model.sources["geometry"] or "Miller" in model.sources["geometry"] for _ in [0])
     v = EyeModel.named("volkmann")
