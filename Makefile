@@ -36,7 +36,6 @@ openapi: $(STAMP)
 # BENCH_ARGS=--quick for a smoke run, --no-http to skip the service.
 bench: $(STAMP)
 	$(BIN)/python -m benchmarks $(BENCH_ARGS)
-	$(BIN)/python -m benchmarks.recruitment $(if $(findstring --quick,$(BENCH_ARGS)),--quick,)
 
 # Reliability (docs/reliability.md); all three talk to a uvicorn on 127.0.0.1 only.
 # A longer schemathesis run than make test's (a few minutes): FUZZ_ARGS="--examples 300 --seed 1".

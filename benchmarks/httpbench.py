@@ -373,3 +373,20 @@ if __name__ == "__main__":
     print(json.dumps({"wrk": result, "stream": stream}, indent=1))
     print(wrk_markdown(result))
     print(stream_markdown(stream))
+
+
+def section(ctx: dict) -> dict:
+    """For ``python -m benchmarks``: wrk against a bare echo app and the service (1 and 2 workers), and
+    the /v1/stream rate; skipped with --no-http."""
+    if ctx["no_http"]:
+        return {"skipped": "--no-http"}
+    w = ctx["workloads"]["gazes"]
+    n = 2000
+    return {"wrk": run_wrk(w.torques[:n], w.gazes[:n], duration_s=2.0 if ctx["quick"] else None),
+            "stream": run_stream(w.torques, w.gazes, samples=10_000 if ctx["quick"] else 60_000)}
+
+
+def section_markdown(res: dict) -> list[str]:
+    if "skipped" in res:
+        return [f"skipped: {res['skipped']}"]
+    return wrk_markdown(res["wrk"]).splitlines() + [""] + stream_markdown(res["stream"]).splitlines()

@@ -171,3 +171,14 @@ if __name__ == "__main__":  # pragma: no cover
         print("the opensim package is not installed (pip install .[opensim])", file=sys.stderr)
         sys.exit(1)
     print(markdown(run(quick="--quick" in sys.argv, log=lambda m: print(m, file=sys.stderr))))
+
+
+def section(ctx: dict) -> dict:
+    """For ``python -m benchmarks``: OpenSim StaticOptimization per frame beside allocate/allocate_batch."""
+    if not available():
+        return {"skipped": "the opensim package is not installed (pip install .[opensim])"}
+    return run(ctx["quick"], ctx["log"])
+
+
+def section_markdown(res: dict) -> list[str]:
+    return [f"skipped: {res['skipped']}"] if "skipped" in res else markdown(res).splitlines()

@@ -67,9 +67,13 @@ def _time_cvxpy(criterion, p, H, T, calls):
     return (time.perf_counter() - t0) / calls, sols
 
 
-def section(N: int = 20_000, calls: int = 200, p: float = 3.0, log=print) -> dict:
+def section(N: int | dict = 20_000, calls: int = 200, p: float = 3.0, log=print) -> dict:
     """Run every criterion; returns {criterion: {batched_us, cvxpy_us, ratio, target, n_reference,
-    statuses, max_diff_vs_cvxpy}} (per-request microseconds)."""
+    statuses, max_diff_vs_cvxpy}} (per-request microseconds). ``N`` may be ``python -m benchmarks``'s
+    context dict instead (its ``quick`` picks the sizes)."""
+    if isinstance(N, dict):
+        ctx = N
+        N, calls, log = (2_000, 50, ctx["log"]) if ctx["quick"] else (20_000, 200, ctx["log"])
     model = EyeModel.default()
     gz, H, T = _workload(model, N)
     c = model.lam / model.max_force
@@ -145,3 +149,8 @@ def main(argv=None) -> None:
 
 if __name__ == "__main__":
     main()
+
+
+def section_markdown(res: dict) -> list[str]:
+    """:func:`markdown` as lines, for ``make bench``'s report."""
+    return markdown(res).splitlines()
