@@ -240,7 +240,7 @@ def _library_ms(torques: np.ndarray, gazes: np.ndarray) -> float:
     measured in this process between the wrk runs: the part of the latency that is not HTTP."""
     import allocator
 
-    model = allocator.resolve_model("miller_demer", None)
+    model = allocator.EyeModel.named("miller_demer")
     times = []
     for t, g in zip(torques, gazes):
         t0 = time.perf_counter()

@@ -135,7 +135,7 @@ def run(quick: bool = False, log=print) -> dict:
         "model": "UPAT v3 (WrapSphere)", "frames": frames, "opensim_version": osim.__version__,
         "static_optimization": {"best_s": so_best, "us_per_frame": so_best / frames * 1e6, "reps": reps},
         "allocate": one.to_dict(), "allocate_batch": batch.to_dict(),
-        "max_activation_difference": diff, "status_counts": res.status_counts,
+        "max_activation_difference": diff, "status_counts": res.status_counts(),
         "speedup_allocate": so_best / one.best_s, "speedup_allocate_batch": so_best / batch.best_s,
     }
     log(f"  allocate: {one.us_per_request:.0f} µs/frame, allocate_batch: {batch.us_per_request:.1f} µs/frame; "

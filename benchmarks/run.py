@@ -180,6 +180,14 @@ def _optional_sections(ctx: dict, log) -> dict:
     return out
 
 
+def _jsonable(o):
+    """numpy scalars as numbers; anything else a section returned (a callable, a path) as its text."""
+    try:
+        return float(o)
+    except (TypeError, ValueError):
+        return str(o)
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m benchmarks", description=__doc__.split("\n\n")[0])
     ap.add_argument("--quick", action="store_true", help="sizes up to 1e5 and small subsamples (a smoke run)")
@@ -237,7 +245,7 @@ def main(argv: list[str] | None = None) -> int:
     results["meta"]["wall_s"] = time.perf_counter() - t_start
     md = markdown(results)
     args.out.mkdir(parents=True, exist_ok=True)
-    (args.out / "results.json").write_text(json.dumps(results, indent=1, default=float) + "\n")
+    (args.out / "results.json").write_text(json.dumps(results, indent=1, default=_jsonable) + "\n")
     (args.out / "results.md").write_text(md)
     print(md)
     return 0
