@@ -17,10 +17,17 @@ from typing import Annotated, Any, Literal
 
 from pydantic import Field, StrictBool, create_model
 
-from allocator.model import HUMAN_MUSCLES
 from allocator.formulations import OptionSpec, Strategy
 
-from .common import MuscleName, RequestModel, finite, generated, tagged_union
+from .common import RequestModel, finite, generated, tagged_union
+from .eye_model import MAX_MUSCLES
+
+#: A muscle named in an option. Not a closed set: a request may carry an inline model with muscles of its
+#: own (``M0``, ``LR2``…), so the name is checked by the library against the request's model (a 422
+#: naming the option and that model's muscles, e.g. LR, MR, SR, IR, SO, IO for the bundled models).
+OptionMuscle = Annotated[str, Field(min_length=1, max_length=64, pattern=r"^[A-Za-z][A-Za-z0-9_.-]*$",
+                                    description="A muscle name of the request's model (LR, MR, SR, IR, SO, IO "
+                                                "for the bundled models).")]
 
 __all__ = ["options_model", "option_type", "option_description", "camel"]
 
@@ -98,7 +105,7 @@ def option_type(spec: OptionSpec) -> Any:
         num = _number(spec)
         t = tagged_union(
             "per_muscle",
-            {"per_muscle_scalar": num, "per_muscle_mapping": dict[MuscleName, num]},
+            {"per_muscle_scalar": num, "per_muscle_mapping": Annotated[dict[OptionMuscle, num], Field(max_length=MAX_MUSCLES)]},
             _scalar_or_mapping,
             "must be a number (for every muscle) or an object {muscle name: number}",
         )
@@ -110,12 +117,12 @@ def option_type(spec: OptionSpec) -> Any:
             "must be a number (for every axis) or an object {x, y, z}",
         )
     elif k == "muscles":
-        t = Annotated[list[MuscleName], Field(max_length=spec.max_items or len(HUMAN_MUSCLES))]
+        t = Annotated[list[OptionMuscle], Field(max_length=spec.max_items or MAX_MUSCLES)]
     elif k == "numbers":
-        t = Annotated[list[_number(spec)], Field(min_length=1, max_length=spec.max_items)]
+        t = Annotated[list[_number(spec)], Field(min_length=1, max_length=spec.max_items or MAX_MUSCLES)]
     elif k == "muscle_rows":
-        row = Annotated[dict[MuscleName, _number(spec)], Field(min_length=1)]
-        t = Annotated[list[row], Field(min_length=1, max_length=spec.max_items)]
+        row = Annotated[dict[OptionMuscle, _number(spec)], Field(min_length=1, max_length=MAX_MUSCLES)]
+        t = Annotated[list[row], Field(min_length=1, max_length=spec.max_items or MAX_MUSCLES)]
     else:  # pragma: no cover - OptionSpec checks its kind
         raise ValueError(f"option {spec.name!r}: no request schema for kind {spec.kind!r}")
     return t | None if spec.nullable else t

@@ -19,7 +19,7 @@ from typing import Any
 import httpx
 import pytest
 
-from allocator import EyeModel
+from allocator import EyeModel, allocate
 from service.schemas.errors import ErrorResponse
 
 from .conftest import ROOT, TOKEN, make_client, start_live_server
@@ -363,3 +363,32 @@ def test_inline_model_is_validated_by_the_library_and_used():
         assert r.json()["muscles"] == ["M0", "M1", "M2", "M3"] and r.json()["model"] == "four_actuators"
     left = c.post(A, json={"torque": [0, 0, 1], "model": _model(), "eye": "left"}).json()
     assert left["eye"] == "left" and left["status"] == "optimal"
+
+
+@pytest.mark.parametrize("transport", ["in_process", "over_http"])
+def test_per_muscle_options_name_the_inline_models_muscles(transport, request):
+    """Options address a custom model's own muscles by name (issue 13): per-muscle bounds, muscles_off
+    beyond six names and constraint rows; a name the model lacks is a 422 naming the option and listing
+    that model's muscles."""
+    c = request.getfixturevalue(transport)
+    eight = _big_model(8)
+    names = [m["name"] for m in eight["muscles"]]
+    r = c.post(A, headers=AUTH, json={"torque": [0.3, 0, 0], "model": eight, "options": {"upper": {"M0": 0.2, "M7": 0.5}}})
+    assert r.status_code == 200, r.text
+    body = r.json()
+    assert body["muscles"] == names and body["tensions"]["M0"] <= 0.2 + 1e-9
+    lib = allocate([0.3, 0, 0], model=EyeModel.from_dict(eight), upper={"M0": 0.2, "M7": 0.5})
+    assert [body["forces"][m] for m in names] == pytest.approx(lib.forces.tolist(), abs=1e-12)
+    off = names[:7]  # more than six names
+    r = c.post(A, headers=AUTH, json={"torque": [0, 0, 0], "model": eight, "strategy": "pseudo_inverse",
+                        "options": {"muscles_off": off, "A": [{"M7": 1.0}], "alpha": [0.0]}})
+    assert r.status_code == 200, r.text
+    assert all(abs(r.json()["forces"][m]) < 1e-12 for m in names)
+    r = c.post(A, headers=AUTH, json={"torque": [0.3, 0, 0], "model": eight, "options": {"upper": {"LR": 0.2}}})
+    assert r.status_code == 422, r.text
+    err = r.json()
+    assert "options.upper" in err["message"] and "LR" in err["message"]
+    assert err["detail"][0]["choices"] == names
+    # The bundled model still names its own six, with the same error for anything else.
+    r = c.post(A, headers=AUTH, json={"torque": [0.3, 0, 0], "options": {"upper": {"M0": 0.2}}})
+    assert r.status_code == 422 and r.json()["detail"][0]["choices"] == ["LR", "MR", "SR", "IR", "SO", "IO"], r.text
