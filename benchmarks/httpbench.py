@@ -228,7 +228,9 @@ def _wrk(url: str, script: str, connections: int, duration_s: float) -> dict:
         capture_output=True, text=True, timeout=duration_s + 60, check=True,
     ).stdout
     rps = float(re.search(r"Requests/sec:\s+([\d.]+)", out).group(1))
-    lat = dict(re.findall(r"^\s+(50|90|99)%\s+(\S+)$", out, re.M))
+    lat = dict(re.findall(r"^\s+(50|90|99)%\s+(\S+)\s*$", out, re.M))
+    if len(lat) != 3:
+        raise RuntimeError(f"wrk printed no latency distribution for {url}:\n{out[-1200:]}")
     bad = re.search(r"Non-2xx or 3xx responses:\s+(\d+)", out)
     errors = re.search(r"Socket errors: (.*)$", out, re.M)
     return {"requests_per_s": rps, "p50_ms": _ms(lat["50"]), "p90_ms": _ms(lat["90"]), "p99_ms": _ms(lat["99"]),

@@ -30,7 +30,7 @@ from .._model import EyeModel
 from .._problem import AllocationProblem, as_torques
 from .._result import AllocationResult
 from ..formulations import get_strategy, make_strategy
-from .physiology import HillParameters, muscle_state, parse_physiology, rest_lengths
+from .physiology import HillParameters, muscle_state, parse_physiology, physiology_flags, rest_lengths
 from .tissue import TissueParameters
 
 __all__ = ["LoadedAllocation", "allocate_with_physiology", "allocate_at", "kinematics"]
@@ -97,6 +97,11 @@ class LoadedAllocation:
     tissue: dict[str, Any] | None
 
     @property
+    def physiology_flags(self) -> list[str]:
+        """Muscles whose state is outside the range the physiology describes (empty when physiology is off)."""
+        return physiology_flags(self.muscles, self.fiber_length_norm)
+
+    @property
     def status(self) -> str:
         return self.allocation.status
 
@@ -127,6 +132,7 @@ class LoadedAllocation:
             "active_multiplier": by(self.active_multiplier),
             "passive_multiplier": by(self.passive_multiplier),
             "physiology": self.physiology,
+            "physiology_flags": self.physiology_flags,
             "tissue": self.tissue,
             "status": self.status,
             "residual_torque": self.residual.tolist(),

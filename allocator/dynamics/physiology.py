@@ -211,14 +211,48 @@ class MuscleState:
     G: np.ndarray
 
 
+#: Plausible optimal fibre lengths, mm. The UPAT model has 39.6–49.0 mm (Filip et al. 2018, the bundled
+#: values); human rectus bellies are about 40 mm long. Below 10 mm a few degrees of gaze stretch a fibre by
+#: tens of percent, far beyond the range the Thelen 2003 curves were fitted on (passive tensions of 1e37 N
+#: came back from 0.1 mm fibres); above 100 mm no extraocular muscle fits in an orbit.
+FIBER_LENGTH_RANGE_MM = (10.0, 100.0)
+#: Plausible tendon slack lengths, mm: UPAT has 1.5 (IO) to 26.5 (SO, whose reflected tendon is long).
+TENDON_SLACK_RANGE_MM = (0.0, 60.0)
+#: Normalised fibre lengths l̃ over which the Thelen 2003 force–length curves describe muscle: outside it a
+#: state is flagged (:func:`physiology_flags`), not hidden.
+FIBER_LENGTH_NORM_RANGE = (0.5, 1.6)
+
+
 def _require(model: EyeModel) -> tuple[np.ndarray, np.ndarray]:
+    """(optimal fibre lengths, tendon slack lengths) (n,) mm, checked against their plausible ranges."""
     if model.optimal_fiber_length is None:
         raise ModelError(
             f"muscles.{model.muscles[0]}.optimal_fiber_length_mm",
             "the physiology option needs optimal fibre lengths (mm) for every muscle in the model",
         )
-    lts = model.tendon_slack_length if model.tendon_slack_length is not None else np.zeros(model.n_muscles)
-    return np.asarray(model.optimal_fiber_length, dtype=float), np.asarray(lts, dtype=float)
+    lopt = np.asarray(model.optimal_fiber_length, dtype=float)
+    lts = np.asarray(model.tendon_slack_length if model.tendon_slack_length is not None else np.zeros(model.n_muscles),
+                     dtype=float)
+    for key, values, (lo, hi), why in (
+        ("optimal_fiber_length_mm", lopt, FIBER_LENGTH_RANGE_MM, "UPAT's are 39.6–49.0 mm (Filip et al. 2018)"),
+        ("tendon_slack_length_mm", lts, TENDON_SLACK_RANGE_MM, "UPAT's are 1.5–26.5 mm (Filip et al. 2018)"),
+    ):
+        bad = np.flatnonzero((values < lo) | (values > hi))
+        if bad.size:
+            i = int(bad[0])
+            raise ModelError(f"muscles.{model.muscles[i]}.{key}",
+                             f"is {values[i]:.4g} mm; the physiology accepts {lo:g}–{hi:g} mm ({why}), the range "
+                             "in which the Thelen 2003 force–length curves describe an extraocular muscle")
+    return lopt, lts
+
+
+def physiology_flags(muscles: tuple[str, ...], fiber_length_norm: np.ndarray) -> list[str]:
+    """One sentence per muscle whose normalised fibre length l̃ lies outside
+    :data:`FIBER_LENGTH_NORM_RANGE`, where the curves are extrapolated (an output far from physiology)."""
+    lo, hi = FIBER_LENGTH_NORM_RANGE
+    return [f"{m}: normalised fibre length {v:.3g} is outside {lo:g}–{hi:g}, where the Thelen 2003 curves "
+            "were fitted; its tensions are extrapolated"
+            for m, v in zip(muscles, np.asarray(fiber_length_norm, dtype=float)) if np.isfinite(v) and not lo <= v <= hi]
 
 
 def muscle_state(

@@ -37,7 +37,6 @@ def hold_one(req: Any, default_model: str) -> dict[str, Any]:
         )
     d = r.to_dict()
     d.pop("rotation_matrix")
-    d.pop("upper_source", None)  # not in the response schema yet (the library states it)
     d["allocation"] = adapter._allocation(r.allocation)
     d["allocation"]["options"] = adapter._options(req.options)
     return d

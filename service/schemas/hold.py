@@ -30,6 +30,10 @@ class PhysiologyOptions(RequestModel):
     passive_strain: finite(ge=0.1, le=2.0) = Field(
         0.6, description="ε₀: fibre strain (dimensionless) at which the passive force equals the maximum isometric force, 0.1…2."
     )
+    tonic_activation: finite(ge=0.0, lt=1.0) | Literal["collins1975"] = Field(
+        0.0, description="Tonic activation floor a_t, a fraction of full activation, dimensionless, 0 ≤ a_t < 1 "
+        "(default 0: off): every muscle's active tension is at least a_t·F_max·f_L. \"collins1975\" = 0.05, "
+        "Collins, O'Meara & Scott, J. Physiol. 245:351 (1975).")
 
 
 class TissueOptions(RequestModel):
@@ -97,7 +101,10 @@ class HoldResponse(ResponseModel):
     fiber_length_norm: ByMuscleOrNull = Field(description="Normalised fibre length l̃, dimensionless (null with physiology off).")
     active_multiplier: ByMuscleOrNull = Field(description="f_L(l̃), dimensionless (null with physiology off).")
     passive_multiplier: ByMuscleOrNull = Field(description="f_PE(l̃), dimensionless (null with physiology off).")
+    upper_source: str = Field(description="Where `upper` came from: the model's reference maximum force, options.upper, and the length scaling.")
     physiology: dict[str, Any] | None = Field(description="Physiology parameters used; null: off.")
+    physiology_flags: list[str] = Field(description="Muscles whose normalised fibre length is outside 0.5–1.6, where the "
+                                        "Thelen 2003 curves were fitted (their tensions are extrapolated); empty normally.")
     tissue: dict[str, Any] | None = Field(description="Tissue parameters used; null: off.")
     status: str = Field(description="Status of the allocation (see /v1/allocate).")
     residual_torque: Vector3 = Field(description=f"Net torque not produced, {TORQUE_FRAME}.")

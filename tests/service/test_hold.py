@@ -52,3 +52,22 @@ def test_unholdable_gaze_is_a_result(client):
     r = client.post("/v1/hold", json={"gaze": GAZE, "tissue": {"elastic_n_mm_per_rad": 100}, "options": {"upper": 0.01}})
     assert r.status_code == 200
     assert r.json()["status"] == "unattainable" and r.json()["residual_norm"] > 1
+
+
+def test_tonic_floor_and_physiology_ranges_over_http(client):
+    from allocator import EyeModel
+
+    r = client.post("/v1/hold", json={"gaze": GAZE, "physiology": {"tonic_activation": "collins1975"}})
+    assert r.status_code == 200, r.text
+    d = r.json()
+    lib = hold(GAZE, physiology={"tonic_activation": "collins1975"})
+    assert d["tensions"] == pytest.approx(dict(zip(lib.muscles, lib.tensions.tolist())), abs=1e-12)
+    assert d["physiology_flags"] == [] and d["upper_source"].startswith("min(model 'miller_demer'")
+    inline = EyeModel.default().to_dict()
+    inline.pop("sources")
+    for m in inline["muscles"]:
+        m["optimal_fiber_length_mm"] = 0.5
+    r = client.post("/v1/hold", json={"gaze": GAZE, "model": {**inline, "name": "tiny_fibres"}})
+    assert r.status_code == 422, r.text
+    assert "optimal_fiber_length_mm" in r.json()["message"] and "10–100 mm" in r.json()["message"]
+    assert client.get("/healthz").status_code == 200
