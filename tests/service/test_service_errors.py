@@ -41,6 +41,23 @@ def test_nonfinite_in_nested_option_and_gaze(client):
 
 
 @pytest.mark.parametrize(
+    "body,field,words",
+    [
+        ({"torque": [1, 0, 0], "options": {"upper": {"XR": 1}}}, "options.upper.XR", "LR, MR"),
+        ({"torque": [1, 0, 0], "strategy": "pseudo_inverse", "options": {"muscles_off": ["XX"]}},
+         "options.muscles_off[0]", "unknown muscle 'XX'"),
+    ],
+)
+def test_muscle_names_are_checked_against_the_requests_model(client, body, field, words):
+    """Not a closed set in the schema (an inline model names its own muscles): the library checks them."""
+    out = error(client.post("/v1/allocate", json=body), 422)
+    assert out["error"] == "invalid_input"
+    d = next(d for d in out["detail"] if d["field"] == field)
+    assert d["msg"].startswith(f"{field}: ") and words in d["msg"], d
+    assert d["choices"] == ["LR", "MR", "SR", "IR", "SO", "IO"]
+
+
+@pytest.mark.parametrize(
     ("body", "field", "words"),
     [
         ({"torque": [1, 0]}, "torque", "at least 3"),
@@ -58,11 +75,8 @@ def test_nonfinite_in_nested_option_and_gaze(client):
         ({"torque": [1, 0, 0], "strategy": "pseudo_inverse", "options": {"backend": "osqp"}}, "options.backend",
          "not a known field"),
         ({"torque": [1, 0, 0], "strategy": "simplex"}, "strategy", "unknown strategy 'simplex'"),
-        ({"torque": [1, 0, 0], "options": {"upper": {"XR": 1}}}, "options.upper.XR", "'LR', 'MR'"),
         ({"torque": [1, 0, 0], "options": {"backend": "gurobi"}}, "options.backend", "must be one of"),
         ({"torque": [1, 0, 0], "options": {"weights": 0}}, "options.weights", "≥ 1e-06"),
-        ({"torque": [1, 0, 0], "strategy": "pseudo_inverse", "options": {"muscles_off": ["XX"]}},
-         "options.muscles_off[0]", "must be one of"),
         ({"torque": [1, 0, 0], "eye": "both"}, "eye", "must be one of"),
         ({"torque": [1, 0, 0], "model": "nope"}, "model", "must be one of"),
         ({}, "torque", "is required"),
