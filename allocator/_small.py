@@ -40,6 +40,7 @@ from ._gaze import MAX_FICK_DEG, listing_rotation_tuple, normalise_gaze
 from ._model import EyeModel
 from ._problem import TORQUE_LIMIT_NMM
 from ._result import AllocationResult
+from ._sym3 import cofactors
 
 __all__ = ["allocate_one", "SMALL_STRATEGIES"]
 
@@ -118,15 +119,7 @@ def moment_columns(geo: _Geometry, R: tuple[float, ...]) -> tuple[list[float], l
     return gx, gy, gz
 
 
-def _adjugate(J):
-    j00, j01, j02, j11, j12, j22 = J
-    c00 = j11 * j22 - j12 * j12
-    c01 = j02 * j12 - j01 * j22
-    c02 = j01 * j12 - j02 * j11
-    c11 = j00 * j22 - j02 * j02
-    c12 = j01 * j02 - j00 * j12
-    c22 = j00 * j11 - j01 * j01
-    return (c00, c01, c02, c11, c12, c22), j00 * c00 + j01 * c01 + j02 * c02
+_adjugate = cofactors  # called with plain floats here
 
 
 def _sym(C, rx, ry, rz):

@@ -35,6 +35,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .._sym3 import cofactors
+
 __all__ = ["newton_rows", "SharedGeometry", "RowGeometry", "exact_step", "CHUNK"]
 
 #: Rows per chunk (measured best on a 2-core machine with 2 MiB L2 per core: larger chunks leave the
@@ -216,15 +218,8 @@ def _J_shared(GwT: np.ndarray, G: np.ndarray, free: np.ndarray) -> np.ndarray:
 
 def _adjugate6(J6: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Cofactors (6, m) and determinant (m,) of symmetric 3×3 matrices given by 6 entries."""
-    j00, j01, j02, j11, j12, j22 = J6
-    c00 = j11 * j22 - j12 * j12
-    c01 = j02 * j12 - j01 * j22
-    c02 = j01 * j12 - j02 * j11
-    c11 = j00 * j22 - j02 * j02
-    c12 = j01 * j02 - j00 * j12
-    c22 = j00 * j11 - j01 * j01
-    det = j00 * c00 + j01 * c01 + j02 * c02
-    return np.stack([c00, c01, c02, c11, c12, c22]), det
+    C, det = cofactors(J6)
+    return np.stack(C), det
 
 
 def _sym_apply(C: np.ndarray, r: np.ndarray) -> np.ndarray:

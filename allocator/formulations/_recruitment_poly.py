@@ -28,6 +28,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .._sym3 import cofactors
+
 __all__ = ["polynomial_rows", "polynomial_kkt", "polynomial_kkt_with", "polish_multiplier", "primal_polish"]
 
 _ARMIJO = 1e-4
@@ -100,14 +102,7 @@ def _J6(H: np.ndarray, k: np.ndarray, HH: np.ndarray | None = None) -> np.ndarra
 
 def _solve_sym(J6: np.ndarray, r: np.ndarray) -> np.ndarray:
     """Δ = J⁻¹ r for symmetric positive-definite 3×3 J given by its 6 entries (closed form)."""
-    j00, j01, j02, j11, j12, j22 = J6
-    c00 = j11 * j22 - j12 * j12
-    c01 = j02 * j12 - j01 * j22
-    c02 = j01 * j12 - j02 * j11
-    c11 = j00 * j22 - j02 * j02
-    c12 = j01 * j02 - j00 * j12
-    c22 = j00 * j11 - j01 * j01
-    det = j00 * c00 + j01 * c01 + j02 * c02
+    (c00, c01, c02, c11, c12, c22), det = cofactors(J6)
     det = np.where(det > 0, det, np.inf)  # a non-positive determinant (rounding): no step
     return np.stack([
         c00 * r[0] + c01 * r[1] + c02 * r[2],
