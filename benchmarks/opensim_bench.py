@@ -56,36 +56,18 @@ def _sphere_model(d: Path) -> Path:
 
 
 def _static_optimization(osim, model_path: Path, mot: Path, t_end: float, names: list[str]) -> tuple[np.ndarray, float]:
-    m = osim.Model(str(model_path))
-    for i in range(m.getMuscles().getSize()):
-        m.getMuscles().get(i).setMinControl(0.0)
-    state = m.initSystem()
-    tool = osim.AnalyzeTool(m)
-    tool.setModel(m)
-    tool.setName("bench")
-    tool.setResultsDir(str(mot.parent))
-    tool.setLowpassCutoffFrequency(-1)
-    tool.setStatesFromMotion(state, osim.Storage(str(mot)), True)
-    tool.setInitialTime(0.0)
-    tool.setFinalTime(t_end)
-    so = osim.StaticOptimization()
-    so.setStartTime(0.0)
-    so.setEndTime(t_end)
-    so.setUseModelForceSet(True)
-    so.setActivationExponent(2.0)
-    so.setUseMusclePhysiology(False)
-    so.setConvergenceCriterion(1e-10)
-    so.setMaxIterations(1000)
-    m.addAnalysis(so)
-    t0 = time.perf_counter()
-    tool.run()
-    wall = time.perf_counter() - t0
-    store = so.getActivationStorage()
-    labels = store.getColumnLabels()
-    cols = [labels.get(i) for i in range(labels.getSize())]
-    idx = [cols.index(n) - 1 for n in names]
-    act = np.array([[store.getStateVector(i).getData().get(j) for j in idx] for i in range(store.getSize())])
-    return act, wall
+    """StaticOptimization's activations and the wall time of its run alone, s."""
+    from allocator.opensim import static_optimization
+
+    wall = []
+
+    def timed(tool) -> None:
+        t0 = time.perf_counter()
+        tool.run()
+        wall.append(time.perf_counter() - t0)
+
+    act = static_optimization(osim.Model(str(model_path)), mot, t_end, names, run=timed)
+    return act, wall[0]
 
 
 def run(quick: bool = False, log=print) -> dict:

@@ -6,15 +6,18 @@
   globe rotations (head frame) for :func:`allocator.dynamics.simulate`, ``hold`` and ``compare``;
 * :func:`write_storage`, :func:`simulation_storage` and :func:`comparison_storages` — results as an
   OpenSim ``.sto`` (activations as ``<muscle>.activation``, forces in N, SI units);
-* :func:`motion_requests` — holding torques along a motion, as comparison requests.
+* :func:`motion_requests` — holding torques along a motion, as comparison requests;
+* :func:`static_optimization` — OpenSim's own StaticOptimization, set up as the cross-validation needs it.
 """
 
 from ._compare import comparison_storages, fick_from_rotations, motion_requests
 from ._joint import EyeJoint
 from ._osim import UPAT_MUSCLE_NAMES, OsimPluginWarning, muscle_names_for, read_osim, strip_plugins
+from ._static_optimization import static_optimization
 from ._storage import Motion, Storage, read_motion, read_storage, simulation_storage, write_storage
 
 __all__ = [
+    "static_optimization",
     "EyeJoint",
     "comparison_storages",
     "fick_from_rotations",

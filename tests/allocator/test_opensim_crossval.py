@@ -22,6 +22,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from allocator.opensim import static_optimization
 from allocator import EyeModel, allocate_batch
 from allocator.opensim import OsimPluginWarning, strip_plugins, write_storage
 
@@ -140,35 +141,7 @@ def _motion(kind: str) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _static_optimization(path: Path, mot: Path, t_end: float, names: list[str], strength: float = 1.0) -> np.ndarray:
-    m = _osim_model(path, strength)
-    state = m.initSystem()
-    tool = osim.AnalyzeTool(m)
-    tool.setModel(m)
-    tool.setName("so")
-    tool.setResultsDir(str(mot.parent))
-    tool.setLowpassCutoffFrequency(-1)
-    tool.setStatesFromMotion(state, osim.Storage(str(mot)), True)
-    tool.setInitialTime(0.0)
-    tool.setFinalTime(t_end)
-    so = osim.StaticOptimization()
-    so.setStartTime(0.0)
-    so.setEndTime(t_end)
-    so.setUseModelForceSet(True)
-    so.setActivationExponent(2.0)
-    so.setUseMusclePhysiology(False)
-    so.setConvergenceCriterion(1e-10)
-    so.setMaxIterations(1000)
-    m.addAnalysis(so)
-    tool.run()
-    store = so.getActivationStorage()
-    labels = store.getColumnLabels()
-    cols = [labels.get(i) for i in range(labels.getSize())]
-    idx = [cols.index(n) - 1 for n in names]  # labels include "time", the data vector does not
-    rows = []
-    for i in range(store.getSize()):
-        d = store.getStateVector(i).getData()
-        rows.append([d.get(j) for j in idx])
-    return np.array(rows)
+    return static_optimization(_osim_model(path, strength), mot, t_end, names)
 
 
 @pytest.fixture(scope="module")
