@@ -32,7 +32,8 @@ INLINE_S = 4e-3
 PER_ROW_S: dict[tuple[str, str], float] = {
     ("pseudo_inverse", "*"): 1e-5,
     ("nonnegative_qp", "auto"): 3e-5,
-    ("nonnegative_qp", "active_set"): 3e-5,
+    ("nonnegative_qp", "active_set"): 3e-5,  # the former name of dual_newton
+    ("nonnegative_qp", "dual_newton"): 3e-5,
     ("nonnegative_qp", "daqp"): 4e-4,
     ("nonnegative_qp", "quadprog"): 4e-4,
     ("nonnegative_qp", "cvxpy"): 5e-3,
@@ -40,6 +41,11 @@ PER_ROW_S: dict[tuple[str, str], float] = {
     ("min_activation", "enumerate"): 3e-4,
     ("min_activation", "auto"): 3e-4,
     ("min_activation", "milp"): 7e-2,
+    # Batched paths 8–35 µs/row measured (benchmarks/recruitment.py); high exponents send some rows to
+    # the per-row reference, so the estimate errs well above the median.
+    ("recruitment", "auto"): 2e-4,
+    ("recruitment", "active_set"): 2e-4,
+    ("recruitment", "cvxpy"): 5e-3,
 }
 #: /v1/hold: a solve plus the physiology curves and the tissue torque, per request.
 HOLD_EXTRA_S = 3e-3
@@ -91,7 +97,7 @@ def _per_row(strategy: Any, options: Any, muscles: int) -> float:
         if opts.get("all_sets") is True:
             factor *= 2.0  # every minimal set, not the first: the whole level is visited
         return base * factor
-    key = opts.get("backend", "auto") if strategy == "nonnegative_qp" else "*"
+    key = opts.get("backend", "auto") if strategy in ("nonnegative_qp", "recruitment") else "*"
     base = PER_ROW_S.get((strategy, key if isinstance(key, str) else "*"), PER_ROW_S.get((strategy, "*"), 3e-3))
     return base * max(1.0, (muscles / REFERENCE_MUSCLES) ** 2)
 

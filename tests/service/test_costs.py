@@ -53,3 +53,14 @@ def test_garbage_costs_the_minimum_and_is_left_to_validation(body):
     for kind in ("allocate", "batch", "compare", "hold"):
         c = cost(kind, body)
         assert c.seconds > 0 and c.rows >= 1
+
+
+def test_every_registered_strategy_and_default_backend_is_priced():
+    """The default backend under its current name costs what its former name does, and each strategy of
+    the registry has an entry of its own (not the conservative fallback for unknown pairs)."""
+    from allocator.formulations import STRATEGIES
+    from service.costs import PER_ROW_S
+
+    assert PER_ROW_S[("nonnegative_qp", "dual_newton")] == PER_ROW_S[("nonnegative_qp", "active_set")]
+    for name in STRATEGIES:
+        assert any(k[0] == name for k in PER_ROW_S), name
