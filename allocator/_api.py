@@ -139,11 +139,9 @@ def allocate(
     m = resolve_model(model, eye)
     strat, resolved, scalars = _resolved(strategy, options, m)
     if T is not None:
-        g = parse_gaze(gaze)
-        if g is not False:
-            out = allocate_one(strat, scalars, m, T, g)
-            if out is not None:
-                return out
+        out = _fast(strat, scalars, m, T, gaze)
+        if out is not None:
+            return out
         t = np.array([T])
     problem = build_problem(m, t, gaze, field="torque")
     return strat.run(problem, resolved).row(0)
@@ -314,6 +312,13 @@ def parse_strategy_spec(spec: str) -> tuple[str, dict[str, Any]]:
     return name.strip(), options
 
 
+def _fast(strat: Strategy, scalars: dict[str, Any], model: EyeModel, T: tuple[float, float, float],
+          gaze: Any) -> AllocationResult | None:
+    """The fast path's answer for one parsed torque, or None when the batched engine must answer."""
+    g = parse_gaze(gaze)
+    return None if g is False else allocate_one(strat, scalars, model, T, g)
+
+
 def fast_path_accepts(torque: Any, gaze: Any = None, *, strategy: str = "nonnegative_qp",
                       options: dict[str, Any] | None = None, model: Any = None) -> bool:
     """Whether :func:`allocate` answers this request on the small-problem fast path (``True``) or hands
@@ -322,7 +327,4 @@ def fast_path_accepts(torque: Any, gaze: Any = None, *, strategy: str = "nonnega
     m = resolve_model(model, None)
     strat, _, scalars = _resolved(strategy, dict(options or {}), m)
     T = parse_torque(torque)
-    g = parse_gaze(gaze)
-    if T is None or g is False or scalars is None:
-        return False
-    return allocate_one(strat, scalars, m, T, g) is not None
+    return T is not None and _fast(strat, scalars, m, T, gaze) is not None
