@@ -119,9 +119,6 @@ def moment_columns(geo: _Geometry, R: tuple[float, ...]) -> tuple[list[float], l
     return gx, gy, gz
 
 
-_adjugate = cofactors  # called with plain floats here
-
-
 def _sym(C, rx, ry, rz):
     c00, c01, c02, c11, c12, c22 = C
     return (c00 * rx + c01 * ry + c02 * rz, c01 * rx + c11 * ry + c12 * rz, c02 * rx + c12 * ry + c22 * rz)
@@ -130,7 +127,7 @@ def _sym(C, rx, ry, rz):
 def _adj_solve(J, rx, ry, rz):
     """J⁻¹ r for symmetric J given by 6 entries, or None when J fails the engine's determinant test
     (``_qp_dual._solve6``; the batched path then uses the eigen-decomposition)."""
-    C, det = _adjugate(J)
+    C, det = cofactors(J)
     t3 = (J[0] + J[3] + J[5]) / 3.0
     if not det > 1e-9 * t3 ** 3:
         return None
@@ -140,7 +137,7 @@ def _adj_solve(J, rx, ry, rz):
 
 def _direction(J, r, scale):
     """``_qp_dual._direction_from_J`` for one row: (Δ, null-space step taken)."""
-    C, det = _adjugate(J)
+    C, det = cofactors(J)
     tr = J[0] + J[3] + J[5]
     t3 = max(tr / 3.0, 1e-300)
     rx, ry, rz = r
@@ -156,7 +153,7 @@ def _direction(J, r, scale):
         mu = t3
         Jr = tuple(J[k] + mu * o for k, o in enumerate(
             (e[0] * e[0], e[0] * e[1], e[0] * e[2], e[1] * e[1], e[1] * e[2], e[2] * e[2])))
-        C2, det2 = _adjugate(Jr)
+        C2, det2 = cofactors(Jr)
         er = e[0] * rx + e[1] * ry + e[2] * rz
         ee = (e[0] * er, e[1] * er, e[2] * er)
         q = _sym(C2, rx, ry, rz)
@@ -378,13 +375,11 @@ def _gram_inverse(cols, on):
             d += y * y
             e += y * z
             f += z * z
-    c00, c01, c02 = d * f - e * e, c * e - b * f, b * e - c * d
-    c11, c12, c22 = a * f - c * c, b * c - a * e, a * d - b * b
-    det = a * c00 + b * c01 + c * c02
+    C, det = cofactors((a, b, c, d, e, f))
     # A stricter test than the batched one (1e-3): the normal equations then lose < 1e-14 relative.
     if not det > 1e-2 * max((a + d + f) / 3.0, 1e-300) ** 3:
         return None
-    return (c00, c01, c02, c11, c12, c22), det
+    return C, det
 
 
 def _pinv_apply(cols, on, inv, tx, ty, tz):
