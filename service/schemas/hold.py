@@ -11,12 +11,20 @@ from __future__ import annotations
 
 from typing import Annotated, Any, Literal
 
-from pydantic import Field, StrictBool
+from pydantic import BeforeValidator, Field, StrictBool
+
+from allocator.dynamics.physiology import TONIC_PRESETS
 
 from .allocate import AllocationResponse, TargetFields
 from .common import TORQUE_FRAME, Gaze, RequestModel, ResponseModel, Vector3, finite, tagged_union
 
 __all__ = ["HoldFields", "HoldResponse", "PhysiologyOptions", "TissueOptions"]
+
+
+def _tonic_preset(v: Any) -> Any:
+    # A preset's name (e.g. "collins1975") stands for its value; the field stays one number, so an error
+    # names ``physiology.tonic_activation`` and nothing of the union behind it.
+    return TONIC_PRESETS[v][0] if isinstance(v, str) and v in TONIC_PRESETS else v
 
 
 class PhysiologyOptions(RequestModel):
@@ -30,7 +38,7 @@ class PhysiologyOptions(RequestModel):
     passive_strain: finite(ge=0.1, le=2.0) = Field(
         0.6, description="ε₀: fibre strain (dimensionless) at which the passive force equals the maximum isometric force, 0.1…2."
     )
-    tonic_activation: finite(ge=0.0, lt=1.0) | Literal["collins1975"] = Field(
+    tonic_activation: Annotated[finite(ge=0.0, lt=1.0), BeforeValidator(_tonic_preset)] = Field(  # type: ignore[valid-type]
         0.0, description="Tonic activation floor a_t, a fraction of full activation, dimensionless, 0 ≤ a_t < 1 "
         "(default 0: off): every muscle's active tension is at least a_t·F_max·f_L. \"collins1975\" = 0.05, "
         "Collins, O'Meara & Scott, J. Physiol. 245:351 (1975).")

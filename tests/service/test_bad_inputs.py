@@ -218,6 +218,10 @@ CASES: list[Bad] = [
     J("invalid_batch_without_token", B, {"torques": [["a"]] * 10}, 401, "unauthorized", None, "Authorization",
       auth=False, headers={"Authorization": "Basic dXNlcjpwYXNz"}),
     J("hold_missing_gaze", H, {}, 422, V, "gaze", "is required"),
+    J("hold_tonic_activation_at_one", H, {"gaze": {"horizontal_deg": 5, "vertical_deg": 0},
+      "physiology": {"tonic_activation": 1.0}}, 422, V, "physiology.tonic_activation", "must be < 1"),
+    J("hold_tonic_activation_unknown_preset", H, {"gaze": {"horizontal_deg": 5, "vertical_deg": 0},
+      "physiology": {"tonic_activation": "high"}}, 422, V, "physiology.tonic_activation", "must be a number"),
     J("hold_physiology_wrong_type", H, {"gaze": {"horizontal_deg": 5, "vertical_deg": 0}, "physiology": "yes"}, 422,
       V, "physiology", "must be true, false"),
     # --- the body itself
