@@ -69,6 +69,21 @@ _TINY = np.finfo(float).tiny
 
 def safe_norm(x: np.ndarray, axis: int = -1) -> np.ndarray:
     """Euclidean norm that does not overflow for entries up to the largest float (scaled by max |x|)."""
+    x = np.moveaxis(np.asarray(x, dtype=float), axis, -1)
+    with np.errstate(over="ignore", invalid="ignore"):
+        plain = np.asarray(np.sqrt(np.einsum("...i,...i->...", x, x)))
+    # The plain norm is exact unless a square overflowed (inf) or underflowed (the norm below 1e-150);
+    # only those entries are rescaled (usually none: one pass instead of five).
+    redo = ~(plain < 1e150) | (plain < 1e-150)
+    if not redo.any():
+        return plain if plain.ndim else plain[()]
+    if plain.ndim == 0:
+        return _scaled_norm(x, -1)
+    plain[redo] = _scaled_norm(x[redo], -1)
+    return plain
+
+
+def _scaled_norm(x: np.ndarray, axis: int) -> np.ndarray:
     m = np.max(np.abs(x), axis=axis, keepdims=True)
     safe = np.where(m > 0, m, 1.0)
     with np.errstate(over="ignore", invalid="ignore"):

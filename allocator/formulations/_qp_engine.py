@@ -34,10 +34,11 @@ import numpy as np
 
 from .._certify import THRESHOLDS, safe_norm
 from ._qp_dual import CHUNK, RowGeometry, SharedGeometry, newton_rows
+from ._qp_kernel import CONVERGED, newton_kernel
 from ._qp_problem import BoundedQP, QPSolution
 from ._qp_zonotope import Zonotope, certify_unattainable
 
-__all__ = ["solve_exact", "worker_count"]
+__all__ = ["solve_exact", "newton_target", "worker_count"]
 
 #: Smallest chunk worth a thread of its own.
 MIN_CHUNK = 4096
@@ -50,7 +51,81 @@ def solve_exact(qp: BoundedQP, *, max_iter: int = 40) -> QPSolution:
 
     Newton aims at ``torque_rel``·‖T‖ (scale-free) and accepts the torque tolerance
     ``torque_rel``·(1 + ‖T‖) (N·mm) at the iteration limit; ``force_N`` is the at-bound distance of the
-    unattainable-row certificate. Rows it does not certify are returned unsolved."""
+    unattainable-row certificate. Rows it does not certify are returned unsolved.
+
+    The compiled row kernel (:mod:`._qp_kernel`) answers first; the rows it hands back — proven or
+    possibly unattainable, a singular start, the iteration limit — and, with one shared G, the rows
+    the facet margin proves unattainable go to the vectorised path (:func:`_solve_vectorised`)."""
+    G, T, l = qp.G, qp.T, qp.lower
+    N, n = T.shape[0], G.shape[2]
+    shared = G.shape[0] == 1
+    out = QPSolution.empty(N, n, "dual_newton")
+    if N == 0:
+        return out
+    scale = qp.torque_scale
+    tol_abs = qp.torque_tol
+    target = newton_target(qp, scale)
+    if shared:
+        _, zon = shared_setup(G[0], qp.weights, l, qp.upper, qp.axis_weights)
+        # The facet margin costs one small matrix product per row; rows it proves outside skip Newton.
+        rows = np.flatnonzero(~((zon.margin(np.ascontiguousarray(T.T)) > tol_abs) & zon.full_rank))
+    else:
+        rows = np.arange(N)
+    allin = rows.size == N
+    Tk = T if allin else T[rows]
+    Gk = G if (shared or allin) else G[rows]
+    F, res, code = _kernel_rows(Gk, Tk, qp, target if allin else target[rows], tol_abs if allin else tol_abs[rows],
+                                max_iter, not shared)
+    good = code == CONVERGED
+    done = rows[good]
+    out.forces[done] = F[good]
+    out.certificate[done] = res[good] / scale[done]
+    out.solved[done] = True
+    rest = np.flatnonzero(~out.solved)
+    if rest.size:
+        sub = _solve_vectorised(qp.subset(rest), max_iter=max_iter)
+        out.forces[rest], out.certificate[rest] = sub.forces, sub.certificate
+        out.attainable[rest], out.solved[rest] = sub.attainable, sub.solved
+    return out
+
+
+def newton_target(qp: BoundedQP, scale: np.ndarray) -> np.ndarray:
+    """(N,) torque residual Newton aims at, N·mm: tol·‖T‖ (scale-free, so tiny torques are solved as
+    accurately as large ones), plus the rounding of G l when lower bounds are nonzero."""
+    target = qp.tolerances.torque_rel * (scale - 1.0)
+    l = qp.lower
+    if np.any(l):
+        # Σ ‖gₖ‖ |lₖ| per row (G (N|1, 3, n))
+        gl = np.sqrt(np.sum(qp.G * qp.G, axis=1)) @ np.abs(l)
+        target = target + 100 * np.finfo(float).eps * gl
+    return target
+
+
+def _kernel_rows(G, T, qp: BoundedQP, target, accept, max_iter: int, detect_outside: bool):
+    """The compiled kernel over the rows, in threads of ≥ MIN_CHUNK rows when ``ALLOCATOR_THREADS``
+    allows (the kernel releases the GIL)."""
+    w, l, u = qp.weights, qp.lower, qp.upper
+    N = T.shape[0]
+    workers = min(worker_count(), max(1, N // MIN_CHUNK))
+    if workers <= 1:
+        return newton_kernel(G, T, w, l, u, target, accept, max_iter, detect_outside)
+    edges = np.linspace(0, N, workers + 1).round().astype(int)
+    parts = list(zip(edges[:-1], edges[1:]))
+    shared = G.shape[0] == 1
+
+    def one(p):
+        s, e = p
+        return newton_kernel(G if shared else G[s:e], T[s:e], w, l, u, target[s:e], accept[s:e], max_iter,
+                             detect_outside)
+
+    with ThreadPoolExecutor(workers) as pool:
+        got = list(pool.map(one, parts))
+    return tuple(np.concatenate([g[k] for g in got]) for k in range(3))
+
+
+def _solve_vectorised(qp: BoundedQP, *, max_iter: int = 40) -> QPSolution:
+    """The vectorised path (:mod:`._qp_dual` Newton in chunks, facet enumeration for unattainable
+    rows) for every row of ``qp``; see :func:`solve_exact`."""
     G, T, w, l, u, a = qp.G, qp.T, qp.weights, qp.lower, qp.upper, qp.axis_weights
     tol_abs, tol, ftol = qp.torque_tol, qp.tolerances.torque_rel, qp.tolerances.force_N
     N, n = T.shape[0], G.shape[2]

@@ -12,6 +12,7 @@ Per row r (G (3, n) mm, λ-scaled; T (3,) N·mm; F (n,) N in LR-equivalent newto
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 
@@ -63,12 +64,12 @@ class BoundedQP:
     def shared(self) -> bool:
         return self.G.shape[0] == 1
 
-    @property
+    @cached_property
     def torque_scale(self) -> np.ndarray:
-        """(N,) 1 + ‖T‖ (N·mm), computed without overflow."""
+        """(N,) 1 + ‖T‖ (N·mm), computed without overflow (once per problem)."""
         return 1.0 + safe_norm(self.T, axis=1)
 
-    @property
+    @cached_property
     def torque_tol(self) -> np.ndarray:
         """(N,) absolute torque tolerance, N·mm: torque_rel × (1 + ‖T‖)."""
         return self.tolerances.torque_rel * self.torque_scale
@@ -80,6 +81,11 @@ class BoundedQP:
         """Row i as a one-row problem."""
         return BoundedQP(self.G_row(i)[None], self.T[i][None], self.weights, self.lower, self.upper,
                          self.axis_weights, self.tolerances)
+
+    def subset(self, rows: np.ndarray) -> BoundedQP:
+        """The rows ``rows`` (indices) as a problem of their own."""
+        G = self.G if self.shared else self.G[rows]
+        return BoundedQP(G, self.T[rows], self.weights, self.lower, self.upper, self.axis_weights, self.tolerances)
 
     def restricted(self, upper: np.ndarray, rows: np.ndarray | None = None, T: np.ndarray | None = None) -> BoundedQP:
         """The same problem with other upper bounds (rows ``rows``, torques ``T``): supports in min_activation."""

@@ -57,6 +57,8 @@ def _certified(qp: BoundedQP, i: int, x: np.ndarray) -> tuple[np.ndarray, float,
 
 def statuses(sol: QPSolution) -> np.ndarray:
     """(N,) object array: optimal / unattainable / solver_error."""
-    out = np.where(sol.attainable, "optimal", "unattainable").astype(object)
-    out[~sol.solved] = "solver_error"
+    out = np.empty(sol.attainable.shape, dtype=object)
+    out.fill("optimal")  # one pointer copied per row; the (rare) others by index
+    out[np.flatnonzero(~sol.attainable)] = "unattainable"
+    out[np.flatnonzero(~sol.solved)] = "solver_error"
     return out

@@ -1,0 +1,334 @@
+"""Compiled row kernel of the ``dual_newton`` engine: the dual semi-smooth Newton method of
+:mod:`._qp_dual` for one row at a time, in one compiled pass over the rows (numba).
+
+    minimise ½ Σ wᵢ Fᵢ²   subject to  G F = T,  l ≤ F ≤ u        (per row; G (3, n), mm; T N·mm; F N)
+
+Per row, with z = W⁻¹Gᵀν and F(ν) = clip(z, l, u) (stationarity, dual feasibility and
+complementarity hold by construction; what is solved is r(ν) = G F(ν) − T = 0):
+
+* start ν₀ = (G W⁻¹ Gᵀ)⁻¹ T (the unconstrained optimum's multiplier);
+* on the current free set S = {i : lᵢ < zᵢ < uᵢ}, the Newton step Δ = −J⁻¹ r with
+  J = Σ_{i∈S} gᵢgᵢᵀ/wᵢ in closed form (3×3 adjugate, :mod:`allocator._sym3`'s formula), which lands
+  exactly on the piece's solution;
+* a step that does not reach the torque target must raise the dual d(ν) = ν·T − Σ wᵢ(zᵢ − ½Fᵢ)Fᵢ by
+  the Armijo fraction; one that does not gets the exact line search along Δ (d is a concave piecewise
+  quadratic in t with at most 2n breakpoints, maximised exactly: :func:`_exact_step`, the per-row
+  form of :func:`._qp_dual.exact_step`);
+* with ``detect_outside`` a multiplier that separates T from the attainable set
+  (ν·T − Σ wᵢ max(lᵢzᵢ, uᵢzᵢ) > accept·‖ν‖) stops the row as proven unattainable.
+
+* on a rank-deficient piece (J singular, relative determinant ≤ 1e-9) the closed forms of
+  :func:`._qp_dual._direction_from_J` per row: a null-space step to the first breakpoint where r has a
+  part in null(J), else −J⁺r.
+
+What the kernel does not treat it hands back (code ``GAVE_UP``) for the vectorised engine of
+:mod:`._qp_dual`: a singular start matrix G W⁻¹ Gᵀ, rows still open at the iteration limit.
+So every row the kernel answers is the exact solution of its free set, certified by ‖r‖ ≤ target,
+and the others are answered by the one vectorised path.
+
+The kernel runs without the GIL (chunks may run on threads) and is compiled once per machine and
+cached (numba ``cache=True``; ``NUMBA_CACHE_DIR`` moves the cache, e.g. in a read-only install).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+__all__ = ["newton_kernel", "CONVERGED", "OUTSIDE", "GAVE_UP"]
+
+#: Row codes returned by :func:`newton_kernel`.
+CONVERGED, OUTSIDE, GAVE_UP = 0, 1, 2
+_ARMIJO = 1e-4
+#: Relative determinant below which a piece's J counts as singular (``_qp_dual._direction_from_J``).
+_DET_REL = 1e-9
+
+_JIT = dict(cache=True, nogil=True, error_model="numpy")
+#: Helpers that take arrays are inlined into the row loop: a call that passes arrays costs an atomic
+#: reference-count update per array (measured: about 3× the whole row's arithmetic), which LLVM prunes
+#: only within one function.
+_INLINE = dict(_JIT, inline="always")
+
+
+@njit(**_JIT)
+def _sym_solve(j00, j01, j02, j11, j12, j22, rx, ry, rz):
+    """J⁻¹ r for symmetric J (6 entries) by the adjugate; ok False when J fails the determinant test."""
+    c00 = j11 * j22 - j12 * j12
+    c01 = j02 * j12 - j01 * j22
+    c02 = j01 * j12 - j02 * j11
+    c11 = j00 * j22 - j02 * j02
+    c12 = j01 * j02 - j00 * j12
+    c22 = j00 * j11 - j01 * j01
+    det = j00 * c00 + j01 * c01 + j02 * c02
+    t3 = max((j00 + j11 + j22) / 3.0, 1e-300)
+    if not det > _DET_REL * t3 * t3 * t3:
+        return 0.0, 0.0, 0.0, False
+    return ((c00 * rx + c01 * ry + c02 * rz) / det, (c01 * rx + c11 * ry + c12 * rz) / det,
+            (c02 * rx + c12 * ry + c22 * rz) / det, True)
+
+
+@njit(**_INLINE)
+def _state(G, gk, nx, ny, nz, T, iw, l, u, z, F):
+    """z = W⁻¹Gᵀν, F = clip(z, l, u) into z, F (iw = 1/w; G[gk] is the row's G); returns
+    r = G F − T and ‖r‖²."""
+    rx, ry, rz = -T[0], -T[1], -T[2]
+    for i in range(iw.size):
+        gx, gy, gz = G[gk, 0, i], G[gk, 1, i], G[gk, 2, i]
+        zi = (gx * nx + gy * ny + gz * nz) * iw[i]
+        fi = min(max(zi, l[i]), u[i])
+        z[i] = zi
+        F[i] = fi
+        rx += gx * fi
+        ry += gy * fi
+        rz += gz * fi
+    return rx, ry, rz, rx * rx + ry * ry + rz * rz
+
+
+@njit(**_INLINE)
+def _dual(nx, ny, nz, T, w, z, F):
+    """d(ν) = ν·T − Σ wᵢ (zᵢ − ½Fᵢ) Fᵢ."""
+    s = nx * T[0] + ny * T[1] + nz * T[2]
+    for i in range(w.size):
+        s -= w[i] * (z[i] - 0.5 * F[i]) * F[i]
+    return s
+
+
+@njit(**_INLINE)
+def _exact_step(G, gk, z, dx, dy, dz, T, w, l, u, ev, dv):
+    """argmax over t ≥ 0 of d(ν + tΔ): φ'(t) = Δ·T − Σ wᵢ zdᵢ clip(zᵢ + t zdᵢ, lᵢ, uᵢ) is
+    non-increasing and piecewise linear; walk its segments in event order to the root.
+    ``ev``, ``dv`` (2n,) are scratch."""
+    n = w.size
+    g0 = dx * T[0] + dy * T[1] + dz * T[2]
+    s0 = 0.0
+    k = 0
+    for i in range(n):
+        zd = (G[gk, 0, i] * dx + G[gk, 1, i] * dy + G[gk, 2, i] * dz) / w[i]
+        g0 -= w[i] * zd * min(max(z[i], l[i]), u[i])
+        if zd == 0.0:
+            continue
+        t1, t2 = (l[i] - z[i]) / zd, (u[i] - z[i]) / zd
+        ta, tb = min(t1, t2), max(t1, t2)
+        wz2 = w[i] * zd * zd
+        if ta <= 0.0 < tb:
+            s0 -= wz2
+        if ta > 0.0 and ta < np.inf:
+            ev[k], dv[k] = ta, -wz2
+            k += 1
+        if tb > 0.0 and tb < np.inf:
+            ev[k], dv[k] = tb, wz2
+            k += 1
+    # insertion sort of the k ≤ 2n events (n ≈ 6)
+    for a in range(1, k):
+        e, d = ev[a], dv[a]
+        b = a - 1
+        while b >= 0 and ev[b] > e:
+            ev[b + 1], dv[b + 1] = ev[b], dv[b]
+            b -= 1
+        ev[b + 1], dv[b + 1] = e, d
+    prev, S, gs = 0.0, s0, g0
+    for j in range(k + 1):
+        if j < k:
+            gain = S * (ev[j] - prev)
+        else:
+            gain = -np.inf if S < 0.0 else np.inf
+        if gs + gain <= 0.0:
+            t = prev + max(gs, 0.0) / -S if S < 0.0 else prev
+            return t if (math.isfinite(t) and t > 0.0) else 1e-3
+        if j < k:
+            gs += gain
+            prev = ev[j]
+            S += dv[j]
+    # φ' stays positive: the dual rises without bound along Δ (T outside the attainable set).
+    t = 2.0 * prev + 1.0
+    return t if (math.isfinite(t) and t > 0.0) else 1e-3
+
+
+@njit(**_JIT)
+def _direction(j00, j01, j02, j11, j12, j22, rx, ry, rz, scale):
+    """``_qp_dual._direction_from_J`` for one row: the Newton direction −J⁺r, or the null-space
+    direction −c·P_null r (c = ``scale``) where J is singular and r has a part in null(J).
+    Closed forms: rank 3 — adj(J)/det; rank 2 — the null vector e from adj(J) = λ₁λ₂ e eᵀ and
+    J⁺ = (J + μ e eᵀ)⁻¹ − e eᵀ/μ; rank 1 — J⁺ = J/λ²; rank 0 — J⁺ = 0, P_null = I.
+    Returns (Δ, null-space step taken)."""
+    c00 = j11 * j22 - j12 * j12
+    c01 = j02 * j12 - j01 * j22
+    c02 = j01 * j12 - j02 * j11
+    c11 = j00 * j22 - j02 * j02
+    c12 = j01 * j02 - j00 * j12
+    c22 = j00 * j11 - j01 * j01
+    det = j00 * c00 + j01 * c01 + j02 * c02
+    tr = j00 + j11 + j22
+    t3 = max(tr / 3.0, 1e-300)
+    if det > _DET_REL * t3 * t3 * t3:
+        return (-(c00 * rx + c01 * ry + c02 * rz) / det, -(c01 * rx + c11 * ry + c12 * rz) / det,
+                -(c02 * rx + c12 * ry + c22 * rz) / det, False)
+    # the largest diagonal cofactor's column of adj(J) (first one on ties, as np.argmax)
+    if c00 >= c11 and c00 >= c22:
+        cmax, ex, ey, ez = c00, c00, c01, c02
+    elif c11 >= c22:
+        cmax, ex, ey, ez = c11, c01, c11, c12
+    else:
+        cmax, ex, ey, ez = c22, c02, c12, c22
+    if cmax > _DET_REL * t3 * t3:  # rank 2
+        en = math.sqrt(ex * ex + ey * ey + ez * ez)
+        ex, ey, ez = ex / en, ey / en, ez / en
+        mu = t3
+        er = ex * rx + ey * ry + ez * rz
+        qx, qy, qz, _ = _sym_solve_any(j00 + mu * ex * ex, j01 + mu * ex * ey, j02 + mu * ex * ez,
+                                       j11 + mu * ey * ey, j12 + mu * ey * ez, j22 + mu * ez * ez, rx, ry, rz)
+        djx, djy, djz = -(qx - ex * er / mu), -(qy - ey * er / mu), -(qz - ez * er / mu)
+        dnx, dny, dnz = -ex * er * scale, -ey * er * scale, -ez * er * scale
+    else:
+        lam = max(tr, 1e-300)
+        Jx = j00 * rx + j01 * ry + j02 * rz
+        Jy = j01 * rx + j11 * ry + j12 * rz
+        Jz = j02 * rx + j12 * ry + j22 * rz
+        if lam > 1e-12 * 3.0 / scale:  # rank 1 unless J is negligible next to G W⁻¹ Gᵀ
+            djx, djy, djz = -Jx / (lam * lam), -Jy / (lam * lam), -Jz / (lam * lam)
+            dnx, dny, dnz = -(rx - Jx / lam) * scale, -(ry - Jy / lam) * scale, -(rz - Jz / lam) * scale
+        else:
+            djx = djy = djz = 0.0
+            dnx, dny, dnz = -rx * scale, -ry * scale, -rz * scale
+    if dnx * dnx + dny * dny + dnz * dnz > 1e-12 * (djx * djx + djy * djy + djz * djz):
+        return dnx, dny, dnz, True
+    return djx, djy, djz, False
+
+
+@njit(**_JIT)
+def _sym_solve_any(j00, j01, j02, j11, j12, j22, rx, ry, rz):
+    """J⁻¹ r by the adjugate with no conditioning test (J + μeeᵀ of a rank-2 J is regular)."""
+    c00 = j11 * j22 - j12 * j12
+    c01 = j02 * j12 - j01 * j22
+    c02 = j01 * j12 - j02 * j11
+    c11 = j00 * j22 - j02 * j02
+    c12 = j01 * j02 - j00 * j12
+    c22 = j00 * j11 - j01 * j01
+    det = j00 * c00 + j01 * c01 + j02 * c02
+    return ((c00 * rx + c01 * ry + c02 * rz) / det, (c01 * rx + c11 * ry + c12 * rz) / det,
+            (c02 * rx + c12 * ry + c22 * rz) / det, True)
+
+
+@njit(**_INLINE)
+def _first_breakpoint(G, gk, z, dx, dy, dz, w, l, u):
+    """Smallest t > 0 at which a muscle outside its box reaches it moving along W⁻¹GᵀΔ (a little past
+    it, so that muscle is free at the next iterate); 1 when there is none."""
+    t1 = np.inf
+    for i in range(w.size):
+        if l[i] < z[i] < u[i] or not u[i] > l[i]:
+            continue
+        zd = (G[gk, 0, i] * dx + G[gk, 1, i] * dy + G[gk, 2, i] * dz) / w[i]
+        if z[i] <= l[i] and zd > 0.0:
+            t1 = min(t1, (l[i] - z[i]) / zd)
+        elif z[i] >= u[i] and zd < 0.0:
+            t1 = min(t1, (u[i] - z[i]) / zd)
+    return t1 * (1.0 + 1e-9) + 1e-300 if math.isfinite(t1) else 1.0
+
+
+@njit(**_INLINE)
+def _newton_row(G, gk, T, w, iw, l, u, target, accept, max_iter, detect_outside, F, z, z1, F1, ev, dv):
+    """One row (G[gk], T (3,)); F (n,) output, z, z1, F1 (n,), ev, dv (2n,) scratch. Returns
+    (‖r‖ N·mm, code). Row data are read by index (no array views in the row loop: a view made per
+    row costs reference counting that the compiler cannot prune)."""
+    n = w.size
+    j00 = j01 = j02 = j11 = j12 = j22 = 0.0
+    for i in range(n):
+        a, b, c = G[gk, 0, i], G[gk, 1, i], G[gk, 2, i]
+        wi = iw[i]
+        j00 += a * a * wi
+        j01 += a * b * wi
+        j02 += a * c * wi
+        j11 += b * b * wi
+        j12 += b * c * wi
+        j22 += c * c * wi
+    scale = 3.0 / max(j00 + j11 + j22, 1e-300)
+    nx, ny, nz, ok = _sym_solve(j00, j01, j02, j11, j12, j22, T[0], T[1], T[2])
+    if not ok:
+        return np.nan, GAVE_UP
+    rx, ry, rz, rn2 = _state(G, gk, nx, ny, nz, T, iw, l, u, z, F)
+    tol2 = target * target
+    it = 0
+    while True:
+        if rn2 <= tol2:
+            return math.sqrt(rn2), CONVERGED
+        if detect_outside:
+            sep = nx * T[0] + ny * T[1] + nz * T[2]
+            for i in range(n):
+                sep -= w[i] * max(l[i] * z[i], u[i] * z[i])
+            if sep > accept * math.sqrt(nx * nx + ny * ny + nz * nz):
+                return math.sqrt(rn2), OUTSIDE
+        if it >= max_iter:
+            res = math.sqrt(rn2)
+            return res, (CONVERGED if res <= accept else GAVE_UP)
+        it += 1
+        j00 = j01 = j02 = j11 = j12 = j22 = 0.0
+        for i in range(n):
+            # branch-free: the free set changes from row to row, a branch would be mispredicted
+            wi = iw[i] * ((l[i] < z[i]) & (z[i] < u[i]))
+            a, b, c = G[gk, 0, i], G[gk, 1, i], G[gk, 2, i]
+            j00 += a * a * wi
+            j01 += a * b * wi
+            j02 += a * c * wi
+            j11 += b * b * wi
+            j12 += b * c * wi
+            j22 += c * c * wi
+        dx, dy, dz, sing = _direction(j00, j01, j02, j11, j12, j22, rx, ry, rz, scale)
+        if sing:
+            # The dual rises linearly along Δ until the first bound muscle reaches its box (the free
+            # muscles do not move): go exactly there, an ascent step that frees that muscle.
+            t = _first_breakpoint(G, gk, z, dx, dy, dz, w, l, u)
+            mx, my, mz = nx + t * dx, ny + t * dy, nz + t * dz
+            sx, sy, sz, sn2 = _state(G, gk, mx, my, mz, T, iw, l, u, z1, F1)
+        else:
+            mx, my, mz = nx + dx, ny + dy, nz + dz
+            sx, sy, sz, sn2 = _state(G, gk, mx, my, mz, T, iw, l, u, z1, F1)
+            if sn2 > tol2:
+                d0 = _dual(nx, ny, nz, T, w, z, F)
+                d1 = _dual(mx, my, mz, T, w, z1, F1)
+                slope = -(rx * dx + ry * dy + rz * dz)
+                if d1 < d0 + _ARMIJO * slope - 1e-13 * (abs(d0) + 1.0):
+                    t = _exact_step(G, gk, z, dx, dy, dz, T, w, l, u, ev, dv)
+                    mx, my, mz = nx + t * dx, ny + t * dy, nz + t * dz
+                    sx, sy, sz, sn2 = _state(G, gk, mx, my, mz, T, iw, l, u, z1, F1)
+        nx, ny, nz = mx, my, mz
+        rx, ry, rz, rn2 = sx, sy, sz, sn2
+        for i in range(n):
+            z[i] = z1[i]
+            F[i] = F1[i]
+
+
+@njit(**_JIT)
+def _newton_all(G, T, w, l, u, target, accept, max_iter, detect_outside, F, res, code):
+    shared = G.shape[0] == 1
+    n = w.size
+    iw = 1.0 / w
+    z, z1, F1 = np.empty(n), np.empty(n), np.empty(n)
+    ev, dv = np.empty(2 * n), np.empty(2 * n)
+    Fk, Tk = np.empty(n), np.empty(3)
+    for k in range(T.shape[0]):
+        Tk[0], Tk[1], Tk[2] = T[k, 0], T[k, 1], T[k, 2]
+        res[k], code[k] = _newton_row(G, 0 if shared else k, Tk, w, iw, l, u, target[k], accept[k], max_iter,
+                                      detect_outside, Fk, z, z1, F1, ev, dv)
+        for i in range(n):
+            F[k, i] = Fk[i]
+
+
+def newton_kernel(G: np.ndarray, T: np.ndarray, w: np.ndarray, l: np.ndarray, u: np.ndarray, target: np.ndarray,
+                  accept: np.ndarray, max_iter: int = 40, detect_outside: bool = False
+                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Every row of T (m, 3) N·mm with G (1 | m, 3, n) mm (one shared or one per row), weights w
+    (n,) 1/N², bounds l, u (n,) N; ``target`` (m,) N·mm the torque residual that ends a row,
+    ``accept`` (m,) the one accepted at the iteration limit (and the separation margin).
+
+    Returns F (m, n) N, ‖G F − T‖ (m,) N·mm, code (m,) int8 (:data:`CONVERGED`, :data:`OUTSIDE`,
+    :data:`GAVE_UP`; forces of the last two are not a solution)."""
+    m, n = T.shape[0], w.size
+    F = np.empty((m, n))
+    res = np.empty(m)
+    code = np.empty(m, dtype=np.int8)
+    f8 = lambda x: np.ascontiguousarray(x, dtype=np.float64)  # noqa: E731 - one compiled signature
+    _newton_all(f8(G), f8(T), f8(w), f8(l), f8(u), f8(np.broadcast_to(target, (m,))),
+                f8(np.broadcast_to(accept, (m,))), int(max_iter), bool(detect_outside), F, res, code)
+    return F, res, code
