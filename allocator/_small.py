@@ -6,19 +6,19 @@ This module computes the same quantities for one row with scalar arithmetic on t
 
 * G(gaze): the formulas of :mod:`._geometry` (wrap on the muscle's sphere or straight line, the
   moment ``(I × P)·r/|I × P|`` or ``(I × P)/|P − I|``, times λ), mm;
-* ``nonnegative_qp`` (backend ``dual_newton``): the dual semi-smooth Newton iteration of
-  :mod:`.formulations._qp_dual` — F = clip(W⁻¹Gᵀν, l, u), Newton steps ``−J⁻¹ r`` on the current
-  free set with the same start, stopping rule (‖GF − T‖ ≤ tol·‖T‖) and Armijo test;
+* ``nonnegative_qp`` (backend ``dual_newton``): the engine's compiled row kernel itself
+  (:func:`.formulations._qp_kernel.newton_one`: the dual semi-smooth Newton iteration the batched
+  engine runs on every row, called here for one row);
 * ``pseudo_inverse`` without constraint rows: F = G⁺T + (I − G⁺G)ε with G⁺ = Gᵀ(GGᵀ)⁻¹ (switched-off
   muscles: their columns zeroed, exact zeros);
 * ``min_activation`` (``enumerate``): supports of ≤ 3 muscles in closed form (the formulas of
-  :func:`.formulations.min_activation._small_support`), larger ones by the Newton iteration above on
-  the restricted bounds;
+  :func:`.formulations.min_activation._small_support`), larger ones by that kernel on the
+  restricted bounds;
 * the diagnostics of :func:`.formulations._base.finalise` for one row.
 
 One code path of truth: whenever a row leaves the easy case — the torque is unattainable (the
-Newton multiplier separates it), a piece is singular (J rank-deficient), a step fails the Armijo
-test, the iteration limit is reached, GGᵀ is ill-conditioned, the options have constraint rows — the
+Newton multiplier separates it), the kernel hands the row back (singular start, iteration limit),
+GGᵀ is ill-conditioned, the options have constraint rows — the
 function returns ``None`` and the caller runs the batched engine, which treats that row exactly as it
 would in a batch. ``tests/allocator/test_small_path.py`` checks that both paths agree (forces to
 1e-12 N, status, every diagnostic) on seeded sets.
@@ -41,13 +41,12 @@ from ._model import EyeModel
 from ._problem import TORQUE_LIMIT_NMM
 from ._result import AllocationResult
 from ._sym3 import cofactors
+from .formulations._qp_kernel import CONVERGED, OUTSIDE
+from .formulations._qp_kernel import newton_one as _kernel_one
 
 __all__ = ["allocate_one", "SMALL_STRATEGIES"]
 
 SMALL_STRATEGIES = ("nonnegative_qp", "pseudo_inverse", "min_activation")
-_ARMIJO = 1e-4
-_MAX_ITER = 40
-_FIRST_ITER = 8
 _EPS = np.finfo(float).eps
 
 #: Wrap modes whose G this module computes (those of :func:`._geometry.muscle_paths`); a model with
@@ -124,227 +123,16 @@ def _sym(C, rx, ry, rz):
     return (c00 * rx + c01 * ry + c02 * rz, c01 * rx + c11 * ry + c12 * rz, c02 * rx + c12 * ry + c22 * rz)
 
 
-def _adj_solve(J, rx, ry, rz):
-    """J⁻¹ r for symmetric J given by 6 entries, or None when J fails the engine's determinant test
-    (``_qp_dual._solve6``; the batched path then uses the eigen-decomposition)."""
-    C, det = cofactors(J)
-    t3 = (J[0] + J[3] + J[5]) / 3.0
-    if not det > 1e-9 * t3 ** 3:
-        return None
-    x, y, z = _sym(C, rx, ry, rz)
-    return x / det, y / det, z / det
-
-
-def _direction(J, r, scale):
-    """``_qp_dual._direction_from_J`` for one row: (Δ, null-space step taken)."""
-    C, det = cofactors(J)
-    tr = J[0] + J[3] + J[5]
-    t3 = max(tr / 3.0, 1e-300)
-    rx, ry, rz = r
-    if det > 1e-9 * t3 ** 3:
-        x, y, z = _sym(C, rx, ry, rz)
-        return (-x / det, -y / det, -z / det), False
-    diag = (C[0], C[3], C[5])
-    a = max(range(3), key=diag.__getitem__)  # first maximum, as np.argmax
-    if diag[a] > 1e-9 * t3 ** 2:
-        col = (C[(0, 1, 2)[a]], C[(1, 3, 4)[a]], C[(2, 4, 5)[a]])
-        cn = math.sqrt(col[0] ** 2 + col[1] ** 2 + col[2] ** 2)
-        e = (col[0] / cn, col[1] / cn, col[2] / cn)
-        mu = t3
-        Jr = tuple(J[k] + mu * o for k, o in enumerate(
-            (e[0] * e[0], e[0] * e[1], e[0] * e[2], e[1] * e[1], e[1] * e[2], e[2] * e[2])))
-        C2, det2 = cofactors(Jr)
-        er = e[0] * rx + e[1] * ry + e[2] * rz
-        ee = (e[0] * er, e[1] * er, e[2] * er)
-        q = _sym(C2, rx, ry, rz)
-        dj = tuple(-(q[k] / det2 - ee[k] / mu) for k in range(3))
-        dn = tuple(-ee[k] * scale for k in range(3))
-    else:
-        lam = max(tr, 1e-300)
-        Jr_ = _sym(J, rx, ry, rz)
-        if lam > 1e-12 * 3.0 / scale:
-            dj = tuple(-Jr_[k] / lam ** 2 for k in range(3))
-            dn = tuple(-(r[k] - Jr_[k] / lam) * scale for k in range(3))
-        else:
-            dj = (-0.0, -0.0, -0.0)
-            dn = tuple(-r[k] * scale for k in range(3))
-    if dn[0] ** 2 + dn[1] ** 2 + dn[2] ** 2 > 1e-12 * (dj[0] ** 2 + dj[1] ** 2 + dj[2] ** 2):
-        return dn, True
-    return dj, False
-
-
-def _first_breakpoint(z, zd, free, l, u) -> float:
-    """``_qp_dual._first_breakpoint`` for one row."""
-    t1 = math.inf
-    for k in range(len(z)):
-        if free[k] or not u[k] > l[k]:
-            continue
-        if z[k] <= l[k] and zd[k] > 0:
-            t = (l[k] - z[k]) / zd[k]
-        elif z[k] >= u[k] and zd[k] < 0:
-            t = (u[k] - z[k]) / zd[k]
-        else:
-            continue
-        t1 = min(t1, t)
-    return t1 * (1.0 + 1e-9) + 1e-300 if math.isfinite(t1) else 1.0
-
-
-def _exact_step(z, zd, T, d, w, l, u) -> float:
-    """``_qp_dual.exact_step`` for one row: argmax over t ≥ 0 of the dual along Δ (φ' piecewise
-    linear and non-increasing; walk its 2n breakpoints in order)."""
-    s0 = 0.0
-    events = []
-    for k in range(len(z)):
-        if zd[k] == 0:
-            continue
-        t1, t2 = (l[k] - z[k]) / zd[k], (u[k] - z[k]) / zd[k]
-        ta, tb = min(t1, t2), max(t1, t2)
-        wz = w[k] * zd[k] * zd[k]
-        if ta <= 0 < tb:
-            s0 -= wz
-        if ta > 0:
-            events.append((ta, -wz))
-        if tb > 0:
-            events.append((tb, wz))
-    events.sort(key=lambda e: e[0])
-    g = d[0] * T[0] + d[1] * T[1] + d[2] * T[2] - sum(
-        w[k] * zd[k] * min(max(z[k], l[k]), u[k]) for k in range(len(z)))
-    prev, S = 0.0, s0
-    for E, D in events + [(math.inf, 0.0)]:
-        L = E - prev
-        gain = (-math.inf if S < 0 else math.inf) if math.isinf(L) else S * L
-        if g + gain <= 0:
-            t = prev + max(g, 0.0) / -S if S < 0 else prev
-            return t if math.isfinite(t) and t > 0 else 1e-3
-        g, prev, S = g + gain, E, S + D
-    t = 2.0 * (events[-1][0] if events else 0.0) + 1.0
-    return t if math.isfinite(t) and t > 0 else 1e-3
-
-
-def _proven_outside(gx, gy, gz, T, l, u, accept: float) -> bool:
-    """The zonotope margin test of ``_qp_zonotope.Zonotope.margin`` for one row: T lies more than
-    ``accept`` (N·mm) beyond a facet plane of {G F : l ≤ F ≤ u} (normals ±gᵢ × gⱼ), with the varying
-    columns spanning R³ (else the margin proves nothing)."""
-    n = len(gx)
-    var = [k for k in range(n) if u[k] - l[k] > 0]
-    cols = [(gx[k], gy[k], gz[k]) for k in range(n)]
-    gn = {k: math.sqrt(cols[k][0] ** 2 + cols[k][1] ** 2 + cols[k][2] ** 2) for k in var}
-    b0 = [sum(cols[k][a] * l[k] for k in range(n)) for a in range(3)]
-    v = (T[0] - b0[0], T[1] - b0[1], T[2] - b0[2])
-    h = {k: (cols[k][0] * (u[k] - l[k]), cols[k][1] * (u[k] - l[k]), cols[k][2] * (u[k] - l[k])) for k in var}
-    full_rank = False
-    best = -math.inf
-    for a in range(len(var)):
-        i = var[a]
-        gi = cols[i]
-        for b in range(a + 1, len(var)):
-            j = var[b]
-            gj = cols[j]
-            c = (gi[1] * gj[2] - gi[2] * gj[1], gi[2] * gj[0] - gi[0] * gj[2], gi[0] * gj[1] - gi[1] * gj[0])
-            cn = math.sqrt(c[0] ** 2 + c[1] ** 2 + c[2] ** 2)
-            pos = neg = 0.0
-            for q in var:
-                if q == i or q == j:
-                    continue
-                ch = c[0] * h[q][0] + c[1] * h[q][1] + c[2] * h[q][2]
-                if ch > 0:
-                    pos += ch
-                else:
-                    neg -= ch
-                if q > j and not full_rank:
-                    D = c[0] * cols[q][0] + c[1] * cols[q][1] + c[2] * cols[q][2]
-                    tn = gn[i] * gn[j] * gn[q]
-                    full_rank = abs(D) / (tn if tn > 0 else 1.0) > 1e-12
-            if cn > 0:
-                cv = c[0] * v[0] + c[1] * v[1] + c[2] * v[2]
-                best = max(best, max(cv - pos, -cv - neg) / cn)
-    return full_rank and best > accept
-
-
-def newton_one(gx, gy, gz, T, w, l, u, target: float, accept: float):
-    """The engine's dual Newton iteration (``_qp_dual.newton_rows`` with one G per row) for one row.
-    Returns (F list, ‖r‖) when ‖GF − T‖ ≤ ``target`` (N·mm); False when the multiplier proves T
-    farther than ``accept`` from the attainable set; None when the row needs the batched engine
-    (singular start, iteration limit)."""
-    n = len(gx)
-    tx, ty, tz = T
-    rng = range(n)
-    gw = [(gx[k] / w[k], gy[k] / w[k], gz[k] / w[k]) for k in rng]
-    # gᵢgᵢᵀ/wᵢ per muscle (6 entries): J of a free set is their sum.
-    H = [(a * gx[k], a * gy[k], a * gz[k], b * gy[k], b * gz[k], c * gz[k]) for k, (a, b, c) in zip(rng, gw)]
-    lu = list(zip(l, u))
-    cols = list(zip(gx, gy, gz))
-    nu = _adj_solve(tuple(map(sum, zip(*H))), tx, ty, tz)
-    if nu is None:
-        return None
-    scale = 3.0 / max(sum(h[0] + h[3] + h[5] for h in H), 1e-300)
-    tol2 = target * target
-
-    def zof(nx, ny, nz):
-        return [a * nx + b * ny + c * nz for a, b, c in gw]
-
-    def state(nx, ny, nz):
-        # z = W⁻¹Gᵀν, F = clip(z, l, u), r = G F − T in one pass over the muscles.
-        z, F = [], []
-        rx, ry, rz = -tx, -ty, -tz
-        for (a, b, c), (lo, hi), (cx, cy, cz) in zip(gw, lu, cols):
-            zk = a * nx + b * ny + c * nz
-            f = lo if zk < lo else (hi if zk > hi else zk)
-            z.append(zk)
-            F.append(f)
-            rx += cx * f
-            ry += cy * f
-            rz += cz * f
-        return z, F, (rx, ry, rz), rx * rx + ry * ry + rz * rz
-
-    def dual(nx, ny, nz, z, F):
-        return nx * tx + ny * ty + nz * tz - sum([wk * (zk - 0.5 * f) * f for wk, zk, f in zip(w, z, F)])
-
-    z, F, r, rn2 = state(*nu)
-    for it in range(_MAX_ITER + 1):
-        if rn2 <= tol2:
-            return F, math.sqrt(rn2)
-        if it == _FIRST_ITER and _proven_outside(gx, gy, gz, T, l, u, accept):
-            return False  # as the engine: rows still open after a few iterations get the margin test
-        # One pass: the support h(ν) = Σ wᵢ max(lᵢzᵢ, uᵢzᵢ) of the attainable set (wᵢzᵢ = gᵢ·ν),
-        # the free set and its J = Σ_free gᵢgᵢᵀ/wᵢ.
-        # (The separation test can only fire for an unattainable torque, so it starts at the second
-        # iterate: most attainable rows are solved by the first step.)
-        hsum = 0.0
-        j0 = j1 = j2 = j3 = j4 = j5 = 0.0
-        for zk, (lo, hi), wk, h in zip(z, lu, w, H):
-            if it:
-                a, b = lo * zk, hi * zk
-                hsum += wk * (a if a > b else b)
-            if lo < zk < hi:
-                j0 += h[0]
-                j1 += h[1]
-                j2 += h[2]
-                j3 += h[3]
-                j4 += h[4]
-                j5 += h[5]
-        if it and nu[0] * tx + nu[1] * ty + nu[2] * tz - hsum > accept * math.sqrt(nu[0] ** 2 + nu[1] ** 2 + nu[2] ** 2):
-            return False  # proven unattainable (the engine's lexicographic treatment follows)
-        d, sing = _direction((j0, j1, j2, j3, j4, j5), r, scale)
-        if sing:
-            # Null-space step: the dual rises linearly until a bound muscle reaches its box.
-            free = [lo < zk < hi for zk, (lo, hi) in zip(z, lu)]
-            t = _first_breakpoint(z, zof(*d), free, l, u)
-            nu1 = (nu[0] + t * d[0], nu[1] + t * d[1], nu[2] + t * d[2])
-            z1, F1, r1, rn21 = state(*nu1)
-        else:
-            nu1 = (nu[0] + d[0], nu[1] + d[1], nu[2] + d[2])
-            z1, F1, r1, rn21 = state(*nu1)
-            if rn21 > tol2:
-                d0 = dual(*nu, z, F)
-                d1 = dual(*nu1, z1, F1)
-                slope = -(r[0] * d[0] + r[1] * d[1] + r[2] * d[2])
-                if d1 < d0 + _ARMIJO * slope - 1e-13 * (abs(d0) + 1.0):
-                    t = _exact_step(z, zof(*d), T, d, w, l, u)
-                    nu1 = (nu[0] + t * d[0], nu[1] + t * d[1], nu[2] + t * d[2])
-                    z1, F1, r1, rn21 = state(*nu1)
-        nu, z, F, r, rn2 = nu1, z1, F1, r1, rn21
-    return None
+def newton_one(gx, gy, gz, T, res: dict, l, u, target: float, accept: float):
+    """The engine's compiled row kernel (:func:`.formulations._qp_kernel.newton_one`, the very code the
+    batched engine runs per row) for one row with G given as three component lists. Returns (F list,
+    ‖r‖) when ‖GF − T‖ ≤ ``target`` (N·mm); False when T is proven farther than ``accept`` from the
+    attainable set; None when the row needs the batched engine (a singular start, the iteration
+    limit). ``l``, ``u`` (n,) N float arrays; the weights are ``res``'s."""
+    F, rn, code = _kernel_one(np.array((gx, gy, gz))[None], T, res["_w_array"], l, u, target, accept)
+    if code == CONVERGED:
+        return F.tolist(), rn
+    return False if code == OUTSIDE else None
 
 
 def _qp_forces(gx, gy, gz, T, res: dict, tol: float):
@@ -356,7 +144,7 @@ def _qp_forces(gx, gy, gz, T, res: dict, tol: float):
     if res["_any_l"]:
         gl = sum(abs(l[k]) * math.sqrt(gx[k] ** 2 + gy[k] ** 2 + gz[k] ** 2) for k in range(len(gx)))
         target += 100 * _EPS * gl
-    out = newton_one(gx, gy, gz, T, w, l, u, target, tol * scale)
+    out = newton_one(gx, gy, gz, T, res, res["_l_array"], res["_u_array"], target, tol * scale)
     if not out:
         return None
     F, rn = out
@@ -518,7 +306,7 @@ def _min_activation(gx, gy, gz, T, res: dict, tol: float, muscles):
                 tgt = tol * tn
                 if any_l:
                     tgt += 100 * _EPS * sum(abs(l[k]) * sup.norm[k] for k in range(n))
-                out = newton_one(gx, gy, gz, target, w, l, ur, tgt, tol_abs)
+                out = newton_one(gx, gy, gz, target, res, res["_l_array"], np.array(ur), tgt, tol_abs)
                 if out is None:
                     return None
                 if out is False:
@@ -727,6 +515,10 @@ def scalar_options(resolved: dict[str, Any], tol: float) -> dict[str, Any]:
     out["_tol"] = tol
     for key, src in (("_w", "weights"), ("_l", "lower"), ("_u", "upper")):
         out[key] = [float(x) for x in np.asarray(resolved[src])]
+        # float64 arrays for the compiled kernel, read-only as the result's ``upper`` is
+        arr = np.array(out[key], dtype=np.float64)
+        arr.setflags(write=False)
+        out[key + "_array"] = arr
     out["_any_l"] = any(out["_l"])
     if "off" in resolved:
         out["_on"] = [not x for x in resolved["off"]]

@@ -15,7 +15,9 @@ complementarity hold by construction; what is solved is r(ν) = G F(ν) − T = 
   quadratic in t with at most 2n breakpoints, maximised exactly: :func:`_exact_step`, the per-row
   form of :func:`._qp_dual.exact_step`);
 * with ``detect_outside`` a multiplier that separates T from the attainable set
-  (ν·T − Σ wᵢ max(lᵢzᵢ, uᵢzᵢ) > accept·‖ν‖) stops the row as proven unattainable.
+  (ν·T − Σ wᵢ max(lᵢzᵢ, uᵢzᵢ) > accept·‖ν‖) stops the row as proven unattainable, and so does the
+  facet margin of the attainable zonotope (:func:`_margin_outside`) for rows still open after
+  eight iterations.
 
 * on a rank-deficient piece (J singular, relative determinant ≤ 1e-9) the closed forms of
   :func:`._qp_dual._direction_from_J` per row: a null-space step to the first breakpoint where r has a
@@ -37,11 +39,13 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["newton_kernel", "CONVERGED", "OUTSIDE", "GAVE_UP"]
+__all__ = ["newton_kernel", "newton_one", "CONVERGED", "OUTSIDE", "GAVE_UP"]
 
 #: Row codes returned by :func:`newton_kernel`.
 CONVERGED, OUTSIDE, GAVE_UP = 0, 1, 2
 _ARMIJO = 1e-4
+#: Iterations before an open row gets the facet margin test (``_qp_engine._FIRST_ITER``).
+_FIRST_ITER = 8
 #: Relative determinant below which a piece's J counts as singular (``_qp_dual._direction_from_J``).
 _DET_REL = 1e-9
 
@@ -228,6 +232,51 @@ def _first_breakpoint(G, gk, z, dx, dy, dz, w, l, u):
 
 
 @njit(**_INLINE)
+def _margin_outside(G, gk, T, l, u, accept):
+    """The facet margin test of :meth:`._qp_zonotope.Zonotope.margin` for one row: T lies more than
+    ``accept`` (N·mm) beyond a facet plane of {G F : l ≤ F ≤ u} (normals ±gᵢ × gⱼ of the varying
+    columns), and those columns span R³ (else the margin proves nothing)."""
+    n = l.size
+    vx, vy, vz = T[0], T[1], T[2]
+    for k in range(n):
+        vx -= G[gk, 0, k] * l[k]
+        vy -= G[gk, 1, k] * l[k]
+        vz -= G[gk, 2, k] * l[k]
+    full_rank = False
+    best = -np.inf
+    for i in range(n):
+        if not u[i] - l[i] > 0:
+            continue
+        ax, ay, az = G[gk, 0, i], G[gk, 1, i], G[gk, 2, i]
+        an = math.sqrt(ax * ax + ay * ay + az * az)
+        for j in range(i + 1, n):
+            if not u[j] - l[j] > 0:
+                continue
+            bx, by, bz = G[gk, 0, j], G[gk, 1, j], G[gk, 2, j]
+            bn = math.sqrt(bx * bx + by * by + bz * bz)
+            cx, cy, cz = ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
+            cn = math.sqrt(cx * cx + cy * cy + cz * cz)
+            pos = neg = 0.0
+            for q in range(n):
+                if q == i or q == j or not u[q] - l[q] > 0:
+                    continue
+                qx, qy, qz = G[gk, 0, q], G[gk, 1, q], G[gk, 2, q]
+                span = u[q] - l[q]
+                ch = (cx * qx + cy * qy + cz * qz) * span
+                if ch > 0:
+                    pos += ch
+                else:
+                    neg -= ch
+                if q > j and not full_rank:
+                    tn = an * bn * math.sqrt(qx * qx + qy * qy + qz * qz)
+                    full_rank = abs(cx * qx + cy * qy + cz * qz) / (tn if tn > 0 else 1.0) > 1e-12
+            if cn > 0:
+                cv = cx * vx + cy * vy + cz * vz
+                best = max(best, max(cv - pos, -cv - neg) / cn)
+    return full_rank and best > accept
+
+
+@njit(**_INLINE)
 def _newton_row(G, gk, T, w, iw, l, u, target, accept, max_iter, detect_outside, F, z, z1, F1, ev, dv):
     """One row (G[gk], T (3,)); F (n,) output, z, z1, F1 (n,), ev, dv (2n,) scratch. Returns
     (‖r‖ N·mm, code). Row data are read by index (no array views in the row loop: a view made per
@@ -258,6 +307,10 @@ def _newton_row(G, gk, T, w, iw, l, u, target, accept, max_iter, detect_outside,
             for i in range(n):
                 sep -= w[i] * max(l[i] * z[i], u[i] * z[i])
             if sep > accept * math.sqrt(nx * nx + ny * ny + nz * nz):
+                return math.sqrt(rn2), OUTSIDE
+            # Rows still open after a few iterations get the facet margin test (as the vectorised
+            # engine does): a torque beyond the attainable set may take many iterations to separate.
+            if it == _FIRST_ITER and _margin_outside(G, gk, T, l, u, accept):
                 return math.sqrt(rn2), OUTSIDE
         if it >= max_iter:
             res = math.sqrt(rn2)
@@ -332,3 +385,23 @@ def newton_kernel(G: np.ndarray, T: np.ndarray, w: np.ndarray, l: np.ndarray, u:
     _newton_all(f8(G), f8(T), f8(w), f8(l), f8(u), f8(np.broadcast_to(target, (m,))),
                 f8(np.broadcast_to(accept, (m,))), int(max_iter), bool(detect_outside), F, res, code)
     return F, res, code
+
+
+@njit(**_JIT)
+def _newton_single(G, tx, ty, tz, w, l, u, target, accept, max_iter, detect_outside):
+    n = w.size
+    iw = 1.0 / w
+    F, z, z1, F1 = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
+    ev, dv = np.empty(2 * n), np.empty(2 * n)
+    T = np.empty(3)
+    T[0], T[1], T[2] = tx, ty, tz
+    res, code = _newton_row(G, 0, T, w, iw, l, u, target, accept, max_iter, detect_outside, F, z, z1, F1, ev, dv)
+    return F, res, code
+
+
+def newton_one(G: np.ndarray, T: tuple[float, float, float], w: np.ndarray, l: np.ndarray, u: np.ndarray,
+               target: float, accept: float, max_iter: int = 40, detect_outside: bool = True
+               ) -> tuple[np.ndarray, float, int]:
+    """:func:`newton_kernel` for one row with few conversions (the one-request fast path): G (1, 3, n)
+    mm, T (x, y, z) N·mm, w, l, u (n,) float64 arrays. Returns (F (n,) N, ‖r‖ N·mm, code)."""
+    return _newton_single(G, T[0], T[1], T[2], w, l, u, target, accept, max_iter, detect_outside)
