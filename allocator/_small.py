@@ -129,7 +129,9 @@ def newton_one(gx, gy, gz, T, res: dict, l, u, target: float, accept: float):
     ‖r‖) when ‖GF − T‖ ≤ ``target`` (N·mm); False when T is proven farther than ``accept`` from the
     attainable set; None when the row needs the batched engine (a singular start, the iteration
     limit). ``l``, ``u`` (n,) N float arrays; the weights are ``res``'s."""
-    F, rn, code = _kernel_one(np.array((gx, gy, gz))[None], T, res["_w_array"], l, u, target, accept)
+    G = np.array((gx, gy, gz))[None]
+    G.flags.writeable = False  # the kernel's one compiled signature takes read-only inputs
+    F, rn, code = _kernel_one(G, T, res["_w_array"], l, u, target, accept)
     if code == CONVERGED:
         return F.tolist(), rn
     return False if code == OUTSIDE else None
@@ -306,7 +308,9 @@ def _min_activation(gx, gy, gz, T, res: dict, tol: float, muscles):
                 tgt = tol * tn
                 if any_l:
                     tgt += 100 * _EPS * sum(abs(l[k]) * sup.norm[k] for k in range(n))
-                out = newton_one(gx, gy, gz, target, res, res["_l_array"], np.array(ur), tgt, tol_abs)
+                ua = np.array(ur)
+                ua.flags.writeable = False
+                out = newton_one(gx, gy, gz, target, res, res["_l_array"], ua, tgt, tol_abs)
                 if out is None:
                     return None
                 if out is False:

@@ -36,6 +36,12 @@ RUN /opt/venv/bin/pip install -q --no-deps -c requirements.lock . \
  && rm -f /opt/venv/lib/python3*/site-packages/scs/_scs_mkl*.so \
  && /opt/venv/bin/python -m compileall -q -j 0 /opt/venv/lib >/dev/null \
  && /opt/venv/bin/python -c "import allocator, service.app, uvicorn, distributed, scs, pyarrow.parquet"
+# The engine's numba kernels, compiled once here into NUMBA_CACHE_DIR (the same path at run time, owned
+# by the runtime user): a container start then loads them in well under a second instead of
+# compiling them (about 10 s). On a CPU other than the build machine's numba recompiles into that
+# directory once.
+ENV NUMBA_CACHE_DIR=/opt/numba-cache
+RUN /opt/venv/bin/python -c "from allocator.solvers import warm_up; print(f'kernels compiled in {warm_up():.1f} s')"
 
 FROM ${BASE_IMAGE} AS runtime
 ARG UID=10001
@@ -50,10 +56,12 @@ ENV PATH=/opt/venv/bin:$PATH \
     OMP_NUM_THREADS=1 \
     OPENBLAS_NUM_THREADS=1 \
     MKL_NUM_THREADS=1 \
-    MPLCONFIGDIR=/tmp/matplotlib
+    MPLCONFIGDIR=/tmp/matplotlib \
+    NUMBA_CACHE_DIR=/opt/numba-cache
 RUN groupadd --gid ${UID} app \
  && useradd --uid ${UID} --gid app --create-home --home-dir /home/app --shell /usr/sbin/nologin app
 COPY --from=build /opt/venv /opt/venv
+COPY --from=build --chown=${UID}:${UID} /opt/numba-cache /opt/numba-cache
 COPY docker/serve.py /app/serve.py
 WORKDIR /home/app
 # Numeric user so that runAsNonRoot-style checks can verify it without reading /etc/passwd.

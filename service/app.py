@@ -10,6 +10,8 @@ side.
 
 from __future__ import annotations
 
+import asyncio
+import logging
 from collections.abc import AsyncIterator, Callable
 from contextlib import asynccontextmanager
 
@@ -17,6 +19,7 @@ from fastapi import APIRouter, Depends, FastAPI
 from fastapi.middleware.cors import CORSMiddleware
 
 import allocator
+from allocator.solvers import warm_up
 
 from .dependencies import SolveSlots, require_json_body, require_token
 from .errors import install_error_handlers
@@ -27,6 +30,8 @@ from .settings import Settings
 from .solver_pool import POOL
 
 __all__ = ["create_app", "V1_ROUTERS", "PUBLIC_ROUTERS", "v1_routers"]
+
+log = logging.getLogger("service")
 
 #: Routers under /v1 (or the functions that build them from the app's request schemas); each request
 #: needs ``Authorization: Bearer <API_TOKEN>`` when API_TOKEN is set.
@@ -71,6 +76,10 @@ def v1_routers(schemas: RequestSchemas) -> tuple[APIRouter, ...]:
 async def _lifespan(app: FastAPI) -> AsyncIterator[None]:
     # A solver process ready before the first long request (not awaited: the server answers at once).
     POOL.warm_in_background()
+    # The compiled kernels loaded (or, on a machine's first start, compiled) before the first request:
+    # awaited, so that no request pays for it; in a thread, so that the event loop is free meanwhile.
+    seconds = await asyncio.to_thread(warm_up)
+    log.info("compiled kernels ready in %.2f s", seconds)
     yield
 
 

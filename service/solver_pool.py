@@ -29,8 +29,9 @@ __all__ = ["SolverPool", "SolveKilled", "WorkerCrashed", "POOL"]
 
 log = logging.getLogger("service.solver_pool")
 
-#: Modules imported once by the forkserver, so that a new solver process starts in milliseconds.
-PRELOAD = ["numpy", "scipy.optimize", "allocator", "service.adapter", "service.routers.hold"]
+#: Modules imported once by the forkserver, so that a new solver process starts in milliseconds
+#: (``service._preload`` also loads the compiled kernels there: every child inherits them).
+PRELOAD = ["numpy", "scipy.optimize", "allocator", "service.adapter", "service.routers.hold", "service._preload"]
 #: Idle solver processes kept for reuse.
 MAX_IDLE = 4
 

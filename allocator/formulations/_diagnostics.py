@@ -22,6 +22,8 @@ import math
 import numpy as np
 from numba import njit
 
+from ._qp_kernel import readonly
+
 __all__ = ["row_diagnostics", "Diagnostics"]
 
 
@@ -114,15 +116,14 @@ def row_diagnostics(G: np.ndarray, F: np.ndarray, T: np.ndarray, lam: np.ndarray
                     upper: np.ndarray, tol: float) -> Diagnostics:
     """Diagnostics of forces F (N, n) N for torques T (N, 3) N·mm with G (1 | N, 3, n) mm; λ, w, bounds
     (n,). Rows whose GGᵀ is ill-conditioned get the null-space part from the SVD pseudo-inverse."""
-    f8 = lambda x: np.ascontiguousarray(x, dtype=np.float64)  # noqa: E731 - one compiled signature
-    G, F, T = f8(G), f8(F), f8(T)
+    G, F, T = readonly(G), readonly(F), readonly(T)
     N, n = F.shape
     out = Diagnostics(N, n)
     shared = G.shape[0] == 1
     # One null-space projector for every row of a shared G (its SVD pseudo-inverse).
-    P = np.eye(n) - np.linalg.pinv(G[0]) @ G[0] if shared else np.empty((0, 0))
+    P = readonly(np.eye(n) - np.linalg.pinv(G[0]) @ G[0] if shared else np.empty((0, 0)))
     ill = np.empty(N, dtype=bool)
-    _diagnostics(G, F, T, f8(lam), f8(w), f8(lower), f8(upper), float(tol), P, out.tensions, out.produced,
+    _diagnostics(G, F, T, readonly(lam), readonly(w), readonly(lower), readonly(upper), float(tol), P, out.tensions, out.produced,
                  out.residual, out.residual_norm, out.null, out.internal, out.co, out.co_idx, out.objective,
                  out.bound, out.active, out.negative, ill)
     if not shared and ill.any():

@@ -39,7 +39,7 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["newton_kernel", "newton_one", "CONVERGED", "OUTSIDE", "GAVE_UP"]
+__all__ = ["newton_kernel", "newton_one", "readonly", "CONVERGED", "OUTSIDE", "GAVE_UP"]
 
 #: Row codes returned by :func:`newton_kernel`.
 CONVERGED, OUTSIDE, GAVE_UP = 0, 1, 2
@@ -381,10 +381,20 @@ def newton_kernel(G: np.ndarray, T: np.ndarray, w: np.ndarray, l: np.ndarray, u:
     F = np.empty((m, n))
     res = np.empty(m)
     code = np.empty(m, dtype=np.int8)
-    f8 = lambda x: np.ascontiguousarray(x, dtype=np.float64)  # noqa: E731 - one compiled signature
-    _newton_all(f8(G), f8(T), f8(w), f8(l), f8(u), f8(np.broadcast_to(target, (m,))),
-                f8(np.broadcast_to(accept, (m,))), int(max_iter), bool(detect_outside), F, res, code)
+    _newton_all(readonly(G), readonly(T), readonly(w), readonly(l), readonly(u),
+                readonly(np.broadcast_to(target, (m,))), readonly(np.broadcast_to(accept, (m,))), int(max_iter),
+                bool(detect_outside), F, res, code)
     return F, res, code
+
+
+def readonly(x) -> np.ndarray:
+    """x as a C-contiguous float64 array marked read-only (a view when it is one already, else a
+    copy): every input of a kernel has that one type, so each kernel is compiled for one signature."""
+    a = np.ascontiguousarray(x, dtype=np.float64)
+    if a.flags.writeable:
+        a = a.view()
+        a.flags.writeable = False
+    return a
 
 
 @njit(**_JIT)
@@ -402,6 +412,7 @@ def _newton_single(G, tx, ty, tz, w, l, u, target, accept, max_iter, detect_outs
 def newton_one(G: np.ndarray, T: tuple[float, float, float], w: np.ndarray, l: np.ndarray, u: np.ndarray,
                target: float, accept: float, max_iter: int = 40, detect_outside: bool = True
                ) -> tuple[np.ndarray, float, int]:
-    """:func:`newton_kernel` for one row with few conversions (the one-request fast path): G (1, 3, n)
-    mm, T (x, y, z) N·mm, w, l, u (n,) float64 arrays. Returns (F (n,) N, ‖r‖ N·mm, code)."""
+    """:func:`newton_kernel` for one row with no conversions (the one-request fast path): G (1, 3, n)
+    mm, T (x, y, z) N·mm, w, l, u (n,) read-only C-contiguous float64 arrays (:func:`readonly`).
+    Returns (F (n,) N, ‖r‖ N·mm, code)."""
     return _newton_single(G, T[0], T[1], T[2], w, l, u, target, accept, max_iter, detect_outside)
