@@ -123,8 +123,8 @@ def row_diagnostics(G: np.ndarray, F: np.ndarray, T: np.ndarray, lam: np.ndarray
     # One null-space projector for every row of a shared G (its SVD pseudo-inverse).
     P = readonly(np.eye(n) - np.linalg.pinv(G[0]) @ G[0] if shared else np.empty((0, 0)))
     ill = np.empty(N, dtype=bool)
-    _diagnostics(G, F, T, readonly(lam), readonly(w), readonly(lower), readonly(upper), float(tol), P, out.tensions, out.produced,
-                 out.residual, out.residual_norm, out.null, out.internal, out.co, out.co_idx, out.objective,
+    _diagnostics(G, F, T, readonly(lam), readonly(w), readonly(lower), readonly(upper), float(tol), P, out.tensions,
+                 out.produced, out.residual, out.residual_norm, out.null, out.internal, out.co, out.co_idx, out.objective,
                  out.bound, out.active, out.negative, ill)
     if not shared and ill.any():
         bad = np.flatnonzero(ill)

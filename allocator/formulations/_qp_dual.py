@@ -359,10 +359,13 @@ def exact_step(z: np.ndarray, zd: np.ndarray, T: np.ndarray, d: np.ndarray, w: n
     prev = np.concatenate([zero, E], axis=0)  # segment starts (2n+1, m)
     ends = np.concatenate([E, np.full((1, m), np.inf)], axis=0)
     S = s0 + np.concatenate([zero, np.cumsum(D, axis=0)], axis=0)  # slope on each segment
+    # A slope within round-off of zero counts as zero (the last segment's is zero exactly when every
+    # muscle has reached a bound: the dual is then unbounded along Δ, not maximised far away).
+    neg = S < -1e-12 * (np.abs(s0) + np.sum(np.abs(dv), axis=0))
     with np.errstate(invalid="ignore"):
         L = ends - prev
     with np.errstate(invalid="ignore"):
-        gain = np.where(np.isinf(L), np.where(S < 0, -np.inf, np.inf), S * L)
+        gain = np.where(np.isinf(L), np.where(neg, -np.inf, np.inf), S * L)
     g0 = _dot(d, T) - np.sum(w[:, None] * zd * np.clip(z, lc, uc), axis=0)  # φ'(0) = −Δ·r
     with np.errstate(invalid="ignore"):
         gstart = g0 + np.concatenate([zero, np.cumsum(gain[:-1], axis=0)], axis=0)
@@ -374,7 +377,7 @@ def exact_step(z: np.ndarray, zd: np.ndarray, T: np.ndarray, d: np.ndarray, w: n
     found = hit[j, cols]
     Sj, gj, pj = S[j, cols], gstart[j, cols], prev[j, cols]
     with np.errstate(divide="ignore", invalid="ignore"):
-        t = np.where(Sj < 0, pj + np.maximum(gj, 0.0) / -Sj, pj)
+        t = np.where(neg[j, cols], pj + np.maximum(gj, 0.0) / -Sj, pj)
     if not found.all():
         # φ' stays positive: the dual increases without bound along Δ (T outside the attainable set
         # along this ray); keep going past the last event so the iteration makes progress.

@@ -77,6 +77,9 @@ def solve_exact(qp: BoundedQP, *, max_iter: int = 40) -> QPSolution:
     F, res, code = _kernel_rows(Gk, Tk, qp, target if allin else target[rows], tol_abs if allin else tol_abs[rows],
                                 max_iter, not shared)
     good = code == CONVERGED
+    if allin and good.all():  # the common case: every row answered, no gather or scatter
+        out.forces, out.certificate, out.solved[:] = F, res / scale, True
+        return out
     done = rows[good]
     out.forces[done] = F[good]
     out.certificate[done] = res[good] / scale[done]

@@ -106,7 +106,7 @@ def _exact_step(G, gk, z, dx, dy, dz, T, w, l, u, ev, dv):
     ``ev``, ``dv`` (2n,) are scratch."""
     n = w.size
     g0 = dx * T[0] + dy * T[1] + dz * T[2]
-    s0 = 0.0
+    s0 = curv = 0.0
     k = 0
     for i in range(n):
         zd = (G[gk, 0, i] * dx + G[gk, 1, i] * dy + G[gk, 2, i] * dz) / w[i]
@@ -116,6 +116,7 @@ def _exact_step(G, gk, z, dx, dy, dz, T, w, l, u, ev, dv):
         t1, t2 = (l[i] - z[i]) / zd, (u[i] - z[i]) / zd
         ta, tb = min(t1, t2), max(t1, t2)
         wz2 = w[i] * zd * zd
+        curv += wz2
         if ta <= 0.0 < tb:
             s0 -= wz2
         if ta > 0.0 and ta < np.inf:
@@ -132,14 +133,18 @@ def _exact_step(G, gk, z, dx, dy, dz, T, w, l, u, ev, dv):
             ev[b + 1], dv[b + 1] = ev[b], dv[b]
             b -= 1
         ev[b + 1], dv[b + 1] = e, d
+    # A slope within round-off of zero counts as zero (the last segment's is zero exactly when every
+    # muscle has reached a bound: the dual is then unbounded along Δ, not maximised far away).
+    flat = 1e-12 * (abs(s0) + 2.0 * curv)
     prev, S, gs = 0.0, s0, g0
     for j in range(k + 1):
+        neg = S < -flat
         if j < k:
             gain = S * (ev[j] - prev)
         else:
-            gain = -np.inf if S < 0.0 else np.inf
+            gain = -np.inf if neg else np.inf
         if gs + gain <= 0.0:
-            t = prev + max(gs, 0.0) / -S if S < 0.0 else prev
+            t = prev + max(gs, 0.0) / -S if neg else prev
             return t if (math.isfinite(t) and t > 0.0) else 1e-3
         if j < k:
             gs += gain
