@@ -129,7 +129,7 @@ def newton_one(gx, gy, gz, T, res: dict, l, u, target: float, accept: float):
     ‖r‖) when ‖GF − T‖ ≤ ``target`` (N·mm); False when T is proven farther than ``accept`` from the
     attainable set; None when the row needs the batched engine (a singular start, the iteration
     limit). ``l``, ``u`` (n,) N float arrays; the weights are ``res``'s."""
-    G = np.array((gx, gy, gz))[None]
+    G = np.array((gx, gy, gz))[:, :, None]  # (3, n, 1), the kernels' component-major layout
     G.flags.writeable = False  # the kernel's one compiled signature takes read-only inputs
     F, rn, code = _kernel_one(G, T, res["_w_array"], l, u, target, accept)
     if code == CONVERGED:

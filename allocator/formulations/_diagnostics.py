@@ -22,7 +22,7 @@ import math
 import numpy as np
 from numba import njit
 
-from ._qp_kernel import readonly
+from ._qp_kernel import component_major, readonly
 
 __all__ = ["row_diagnostics", "Diagnostics"]
 
@@ -30,14 +30,14 @@ __all__ = ["row_diagnostics", "Diagnostics"]
 @njit(cache=True, nogil=True, error_model="numpy")
 def _diagnostics(G, F, T, lam, w, lo, hi, tol, P, tension, produced, residual, rnorm, null, internal, co, co_idx,
                  objective, bound, active, negative, ill):
-    shared = G.shape[0] == 1
+    shared = G.shape[2] == 1
     N, n = F.shape
     for k in range(N):
         gk = 0 if shared else k
         px = py = pz = gross = obj = 0.0
         a = b = c = d = e = f = 0.0
         for i in range(n):
-            x, y, z = G[gk, 0, i], G[gk, 1, i], G[gk, 2, i]
+            x, y, z = G[0, i, gk], G[1, i, gk], G[2, i, gk]
             Fi = F[k, i]
             px += x * Fi
             py += y * Fi
@@ -92,7 +92,7 @@ def _diagnostics(G, F, T, lam, w, lo, hi, tol, P, tension, produced, residual, r
         yy = (c01 * px + c11 * py + c12 * pz) / det
         yz = (c02 * px + c12 * py + c22 * pz) / det
         for i in range(n):
-            v = F[k, i] - (G[gk, 0, i] * yx + G[gk, 1, i] * yy + G[gk, 2, i] * yz)
+            v = F[k, i] - (G[0, i, gk] * yx + G[1, i, gk] * yy + G[2, i, gk] * yz)
             null[k, i] = v
             s += v * v
         internal[k] = math.sqrt(s)
@@ -116,14 +116,14 @@ def row_diagnostics(G: np.ndarray, F: np.ndarray, T: np.ndarray, lam: np.ndarray
                     upper: np.ndarray, tol: float) -> Diagnostics:
     """Diagnostics of forces F (N, n) N for torques T (N, 3) N·mm with G (1 | N, 3, n) mm; λ, w, bounds
     (n,). Rows whose GGᵀ is ill-conditioned get the null-space part from the SVD pseudo-inverse."""
-    G, F, T = readonly(G), readonly(F), readonly(T)
+    Gc, F, T = component_major(G), readonly(F), readonly(T)
     N, n = F.shape
     out = Diagnostics(N, n)
     shared = G.shape[0] == 1
     # One null-space projector for every row of a shared G (its SVD pseudo-inverse).
     P = readonly(np.eye(n) - np.linalg.pinv(G[0]) @ G[0] if shared else np.empty((0, 0)))
     ill = np.empty(N, dtype=bool)
-    _diagnostics(G, F, T, readonly(lam), readonly(w), readonly(lower), readonly(upper), float(tol), P, out.tensions,
+    _diagnostics(Gc, F, T, readonly(lam), readonly(w), readonly(lower), readonly(upper), float(tol), P, out.tensions,
                  out.produced, out.residual, out.residual_norm, out.null, out.internal, out.co, out.co_idx, out.objective,
                  out.bound, out.active, out.negative, ill)
     if not shared and ill.any():

@@ -39,7 +39,7 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["newton_kernel", "newton_one", "readonly", "CONVERGED", "OUTSIDE", "GAVE_UP"]
+__all__ = ["newton_kernel", "newton_one", "component_major", "readonly", "CONVERGED", "OUTSIDE", "GAVE_UP"]
 
 #: Row codes returned by :func:`newton_kernel`.
 CONVERGED, OUTSIDE, GAVE_UP = 0, 1, 2
@@ -75,11 +75,11 @@ def _sym_solve(j00, j01, j02, j11, j12, j22, rx, ry, rz):
 
 @njit(**_INLINE)
 def _state(G, gk, nx, ny, nz, T, iw, l, u, z, F):
-    """z = W⁻¹Gᵀν, F = clip(z, l, u) into z, F (iw = 1/w; G[gk] is the row's G); returns
+    """z = W⁻¹Gᵀν, F = clip(z, l, u) into z, F (iw = 1/w; G[:, :, gk] is the row's G); returns
     r = G F − T and ‖r‖²."""
     rx, ry, rz = -T[0], -T[1], -T[2]
     for i in range(iw.size):
-        gx, gy, gz = G[gk, 0, i], G[gk, 1, i], G[gk, 2, i]
+        gx, gy, gz = G[0, i, gk], G[1, i, gk], G[2, i, gk]
         zi = (gx * nx + gy * ny + gz * nz) * iw[i]
         fi = min(max(zi, l[i]), u[i])
         z[i] = zi
@@ -109,7 +109,7 @@ def _exact_step(G, gk, z, dx, dy, dz, T, w, l, u, ev, dv):
     s0 = curv = 0.0
     k = 0
     for i in range(n):
-        zd = (G[gk, 0, i] * dx + G[gk, 1, i] * dy + G[gk, 2, i] * dz) / w[i]
+        zd = (G[0, i, gk] * dx + G[1, i, gk] * dy + G[2, i, gk] * dz) / w[i]
         g0 -= w[i] * zd * min(max(z[i], l[i]), u[i])
         if zd == 0.0:
             continue
@@ -228,7 +228,7 @@ def _first_breakpoint(G, gk, z, dx, dy, dz, w, l, u):
     for i in range(w.size):
         if l[i] < z[i] < u[i] or not u[i] > l[i]:
             continue
-        zd = (G[gk, 0, i] * dx + G[gk, 1, i] * dy + G[gk, 2, i] * dz) / w[i]
+        zd = (G[0, i, gk] * dx + G[1, i, gk] * dy + G[2, i, gk] * dz) / w[i]
         if z[i] <= l[i] and zd > 0.0:
             t1 = min(t1, (l[i] - z[i]) / zd)
         elif z[i] >= u[i] and zd < 0.0:
@@ -244,20 +244,20 @@ def _margin_outside(G, gk, T, l, u, accept):
     n = l.size
     vx, vy, vz = T[0], T[1], T[2]
     for k in range(n):
-        vx -= G[gk, 0, k] * l[k]
-        vy -= G[gk, 1, k] * l[k]
-        vz -= G[gk, 2, k] * l[k]
+        vx -= G[0, k, gk] * l[k]
+        vy -= G[1, k, gk] * l[k]
+        vz -= G[2, k, gk] * l[k]
     full_rank = False
     best = -np.inf
     for i in range(n):
         if not u[i] - l[i] > 0:
             continue
-        ax, ay, az = G[gk, 0, i], G[gk, 1, i], G[gk, 2, i]
+        ax, ay, az = G[0, i, gk], G[1, i, gk], G[2, i, gk]
         an = math.sqrt(ax * ax + ay * ay + az * az)
         for j in range(i + 1, n):
             if not u[j] - l[j] > 0:
                 continue
-            bx, by, bz = G[gk, 0, j], G[gk, 1, j], G[gk, 2, j]
+            bx, by, bz = G[0, j, gk], G[1, j, gk], G[2, j, gk]
             bn = math.sqrt(bx * bx + by * by + bz * bz)
             cx, cy, cz = ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
             cn = math.sqrt(cx * cx + cy * cy + cz * cz)
@@ -265,7 +265,7 @@ def _margin_outside(G, gk, T, l, u, accept):
             for q in range(n):
                 if q == i or q == j or not u[q] - l[q] > 0:
                     continue
-                qx, qy, qz = G[gk, 0, q], G[gk, 1, q], G[gk, 2, q]
+                qx, qy, qz = G[0, q, gk], G[1, q, gk], G[2, q, gk]
                 span = u[q] - l[q]
                 ch = (cx * qx + cy * qy + cz * qz) * span
                 if ch > 0:
@@ -283,13 +283,13 @@ def _margin_outside(G, gk, T, l, u, accept):
 
 @njit(**_INLINE)
 def _newton_row(G, gk, T, w, iw, l, u, target, accept, max_iter, detect_outside, F, z, z1, F1, ev, dv):
-    """One row (G[gk], T (3,)); F (n,) output, z, z1, F1 (n,), ev, dv (2n,) scratch. Returns
+    """One row (G[:, :, gk], T (3,)); F (n,) output, z, z1, F1 (n,), ev, dv (2n,) scratch. Returns
     (‖r‖ N·mm, code). Row data are read by index (no array views in the row loop: a view made per
     row costs reference counting that the compiler cannot prune)."""
     n = w.size
     j00 = j01 = j02 = j11 = j12 = j22 = 0.0
     for i in range(n):
-        a, b, c = G[gk, 0, i], G[gk, 1, i], G[gk, 2, i]
+        a, b, c = G[0, i, gk], G[1, i, gk], G[2, i, gk]
         wi = iw[i]
         j00 += a * a * wi
         j01 += a * b * wi
@@ -325,7 +325,7 @@ def _newton_row(G, gk, T, w, iw, l, u, target, accept, max_iter, detect_outside,
         for i in range(n):
             # branch-free: the free set changes from row to row, a branch would be mispredicted
             wi = iw[i] * ((l[i] < z[i]) & (z[i] < u[i]))
-            a, b, c = G[gk, 0, i], G[gk, 1, i], G[gk, 2, i]
+            a, b, c = G[0, i, gk], G[1, i, gk], G[2, i, gk]
             j00 += a * a * wi
             j01 += a * b * wi
             j02 += a * c * wi
@@ -359,7 +359,7 @@ def _newton_row(G, gk, T, w, iw, l, u, target, accept, max_iter, detect_outside,
 
 @njit(**_JIT)
 def _newton_all(G, T, w, l, u, target, accept, max_iter, detect_outside, F, res, code):
-    shared = G.shape[0] == 1
+    shared = G.shape[2] == 1
     n = w.size
     iw = 1.0 / w
     z, z1, F1 = np.empty(n), np.empty(n), np.empty(n)
@@ -386,10 +386,16 @@ def newton_kernel(G: np.ndarray, T: np.ndarray, w: np.ndarray, l: np.ndarray, u:
     F = np.empty((m, n))
     res = np.empty(m)
     code = np.empty(m, dtype=np.int8)
-    _newton_all(readonly(G), readonly(T), readonly(w), readonly(l), readonly(u),
+    _newton_all(component_major(G), readonly(T), readonly(w), readonly(l), readonly(u),
                 readonly(np.broadcast_to(target, (m,))), readonly(np.broadcast_to(accept, (m,))), int(max_iter),
                 bool(detect_outside), F, res, code)
     return F, res, code
+
+
+def component_major(G: np.ndarray) -> np.ndarray:
+    """G (M, 3, n) as the read-only (3, n, M) array the kernels index (``G[a, i, k]``): a view, with
+    no copy, of the component-major block :meth:`allocator.EyeModel.moment_matrix` returns."""
+    return readonly(np.transpose(G, (1, 2, 0)))
 
 
 def readonly(x) -> np.ndarray:
@@ -417,7 +423,7 @@ def _newton_single(G, tx, ty, tz, w, l, u, target, accept, max_iter, detect_outs
 def newton_one(G: np.ndarray, T: tuple[float, float, float], w: np.ndarray, l: np.ndarray, u: np.ndarray,
                target: float, accept: float, max_iter: int = 40, detect_outside: bool = True
                ) -> tuple[np.ndarray, float, int]:
-    """:func:`newton_kernel` for one row with no conversions (the one-request fast path): G (1, 3, n)
-    mm, T (x, y, z) N·mm, w, l, u (n,) read-only C-contiguous float64 arrays (:func:`readonly`).
+    """:func:`newton_kernel` for one row with no conversions (the one-request fast path): G (3, n, 1)
+    mm (component-major, :func:`component_major`), T (x, y, z) N·mm, w, l, u (n,) read-only C-contiguous float64 arrays (:func:`readonly`).
     Returns (F (n,) N, ‖r‖ N·mm, code)."""
     return _newton_single(G, T[0], T[1], T[2], w, l, u, target, accept, max_iter, detect_outside)

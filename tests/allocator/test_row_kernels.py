@@ -12,7 +12,7 @@ import pytest
 from allocator.formulations._diagnostics import row_diagnostics
 from allocator.formulations._qp_dual import RowGeometry, _direction_from_J, exact_step, newton_rows
 from allocator.formulations._qp_kernel import (CONVERGED, GAVE_UP, OUTSIDE, _direction, _exact_step, _margin_outside,
-                                               newton_kernel, newton_one, readonly)
+                                               component_major, newton_kernel, newton_one, readonly)
 from allocator.formulations._qp_zonotope import Zonotope
 from allocator.solvers import solve_row_with
 from tests.allocator.kkt_reference import stationarity_error
@@ -123,7 +123,7 @@ def test_single_row_entry_is_the_batch_kernel(model):
     tgt, acc = _targets(T)
     F, res, code = newton_kernel(G, T, w, l, u, tgt, acc, 40, True)
     for i in range(len(T)):
-        f1, r1, c1 = newton_one(readonly(G[i][None]), tuple(T[i]), w, l, u, float(tgt[i]), float(acc[i]))
+        f1, r1, c1 = newton_one(component_major(G[i][None]), tuple(T[i]), w, l, u, float(tgt[i]), float(acc[i]))
         assert c1 == code[i]
         if c1 == CONVERGED:
             np.testing.assert_array_equal(f1, F[i])
@@ -158,17 +158,18 @@ def test_row_exact_step_equals_vectorised_line_search():
         z = g.T @ nu / w
         zd = g.T @ d / w
         t_vec = exact_step(z[:, None], zd[:, None], T[:, None], d[:, None], w, l, u)[0]
-        t_row = _exact_step(g[None], 0, z, *d, T, w, l, u, np.empty(2 * n), np.empty(2 * n))
+        t_row = _exact_step(component_major(g[None]), 0, z, *d, T, w, l, u, np.empty(2 * n), np.empty(2 * n))
         assert t_row == pytest.approx(t_vec, rel=1e-12, abs=1e-15)
 
 
 def test_row_margin_equals_zonotope_margin(model):
     G, T, far = _rows(model, 17, N=300, outside=0.3)
     w, l, u = BOUNDS["pinned"]
+    Gc = component_major(G)
     for i in range(len(T)):
         z = Zonotope(G[i], l, u, np.ones(3))
         expect = bool((z.margin(T[i][:, None])[0] > 1e-6) & bool(np.all(z.full_rank)))
-        assert _margin_outside(G, i, T[i], l, u, 1e-6) == expect
+        assert _margin_outside(Gc, i, T[i], l, u, 1e-6) == expect
 
 
 def _reference_diagnostics(G, F, T, lam, w, lo, hi, tol):
