@@ -166,40 +166,11 @@ def _moment_core(R: np.ndarray, I: np.ndarray, P: np.ndarray, r: np.ndarray, *, 
 def _moment_matrix_cmajor(R: np.ndarray, I: np.ndarray, P: np.ndarray, r: np.ndarray,
                           lam: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """λ-scaled moments of unit pulls for rotations R (N, 3, 3) as a C-contiguous (3, n, N) array,
-    and the wrap flags (N, n): the formulas of :func:`_moment_core`, evaluated on (n, m) arrays
-    (muscles × gazes of a chunk, gazes contiguous), so no operation broadcasts along a short axis."""
-    N, n = R.shape[0], I.shape[0]
-    out = np.empty((3, n, N))
-    wraps = np.empty((N, n), dtype=bool)
-    Ix, Iy, Iz = (I[:, a:a + 1] for a in range(3))
-    Px, Py, Pz = (P[:, a:a + 1] for a in range(3))
-    rc, r2 = r[:, None], (r * r)[:, None]
-    lamc = np.asarray(lam, dtype=float)[:, None]
-    for s in range(0, N, _CHUNK):
-        e = min(s + _CHUNK, N)
-        Rt = np.ascontiguousarray(R[s:e].reshape(e - s, 9).T)  # (9, m): R₀₀, R₀₁, … row-major
-        X = Rt[0] * Ix + Rt[1] * Iy + Rt[2] * Iz  # R I₀, (n, m) per component
-        Y = Rt[3] * Ix + Rt[4] * Iy + Rt[5] * Iz
-        Z = Rt[6] * Ix + Rt[7] * Iy + Rt[8] * Iz
-        cx, cy, cz = out[0, :, s:e], out[1, :, s:e], out[2, :, s:e]  # I × P, written in place
-        np.subtract(Y * Pz, Z * Py, out=cx)
-        np.subtract(Z * Px, X * Pz, out=cy)
-        np.subtract(X * Py, Y * Px, out=cz)
-        wr = X * Px + Y * Py + Z * Pz < r2
-        cn = np.sqrt(cx * cx + cy * cy + cz * cz)
-        X -= Px
-        Y -= Py
-        Z -= Pz
-        pl = np.sqrt(X * X + Y * Y + Z * Z)  # |P − I|
-        # Wrapping: lever arm r along (I × P)/|I × P|; otherwise (I × P)/|P − I|.
-        factor = np.where(wr, rc / np.where(cn > 0, cn, 1.0), 1.0 / np.where(pl > 0, pl, 1.0))
-        factor[cn <= 0] = 0.0
-        factor *= lamc
-        cx *= factor
-        cy *= factor
-        cz *= factor
-        wraps[s:e] = wr.T
-    return out, wraps
+    and the wrap flags (N, n): the formulas of :func:`_moment_core`, one compiled pass over the gazes
+    (:func:`._moment_kernel.moment_matrix_cmajor`)."""
+    from ._moment_kernel import moment_matrix_cmajor
+
+    return moment_matrix_cmajor(R, I, P, r, lam)
 
 
 def muscle_paths(

@@ -22,7 +22,7 @@ import math
 import numpy as np
 from numba import njit
 
-from ._qp_kernel import component_major, readonly
+from .._compiled import component_major, readonly
 
 __all__ = ["row_diagnostics", "Diagnostics"]
 

@@ -39,7 +39,9 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["newton_kernel", "newton_one", "component_major", "readonly", "CONVERGED", "OUTSIDE", "GAVE_UP"]
+from .._compiled import component_major, readonly
+
+__all__ = ["newton_kernel", "newton_one", "CONVERGED", "OUTSIDE", "GAVE_UP"]
 
 #: Row codes returned by :func:`newton_kernel`.
 CONVERGED, OUTSIDE, GAVE_UP = 0, 1, 2
@@ -392,22 +394,6 @@ def newton_kernel(G: np.ndarray, T: np.ndarray, w: np.ndarray, l: np.ndarray, u:
     return F, res, code
 
 
-def component_major(G: np.ndarray) -> np.ndarray:
-    """G (M, 3, n) as the read-only (3, n, M) array the kernels index (``G[a, i, k]``): a view, with
-    no copy, of the component-major block :meth:`allocator.EyeModel.moment_matrix` returns."""
-    return readonly(np.transpose(G, (1, 2, 0)))
-
-
-def readonly(x) -> np.ndarray:
-    """x as a C-contiguous float64 array marked read-only (a view when it is one already, else a
-    copy): every input of a kernel has that one type, so each kernel is compiled for one signature."""
-    a = np.ascontiguousarray(x, dtype=np.float64)
-    if a.flags.writeable:
-        a = a.view()
-        a.flags.writeable = False
-    return a
-
-
 @njit(**_JIT)
 def _newton_single(G, tx, ty, tz, w, l, u, target, accept, max_iter, detect_outside):
     n = w.size
@@ -424,6 +410,7 @@ def newton_one(G: np.ndarray, T: tuple[float, float, float], w: np.ndarray, l: n
                target: float, accept: float, max_iter: int = 40, detect_outside: bool = True
                ) -> tuple[np.ndarray, float, int]:
     """:func:`newton_kernel` for one row with no conversions (the one-request fast path): G (3, n, 1)
-    mm (component-major, :func:`component_major`), T (x, y, z) N·mm, w, l, u (n,) read-only C-contiguous float64 arrays (:func:`readonly`).
+    mm (component-major, :func:`allocator._compiled.component_major`), T (x, y, z) N·mm, w, l, u (n,)
+    read-only C-contiguous float64 arrays (:func:`allocator._compiled.readonly`).
     Returns (F (n,) N, ‖r‖ N·mm, code)."""
     return _newton_single(G, T[0], T[1], T[2], w, l, u, target, accept, max_iter, detect_outside)

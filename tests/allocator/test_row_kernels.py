@@ -11,8 +11,9 @@ import pytest
 
 from allocator.formulations._diagnostics import row_diagnostics
 from allocator.formulations._qp_dual import RowGeometry, _direction_from_J, exact_step, newton_rows
+from allocator._compiled import component_major, readonly
 from allocator.formulations._qp_kernel import (CONVERGED, GAVE_UP, OUTSIDE, _direction, _exact_step, _margin_outside,
-                                               component_major, newton_kernel, newton_one, readonly)
+                                               newton_kernel, newton_one)
 from allocator.formulations._qp_zonotope import Zonotope
 from allocator.solvers import solve_row_with
 from tests.allocator.kkt_reference import stationarity_error

@@ -1,0 +1,29 @@
+"""What the compiled (numba) kernels share: their input layout.
+
+Kernels: the engine's row solve (:mod:`.formulations._qp_kernel`), the result's diagnostics
+(:mod:`.formulations._diagnostics`) and G(gaze) (:mod:`._moment_kernel`). Each is compiled for one
+signature — C-contiguous, read-only float64 inputs — so a machine compiles it once (numba's cache,
+``NUMBA_CACHE_DIR``) whatever arrays the caller has.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["component_major", "readonly"]
+
+
+def component_major(G: np.ndarray) -> np.ndarray:
+    """G (M, 3, n) as the read-only (3, n, M) array the kernels index (``G[a, i, k]``): a view, with
+    no copy, of the component-major block :meth:`allocator.EyeModel.moment_matrix` returns."""
+    return readonly(np.transpose(G, (1, 2, 0)))
+
+
+def readonly(x) -> np.ndarray:
+    """x as a C-contiguous float64 array marked read-only (a view when it is one already, else a
+    copy): every input of a kernel has that one type, so each kernel is compiled for one signature."""
+    a = np.ascontiguousarray(x, dtype=np.float64)
+    if a.flags.writeable:
+        a = a.view()
+        a.flags.writeable = False
+    return a
