@@ -1,4 +1,4 @@
-"""What the compiled (numba) kernels share: their input layout.
+"""What the compiled (numba) kernels share: their compile options and input layout.
 
 Kernels: the engine's row solve (:mod:`.formulations._qp_kernel`), the result's diagnostics
 (:mod:`.formulations._diagnostics`) and G(gaze) (:mod:`._moment_kernel`). Each is compiled for one
@@ -10,7 +10,30 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["component_major", "readonly"]
+__all__ = ["JIT", "INLINE", "component_major", "readonly"]
+
+
+def _options() -> dict:
+    """``cache``: compiled once per machine; ``nogil``: chunks may run on threads; ``error_model``
+    numpy: a division by zero gives inf/nan (the kernels test for them), no exception check.
+
+    ``_nrt=False``: the kernels allocate nothing — their callers pass every output and scratch array —
+    so numba's reference counting of arrays is switched off. With it on, every array a row touches is
+    reference-counted on every row (atomic updates the compiler cannot prune across the row loop):
+    measured 2× the whole per-row solve. It is numba's own (underscored) target option; a numba
+    without it compiles the same kernels with reference counting, only slower."""
+    from numba.core.cpu import CPUTargetOptions
+
+    opts = dict(cache=True, nogil=True, error_model="numpy")
+    if hasattr(CPUTargetOptions, "_nrt"):
+        opts["_nrt"] = False
+    return opts
+
+
+#: Options of every kernel entry point.
+JIT = _options()
+#: Options of the kernels' helpers, inlined into their callers' row loops.
+INLINE = dict(JIT, inline="always")
 
 
 def component_major(G: np.ndarray) -> np.ndarray:

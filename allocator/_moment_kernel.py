@@ -13,12 +13,12 @@ import math
 import numpy as np
 from numba import njit
 
-from ._compiled import readonly
+from ._compiled import JIT, readonly
 
 __all__ = ["moment_matrix_cmajor"]
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit(**JIT)
 def _moments(R, I, P, r, lam, out, wraps):
     N, n = R.shape[0], I.shape[0]
     for k in range(N):

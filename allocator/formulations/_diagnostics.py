@@ -22,12 +22,12 @@ import math
 import numpy as np
 from numba import njit
 
-from .._compiled import component_major, readonly
+from .._compiled import JIT, component_major, readonly
 
 __all__ = ["row_diagnostics", "Diagnostics"]
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit(**JIT)
 def _diagnostics(G, F, T, lam, w, lo, hi, tol, P, tension, produced, residual, rnorm, null, internal, co, co_idx,
                  objective, bound, active, negative, ill):
     shared = G.shape[2] == 1

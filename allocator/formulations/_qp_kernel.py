@@ -28,8 +28,9 @@ What the kernel does not treat it hands back (code ``GAVE_UP``) for the vectoris
 So every row the kernel answers is the exact solution of its free set, certified by ‖r‖ ≤ target,
 and the others are answered by the one vectorised path.
 
-The kernel runs without the GIL (chunks may run on threads) and is compiled once per machine and
-cached (numba ``cache=True``; ``NUMBA_CACHE_DIR`` moves the cache, e.g. in a read-only install).
+The kernel runs without the GIL (chunks may run on threads), allocates nothing (its callers pass the
+outputs and a scratch array) and is compiled once per machine and cached (options:
+:data:`allocator._compiled.JIT`; ``NUMBA_CACHE_DIR`` moves the cache, e.g. in a read-only install).
 """
 
 from __future__ import annotations
@@ -39,7 +40,7 @@ import math
 import numpy as np
 from numba import njit
 
-from .._compiled import component_major, readonly
+from .._compiled import INLINE, JIT, component_major, readonly
 
 __all__ = ["newton_kernel", "newton_one", "CONVERGED", "OUTSIDE", "GAVE_UP"]
 
@@ -51,11 +52,7 @@ _FIRST_ITER = 8
 #: Relative determinant below which a piece's J counts as singular (``_qp_dual._direction_from_J``).
 _DET_REL = 1e-9
 
-_JIT = dict(cache=True, nogil=True, error_model="numpy")
-#: Helpers that take arrays are inlined into the row loop: a call that passes arrays costs an atomic
-#: reference-count update per array (measured: about 3× the whole row's arithmetic), which LLVM prunes
-#: only within one function.
-_INLINE = dict(_JIT, inline="always")
+_JIT, _INLINE = JIT, INLINE
 
 
 @njit(**_JIT)
@@ -360,13 +357,14 @@ def _newton_row(G, gk, T, w, iw, l, u, target, accept, max_iter, detect_outside,
 
 
 @njit(**_JIT)
-def _newton_all(G, T, w, l, u, target, accept, max_iter, detect_outside, F, res, code):
+def _newton_all(G, T, w, l, u, target, accept, max_iter, detect_outside, F, res, code, work):
+    """Every row; ``work`` (9n + 3,) scratch (the kernel allocates nothing)."""
     shared = G.shape[2] == 1
     n = w.size
-    iw = 1.0 / w
-    z, z1, F1 = np.empty(n), np.empty(n), np.empty(n)
-    ev, dv = np.empty(2 * n), np.empty(2 * n)
-    Fk, Tk = np.empty(n), np.empty(3)
+    z, z1, F1, Fk, iw = work[0:n], work[n:2 * n], work[2 * n:3 * n], work[3 * n:4 * n], work[4 * n:5 * n]
+    ev, dv, Tk = work[5 * n:7 * n], work[7 * n:9 * n], work[9 * n:9 * n + 3]
+    for i in range(n):
+        iw[i] = 1.0 / w[i]
     for k in range(T.shape[0]):
         Tk[0], Tk[1], Tk[2] = T[k, 0], T[k, 1], T[k, 2]
         res[k], code[k] = _newton_row(G, 0 if shared else k, Tk, w, iw, l, u, target[k], accept[k], max_iter,
@@ -390,20 +388,19 @@ def newton_kernel(G: np.ndarray, T: np.ndarray, w: np.ndarray, l: np.ndarray, u:
     code = np.empty(m, dtype=np.int8)
     _newton_all(component_major(G), readonly(T), readonly(w), readonly(l), readonly(u),
                 readonly(np.broadcast_to(target, (m,))), readonly(np.broadcast_to(accept, (m,))), int(max_iter),
-                bool(detect_outside), F, res, code)
+                bool(detect_outside), F, res, code, np.empty(9 * n + 3))
     return F, res, code
 
 
 @njit(**_JIT)
-def _newton_single(G, tx, ty, tz, w, l, u, target, accept, max_iter, detect_outside):
+def _newton_single(G, tx, ty, tz, w, l, u, target, accept, max_iter, detect_outside, F, work):
     n = w.size
-    iw = 1.0 / w
-    F, z, z1, F1 = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
-    ev, dv = np.empty(2 * n), np.empty(2 * n)
-    T = np.empty(3)
+    z, z1, F1, iw = work[0:n], work[n:2 * n], work[2 * n:3 * n], work[3 * n:4 * n]
+    ev, dv, T = work[4 * n:6 * n], work[6 * n:8 * n], work[8 * n:8 * n + 3]
+    for i in range(n):
+        iw[i] = 1.0 / w[i]
     T[0], T[1], T[2] = tx, ty, tz
-    res, code = _newton_row(G, 0, T, w, iw, l, u, target, accept, max_iter, detect_outside, F, z, z1, F1, ev, dv)
-    return F, res, code
+    return _newton_row(G, 0, T, w, iw, l, u, target, accept, max_iter, detect_outside, F, z, z1, F1, ev, dv)
 
 
 def newton_one(G: np.ndarray, T: tuple[float, float, float], w: np.ndarray, l: np.ndarray, u: np.ndarray,
@@ -413,4 +410,8 @@ def newton_one(G: np.ndarray, T: tuple[float, float, float], w: np.ndarray, l: n
     mm (component-major, :func:`allocator._compiled.component_major`), T (x, y, z) N·mm, w, l, u (n,)
     read-only C-contiguous float64 arrays (:func:`allocator._compiled.readonly`).
     Returns (F (n,) N, ‖r‖ N·mm, code)."""
-    return _newton_single(G, T[0], T[1], T[2], w, l, u, target, accept, max_iter, detect_outside)
+    n = w.size
+    F = np.empty(n)
+    res, code = _newton_single(G, T[0], T[1], T[2], w, l, u, target, accept, max_iter, detect_outside, F,
+                               np.empty(8 * n + 3))
+    return F, res, code
