@@ -36,12 +36,6 @@ RUN /opt/venv/bin/pip install -q --no-deps -c requirements.lock . \
  && rm -f /opt/venv/lib/python3*/site-packages/scs/_scs_mkl*.so \
  && /opt/venv/bin/python -m compileall -q -j 0 /opt/venv/lib >/dev/null \
  && /opt/venv/bin/python -c "import allocator, service.app, uvicorn, distributed, scs, pyarrow.parquet"
-# The engine's numba kernels, compiled once here into NUMBA_CACHE_DIR (the same path at run time, owned
-# by the runtime user): a container start then loads them in well under a second instead of
-# compiling them (about 10 s). On a CPU other than the build machine's numba recompiles into that
-# directory once.
-ENV NUMBA_CACHE_DIR=/opt/numba-cache
-RUN /opt/venv/bin/python -c "from allocator.solvers import warm_up; print(f'kernels compiled in {warm_up():.1f} s')"
 
 FROM ${BASE_IMAGE} AS runtime
 ARG UID=10001
@@ -61,11 +55,17 @@ ENV PATH=/opt/venv/bin:$PATH \
 RUN groupadd --gid ${UID} app \
  && useradd --uid ${UID} --gid app --create-home --home-dir /home/app --shell /usr/sbin/nologin app
 COPY --from=build /opt/venv /opt/venv
-COPY --from=build --chown=${UID}:${UID} /opt/numba-cache /opt/numba-cache
 COPY docker/serve.py /app/serve.py
+RUN install -d -o ${UID} -g ${UID} /opt/numba-cache
 WORKDIR /home/app
 # Numeric user so that runAsNonRoot-style checks can verify it without reading /etc/passwd.
 USER ${UID}:${UID}
+# The engine's numba kernels, compiled here, in this stage and as the runtime user, into
+# NUMBA_CACHE_DIR: numba keys its cache on the installed sources' paths and timestamps, and loads it
+# only from a directory it may write, so a container start then loads them (well under a second)
+# instead of compiling them (about 10 s per worker). On a CPU unlike the build machine's numba
+# compiles them again into that directory once.
+RUN python -c "from allocator.solvers import warm_up; print(f'kernels compiled in {warm_up():.1f} s')"
 EXPOSE 8000
 # Python rather than curl: the slim base has no curl, and this adds nothing to the image.
 HEALTHCHECK --interval=30s --timeout=5s --start-period=20s --retries=3 \

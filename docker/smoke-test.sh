@@ -175,6 +175,16 @@ assert body["status"] == "optimal" and body["residual_norm"] < 1e-6, body
     bad "POST /v1/allocate -> 200, optimal, six non-negative forces by muscle (got: ${reply:0:400})"
   fi
 
+  # The compiled kernels came from the image's build-time cache (NUMBA_CACHE_DIR), not a compile at
+  # start-up: each worker logs how long loading them took (a compile takes about 10 s).
+  loads=$("$ENGINE" logs "$container" 2>&1 | sed -n 's/.*compiled kernels ready in \([0-9.]*\) s.*/\1/p')
+  if [ -n "$loads" ] && python3 -c 'import sys; t = [float(x) for x in sys.argv[1].split()]; sys.exit(0 if max(t) < 5 else 1)' "$loads"; then
+    ok "compiled kernels loaded from the image's cache at start-up: $(echo $loads) s"
+  else
+    bad "compiled kernels loaded from the image's cache at start-up in < 5 s (got: '${loads}')"
+    "$ENGINE" logs --tail 20 "$container" 2>&1 | sed 's/^/  | /'
+  fi
+
   reply=$(http POST "$base/v1/allocate" '{"torque": [1.0, 2.0]}')
   if [ "${reply%% *}" = 422 ]; then
     ok "POST /v1/allocate with a 2-component torque -> 422"

@@ -31,7 +31,8 @@ from .solver_pool import POOL
 
 __all__ = ["create_app", "V1_ROUTERS", "PUBLIC_ROUTERS", "v1_routers"]
 
-log = logging.getLogger("service")
+#: Start-up messages go where uvicorn's own go (its "uvicorn.error" logger is the server log).
+log = logging.getLogger("uvicorn.error")
 
 #: Routers under /v1 (or the functions that build them from the app's request schemas); each request
 #: needs ``Authorization: Bearer <API_TOKEN>`` when API_TOKEN is set.

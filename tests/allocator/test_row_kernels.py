@@ -224,3 +224,22 @@ def test_diagnostics_kernel_equals_definitions(model, shared):
     np.testing.assert_array_equal(d.active, F > 1e-9)
     np.testing.assert_array_equal(d.negative, F < -1e-9)
     assert set(np.unique(d.bound)) >= {0, 1, 2, 3, 4}
+
+
+def test_warm_up_compiles_every_kernel_entry_point_once(model):
+    from allocator import allocate_batch
+    from allocator._moment_kernel import _moments
+    from allocator.formulations._diagnostics import _diagnostics
+    from allocator.formulations._qp_kernel import _newton_all, _newton_single
+    from allocator.solvers import warm_up
+
+    assert warm_up() >= 0.0
+    entries = (_newton_all, _newton_single, _diagnostics, _moments)
+    assert all(len(k.signatures) == 1 for k in entries), [k.signatures for k in entries]
+    # Writable, non-contiguous and integer inputs still reach the one compiled signature.
+    G, T, _ = _rows(model, 3, N=40)
+    w = np.ones(6)  # writable
+    newton_kernel(G[:, :, ::-1][:, :, ::-1], T.astype(np.float32), w, np.zeros(6, dtype=int), np.full(6, UPPER),
+                  np.full(40, 1e-9), np.full(40, 1e-9))
+    allocate_batch(np.asfortranarray(T), gazes=np.ascontiguousarray(np.zeros((40, 2), dtype=np.float32)), model=model)
+    assert all(len(k.signatures) == 1 for k in entries), [k.signatures for k in entries]
