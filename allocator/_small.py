@@ -41,6 +41,8 @@ from ._model import EyeModel
 from ._problem import TORQUE_LIMIT_NMM
 from ._result import AllocationResult
 from ._sym3 import cofactors
+from ._result import BOUND_CODES
+from .formulations._diagnostics import one_row as _diagnostics_one_row
 from .formulations._qp_kernel import CONVERGED, OUTSIDE
 from .formulations._qp_kernel import newton_one as _kernel_one
 
@@ -52,12 +54,13 @@ _EPS = np.finfo(float).eps
 #: Wrap modes whose G this module computes (those of :func:`._geometry.muscle_paths`); a model with
 #: another (``opensim_sphere``, :mod:`.._wrap_opensim`) always goes through the batched engine.
 SMALL_WRAPS = ("virtual_globe", "globe")
+_BOUND_LABELS = tuple(BOUND_CODES)
 
 
 class _Geometry:
     """Plain-float copies of a model's wrap geometry (built once per model object)."""
 
-    __slots__ = ("model", "n", "ins", "pul", "r", "r2", "lam", "left")
+    __slots__ = ("model", "n", "ins", "pul", "r", "r2", "lam", "lam_array", "left")
 
     def __init__(self, model: EyeModel):
         self.model = model
@@ -67,6 +70,8 @@ class _Geometry:
         self.r = [float(x) for x in np.asarray(model.wrap_radius)]
         self.r2 = [x * x for x in self.r]
         self.lam = [float(x) for x in np.asarray(model.lam)]
+        self.lam_array = np.array(self.lam)
+        self.lam_array.flags.writeable = False
         self.left = model.eye == "left"
 
 
@@ -327,58 +332,26 @@ def _min_activation(gx, gy, gz, T, res: dict, tol: float, muscles):
 
 def _result(strategy, model, geo, gaze, cols, T, F, status, backend, certificate, tol, res, elapsed,
             minimal_sets=None) -> AllocationResult:
-    """The diagnostics of ``_base.finalise`` for one row (``status`` None: pseudo_inverse's rule)."""
+    """The diagnostics of ``_base.finalise`` for one row, by the same compiled per-row code
+    (:func:`.formulations._diagnostics.one_row`; ``status`` None: pseudo_inverse's rule)."""
     names = model.muscles
-    lower, upper, w = res["_l"], res["_u"], res["_w"]
-    px = py = pz = gross = obj = 0.0
-    a = b = c = d = e = g = 0.0  # G Gᵀ, for the null-space projector
-    for (x, y, z), f, wk in zip(cols, F, w):
-        px += x * f
-        py += y * f
-        pz += z * f
-        gross += abs(f) * math.sqrt(x * x + y * y + z * z)
-        obj += wk * f * f
-        a += x * x
-        b += x * y
-        c += x * z
-        d += y * y
-        e += y * z
-        g += z * z
+    Gc = np.array(cols).T.copy()[:, :, None]  # (3, n, 1) component-major, C-contiguous
+    Fa = np.array([F], dtype=np.float64)
+    Ta = np.array([T], dtype=np.float64)
+    for arr in (Gc, Fa, Ta):
+        arr.flags.writeable = False  # the kernel's one compiled signature takes read-only inputs
+    d = _diagnostics_one_row(Gc, Fa, Ta, geo.lam_array, res["_w_array"], res["_l_array"], res["_u_array"], tol)
+    produced = d.produced
     if status is None:
-        status = _pinv_status(T, F, (px, py, pz), res, tol)
-    rx, ry, rz = T[0] - px, T[1] - py, T[2] - pz
-    co = max(gross - math.sqrt(px * px + py * py + pz * pz), 0.0)
-    C = (d * g - e * e, c * e - b * g, b * e - c * d, a * g - c * c, b * c - a * e, a * d - b * b)
-    det = a * C[0] + b * C[1] + c * C[2]
-    if det > 1e-2 * max((a + d + g) / 3.0, 1e-300) ** 3:  # the test of _gram_inverse
-        yx, yy, yz = _sym(C, px, py, pz)
-        yx, yy, yz = yx / det, yy / det, yz / det
-        null = [f - (x * yx + y * yy + z * yz) for (x, y, z), f in zip(cols, F)]
-    else:
-        null = (np.asarray(F) - np.linalg.pinv(np.array(cols).T) @ np.array([px, py, pz])).tolist()
-    bound = {}
-    active, negative = [], []
-    for name, f, lo, hi in zip(names, F, lower, upper):
-        # The last matching rule of _base._bound_codes wins: above, below, at upper, at lower, free.
-        if f > hi + tol:
-            bound[name] = "above_upper"
-        elif f < lo - tol:
-            bound[name] = "below_lower"
-        elif abs(f - hi) <= tol:
-            bound[name] = "upper"
-        elif abs(f - lo) <= tol:
-            bound[name] = "lower"
-        else:
-            bound[name] = "free"
-        if f > tol:
-            active.append(name)
-        elif f < -tol:
-            negative.append(name)
-    # Two read-only blocks, the per-muscle and the per-axis arrays as their rows (two allocations).
-    per_muscle = np.array([F, [f * lam for f, lam in zip(F, geo.lam)], null])
-    per_axis = np.array([T, (px, py, pz), (rx, ry, rz)])
-    per_muscle.setflags(write=False)
-    per_axis.setflags(write=False)
+        status = _pinv_status(T, F, tuple(produced.tolist()), res, tol)
+    bound = {name: _BOUND_LABELS[c] for name, c in zip(names, d.bound.tolist())}
+    active = tuple(name for name, on in zip(names, d.active.tolist()) if on)
+    negative = tuple(name for name, on in zip(names, d.negative.tolist()) if on)
+    rnorm, internal, co, co_idx, objective = d.scalars.tolist()
+    per_muscle = (Fa[0], d.tensions, d.null)
+    per_axis = (Ta[0], produced, d.residual)
+    for arr in (d.tensions, d.null, d.produced, d.residual):
+        arr.flags.writeable = False
     return AllocationResult._trusted(
         muscles=names,
         forces=per_muscle[0],
@@ -386,16 +359,16 @@ def _result(strategy, model, geo, gaze, cols, T, F, status, backend, certificate
         torque=per_axis[0],
         produced_torque=per_axis[1],
         residual=per_axis[2],
-        residual_norm=math.sqrt(rx * rx + ry * ry + rz * rz),
+        residual_norm=rnorm,
         status=status,
-        active=tuple(active),
-        negative=tuple(negative),
+        active=active,
+        negative=negative,
         bound=bound,
         null_space_forces=per_muscle[2],
-        internal_load=math.sqrt(sum([x * x for x in null])),
+        internal_load=internal,
         co_contraction=co,
-        co_contraction_index=co / gross if gross > 0 else 0.0,
-        objective=obj,
+        co_contraction_index=co_idx,
+        objective=objective,
         certificate=certificate,
         backend=backend,
         strategy=strategy.name,

@@ -41,6 +41,7 @@ import numpy as np
 from numba import njit
 
 from .._compiled import INLINE, JIT, component_major, readonly
+from .._sym3 import cofactors
 
 __all__ = ["newton_kernel", "newton_one", "CONVERGED", "OUTSIDE", "GAVE_UP"]
 
@@ -53,23 +54,38 @@ _FIRST_ITER = 8
 _DET_REL = 1e-9
 
 _JIT, _INLINE = JIT, INLINE
+#: The adjugate and determinant of a symmetric 3×3 matrix: :func:`allocator._sym3.cofactors` itself,
+#: compiled (the one formula of the engine, the fast path and the kernels).
+_cofactors = njit(**_INLINE)(cofactors)
 
 
 @njit(**_JIT)
 def _sym_solve(j00, j01, j02, j11, j12, j22, rx, ry, rz):
     """J⁻¹ r for symmetric J (6 entries) by the adjugate; ok False when J fails the determinant test."""
-    c00 = j11 * j22 - j12 * j12
-    c01 = j02 * j12 - j01 * j22
-    c02 = j01 * j12 - j02 * j11
-    c11 = j00 * j22 - j02 * j02
-    c12 = j01 * j02 - j00 * j12
-    c22 = j00 * j11 - j01 * j01
-    det = j00 * c00 + j01 * c01 + j02 * c02
+    (c00, c01, c02, c11, c12, c22), det = _cofactors((j00, j01, j02, j11, j12, j22))
     t3 = max((j00 + j11 + j22) / 3.0, 1e-300)
     if not det > _DET_REL * t3 * t3 * t3:
         return 0.0, 0.0, 0.0, False
     return ((c00 * rx + c01 * ry + c02 * rz) / det, (c01 * rx + c11 * ry + c12 * rz) / det,
             (c02 * rx + c12 * ry + c22 * rz) / det, True)
+
+
+@njit(**_INLINE)
+def _gram(G, gk, iw, l, u, z, free_only):
+    """J = Σᵢ gᵢgᵢᵀ/wᵢ (6 entries) over every muscle, or with ``free_only`` over the free set
+    {i : lᵢ < zᵢ < uᵢ} (branch-free: the free set changes from row to row, a branch would be
+    mispredicted)."""
+    j00 = j01 = j02 = j11 = j12 = j22 = 0.0
+    for i in range(iw.size):
+        wi = iw[i] * ((l[i] < z[i]) & (z[i] < u[i])) if free_only else iw[i]
+        a, b, c = G[0, i, gk], G[1, i, gk], G[2, i, gk]
+        j00 += a * a * wi
+        j01 += a * b * wi
+        j02 += a * c * wi
+        j11 += b * b * wi
+        j12 += b * c * wi
+        j22 += c * c * wi
+    return j00, j01, j02, j11, j12, j22
 
 
 @njit(**_INLINE)
@@ -161,13 +177,7 @@ def _direction(j00, j01, j02, j11, j12, j22, rx, ry, rz, scale):
     Closed forms: rank 3 — adj(J)/det; rank 2 — the null vector e from adj(J) = λ₁λ₂ e eᵀ and
     J⁺ = (J + μ e eᵀ)⁻¹ − e eᵀ/μ; rank 1 — J⁺ = J/λ²; rank 0 — J⁺ = 0, P_null = I.
     Returns (Δ, null-space step taken)."""
-    c00 = j11 * j22 - j12 * j12
-    c01 = j02 * j12 - j01 * j22
-    c02 = j01 * j12 - j02 * j11
-    c11 = j00 * j22 - j02 * j02
-    c12 = j01 * j02 - j00 * j12
-    c22 = j00 * j11 - j01 * j01
-    det = j00 * c00 + j01 * c01 + j02 * c02
+    (c00, c01, c02, c11, c12, c22), det = _cofactors((j00, j01, j02, j11, j12, j22))
     tr = j00 + j11 + j22
     t3 = max(tr / 3.0, 1e-300)
     if det > _DET_REL * t3 * t3 * t3:
@@ -208,13 +218,7 @@ def _direction(j00, j01, j02, j11, j12, j22, rx, ry, rz, scale):
 @njit(**_JIT)
 def _sym_solve_any(j00, j01, j02, j11, j12, j22, rx, ry, rz):
     """J⁻¹ r by the adjugate with no conditioning test (J + μeeᵀ of a rank-2 J is regular)."""
-    c00 = j11 * j22 - j12 * j12
-    c01 = j02 * j12 - j01 * j22
-    c02 = j01 * j12 - j02 * j11
-    c11 = j00 * j22 - j02 * j02
-    c12 = j01 * j02 - j00 * j12
-    c22 = j00 * j11 - j01 * j01
-    det = j00 * c00 + j01 * c01 + j02 * c02
+    (c00, c01, c02, c11, c12, c22), det = _cofactors((j00, j01, j02, j11, j12, j22))
     return ((c00 * rx + c01 * ry + c02 * rz) / det, (c01 * rx + c11 * ry + c12 * rz) / det,
             (c02 * rx + c12 * ry + c22 * rz) / det, True)
 
@@ -286,16 +290,7 @@ def _newton_row(G, gk, T, w, iw, l, u, target, accept, max_iter, detect_outside,
     (‖r‖ N·mm, code). Row data are read by index (no array views in the row loop: a view made per
     row costs reference counting that the compiler cannot prune)."""
     n = w.size
-    j00 = j01 = j02 = j11 = j12 = j22 = 0.0
-    for i in range(n):
-        a, b, c = G[0, i, gk], G[1, i, gk], G[2, i, gk]
-        wi = iw[i]
-        j00 += a * a * wi
-        j01 += a * b * wi
-        j02 += a * c * wi
-        j11 += b * b * wi
-        j12 += b * c * wi
-        j22 += c * c * wi
+    j00, j01, j02, j11, j12, j22 = _gram(G, gk, iw, l, u, z, False)
     scale = 3.0 / max(j00 + j11 + j22, 1e-300)
     nx, ny, nz, ok = _sym_solve(j00, j01, j02, j11, j12, j22, T[0], T[1], T[2])
     if not ok:
@@ -320,17 +315,7 @@ def _newton_row(G, gk, T, w, iw, l, u, target, accept, max_iter, detect_outside,
             res = math.sqrt(rn2)
             return res, (CONVERGED if res <= accept else GAVE_UP)
         it += 1
-        j00 = j01 = j02 = j11 = j12 = j22 = 0.0
-        for i in range(n):
-            # branch-free: the free set changes from row to row, a branch would be mispredicted
-            wi = iw[i] * ((l[i] < z[i]) & (z[i] < u[i]))
-            a, b, c = G[0, i, gk], G[1, i, gk], G[2, i, gk]
-            j00 += a * a * wi
-            j01 += a * b * wi
-            j02 += a * c * wi
-            j11 += b * b * wi
-            j12 += b * c * wi
-            j22 += c * c * wi
+        j00, j01, j02, j11, j12, j22 = _gram(G, gk, iw, l, u, z, True)
         dx, dy, dz, sing = _direction(j00, j01, j02, j11, j12, j22, rx, ry, rz, scale)
         if sing:
             # The dual rises linearly along Δ until the first bound muscle reaches its box (the free

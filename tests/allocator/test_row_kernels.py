@@ -229,12 +229,12 @@ def test_diagnostics_kernel_equals_definitions(model, shared):
 def test_warm_up_compiles_every_kernel_entry_point_once(model):
     from allocator import allocate_batch
     from allocator._moment_kernel import _moments
-    from allocator.formulations._diagnostics import _diagnostics
+    from allocator.formulations._diagnostics import _diagnostics, _diagnostics_one
     from allocator.formulations._qp_kernel import _newton_all, _newton_single
     from allocator.solvers import warm_up
 
     assert warm_up() >= 0.0
-    entries = (_newton_all, _newton_single, _diagnostics, _moments)
+    entries = (_newton_all, _newton_single, _diagnostics, _diagnostics_one, _moments)
     assert all(len(k.signatures) == 1 for k in entries), [k.signatures for k in entries]
     # Writable, non-contiguous and integer inputs still reach the one compiled signature.
     G, T, _ = _rows(model, 3, N=40)
