@@ -10,6 +10,9 @@ complementarity hold by construction; what is solved is r(ν) = G F(ν) − T = 
 * on the current free set S = {i : lᵢ < zᵢ < uᵢ}, the Newton step Δ = −J⁻¹ r with
   J = Σ_{i∈S} gᵢgᵢᵀ/wᵢ in closed form (3×3 adjugate, :mod:`allocator._sym3`'s formula), which lands
   exactly on the piece's solution;
+* on a rank-deficient piece (J singular, relative determinant ≤ 1e-9) the closed forms of
+  :func:`._qp_dual._direction_from_J` per row: a null-space step to the first breakpoint where r has a
+  part in null(J), else −J⁺r;
 * a step that does not reach the torque target must raise the dual d(ν) = ν·T − Σ wᵢ(zᵢ − ½Fᵢ)Fᵢ by
   the Armijo fraction; one that does not gets the exact line search along Δ (d is a concave piecewise
   quadratic in t with at most 2n breakpoints, maximised exactly: :func:`_exact_step`, the per-row
@@ -18,10 +21,6 @@ complementarity hold by construction; what is solved is r(ν) = G F(ν) − T = 
   (ν·T − Σ wᵢ max(lᵢzᵢ, uᵢzᵢ) > accept·‖ν‖) stops the row as proven unattainable, and so does the
   facet margin of the attainable zonotope (:func:`_margin_outside`) for rows still open after
   eight iterations.
-
-* on a rank-deficient piece (J singular, relative determinant ≤ 1e-9) the closed forms of
-  :func:`._qp_dual._direction_from_J` per row: a null-space step to the first breakpoint where r has a
-  part in null(J), else −J⁺r.
 
 What the kernel does not treat it hands back (code ``GAVE_UP``) for the vectorised engine of
 :mod:`._qp_dual`: a singular start matrix G W⁻¹ Gᵀ, rows still open at the iteration limit.
