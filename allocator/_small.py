@@ -348,23 +348,21 @@ def _result(strategy, model, geo, gaze, cols, T, F, status, backend, certificate
     active = tuple(name for name, on in zip(names, d.active.tolist()) if on)
     negative = tuple(name for name, on in zip(names, d.negative.tolist()) if on)
     rnorm, internal, co, co_idx, objective = d.scalars.tolist()
-    per_muscle = (Fa[0], d.tensions, d.null)
-    per_axis = (Ta[0], produced, d.residual)
     for arr in (d.tensions, d.null, d.produced, d.residual):
         arr.flags.writeable = False
     return AllocationResult._trusted(
         muscles=names,
-        forces=per_muscle[0],
-        tensions=per_muscle[1],
-        torque=per_axis[0],
-        produced_torque=per_axis[1],
-        residual=per_axis[2],
+        forces=Fa[0],
+        tensions=d.tensions,
+        torque=Ta[0],
+        produced_torque=produced,
+        residual=d.residual,
         residual_norm=rnorm,
         status=status,
         active=active,
         negative=negative,
         bound=bound,
-        null_space_forces=per_muscle[2],
+        null_space_forces=d.null,
         internal_load=internal,
         co_contraction=co,
         co_contraction_index=co_idx,

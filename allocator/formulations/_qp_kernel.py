@@ -52,13 +52,12 @@ _FIRST_ITER = 8
 #: Relative determinant below which a piece's J counts as singular (``_qp_dual._direction_from_J``).
 _DET_REL = 1e-9
 
-_JIT, _INLINE = JIT, INLINE
 #: The adjugate and determinant of a symmetric 3×3 matrix: :func:`allocator._sym3.cofactors` itself,
 #: compiled (the one formula of the engine, the fast path and the kernels).
-_cofactors = njit(**_INLINE)(cofactors)
+_cofactors = njit(**INLINE)(cofactors)
 
 
-@njit(**_JIT)
+@njit(**JIT)
 def _sym_solve(j00, j01, j02, j11, j12, j22, rx, ry, rz):
     """J⁻¹ r for symmetric J (6 entries) by the adjugate; ok False when J fails the determinant test."""
     (c00, c01, c02, c11, c12, c22), det = _cofactors((j00, j01, j02, j11, j12, j22))
@@ -69,7 +68,7 @@ def _sym_solve(j00, j01, j02, j11, j12, j22, rx, ry, rz):
             (c02 * rx + c12 * ry + c22 * rz) / det, True)
 
 
-@njit(**_INLINE)
+@njit(**INLINE)
 def _gram(G, gk, iw, l, u, z, free_only):
     """J = Σᵢ gᵢgᵢᵀ/wᵢ (6 entries) over every muscle, or with ``free_only`` over the free set
     {i : lᵢ < zᵢ < uᵢ} (branch-free: the free set changes from row to row, a branch would be
@@ -87,7 +86,7 @@ def _gram(G, gk, iw, l, u, z, free_only):
     return j00, j01, j02, j11, j12, j22
 
 
-@njit(**_INLINE)
+@njit(**INLINE)
 def _state(G, gk, nx, ny, nz, T, iw, l, u, z, F):
     """z = W⁻¹Gᵀν, F = clip(z, l, u) into z, F (iw = 1/w; G[:, :, gk] is the row's G); returns
     r = G F − T and ‖r‖²."""
@@ -104,7 +103,7 @@ def _state(G, gk, nx, ny, nz, T, iw, l, u, z, F):
     return rx, ry, rz, rx * rx + ry * ry + rz * rz
 
 
-@njit(**_INLINE)
+@njit(**INLINE)
 def _dual(nx, ny, nz, T, w, z, F):
     """d(ν) = ν·T − Σ wᵢ (zᵢ − ½Fᵢ) Fᵢ."""
     s = nx * T[0] + ny * T[1] + nz * T[2]
@@ -113,7 +112,7 @@ def _dual(nx, ny, nz, T, w, z, F):
     return s
 
 
-@njit(**_INLINE)
+@njit(**INLINE)
 def _exact_step(G, gk, z, dx, dy, dz, T, w, l, u, ev, dv):
     """argmax over t ≥ 0 of d(ν + tΔ): φ'(t) = Δ·T − Σ wᵢ zdᵢ clip(zᵢ + t zdᵢ, lᵢ, uᵢ) is
     non-increasing and piecewise linear; walk its segments in event order to the root.
@@ -169,7 +168,7 @@ def _exact_step(G, gk, z, dx, dy, dz, T, w, l, u, ev, dv):
     return t if (math.isfinite(t) and t > 0.0) else 1e-3
 
 
-@njit(**_JIT)
+@njit(**JIT)
 def _direction(j00, j01, j02, j11, j12, j22, rx, ry, rz, scale):
     """``_qp_dual._direction_from_J`` for one row: the Newton direction −J⁺r, or the null-space
     direction −c·P_null r (c = ``scale``) where J is singular and r has a part in null(J).
@@ -214,7 +213,7 @@ def _direction(j00, j01, j02, j11, j12, j22, rx, ry, rz, scale):
     return djx, djy, djz, False
 
 
-@njit(**_JIT)
+@njit(**JIT)
 def _sym_solve_any(j00, j01, j02, j11, j12, j22, rx, ry, rz):
     """J⁻¹ r by the adjugate with no conditioning test (J + μeeᵀ of a rank-2 J is regular)."""
     (c00, c01, c02, c11, c12, c22), det = _cofactors((j00, j01, j02, j11, j12, j22))
@@ -222,7 +221,7 @@ def _sym_solve_any(j00, j01, j02, j11, j12, j22, rx, ry, rz):
             (c02 * rx + c12 * ry + c22 * rz) / det, True)
 
 
-@njit(**_INLINE)
+@njit(**INLINE)
 def _first_breakpoint(G, gk, z, dx, dy, dz, w, l, u):
     """Smallest t > 0 at which a muscle outside its box reaches it moving along W⁻¹GᵀΔ (a little past
     it, so that muscle is free at the next iterate); 1 when there is none."""
@@ -238,7 +237,7 @@ def _first_breakpoint(G, gk, z, dx, dy, dz, w, l, u):
     return t1 * (1.0 + 1e-9) + 1e-300 if math.isfinite(t1) else 1.0
 
 
-@njit(**_INLINE)
+@njit(**INLINE)
 def _margin_outside(G, gk, T, l, u, accept):
     """The facet margin test of :meth:`._qp_zonotope.Zonotope.margin` for one row: T lies more than
     ``accept`` (N·mm) beyond a facet plane of {G F : l ≤ F ≤ u} (normals ±gᵢ × gⱼ of the varying
@@ -283,7 +282,7 @@ def _margin_outside(G, gk, T, l, u, accept):
     return full_rank and best > accept
 
 
-@njit(**_INLINE)
+@njit(**INLINE)
 def _newton_row(G, gk, T, w, iw, l, u, target, accept, max_iter, detect_outside, F, z, z1, F1, ev, dv):
     """One row (G[:, :, gk], T (3,)); F (n,) output, z, z1, F1 (n,), ev, dv (2n,) scratch. Returns
     (‖r‖ N·mm, code). Row data are read by index (no array views in the row loop: a view made per
@@ -340,7 +339,7 @@ def _newton_row(G, gk, T, w, iw, l, u, target, accept, max_iter, detect_outside,
             F[i] = F1[i]
 
 
-@njit(**_JIT)
+@njit(**JIT)
 def _newton_all(G, T, w, l, u, target, accept, max_iter, detect_outside, F, res, code, work):
     """Every row; ``work`` (9n + 3,) scratch (the kernel allocates nothing)."""
     shared = G.shape[2] == 1
@@ -376,7 +375,7 @@ def newton_kernel(G: np.ndarray, T: np.ndarray, w: np.ndarray, l: np.ndarray, u:
     return F, res, code
 
 
-@njit(**_JIT)
+@njit(**JIT)
 def _newton_single(G, tx, ty, tz, w, l, u, target, accept, max_iter, detect_outside, F, work):
     n = w.size
     z, z1, F1, iw = work[0:n], work[n:2 * n], work[2 * n:3 * n], work[3 * n:4 * n]
