@@ -21,7 +21,7 @@ from allocator.opensim import (
 )
 
 # An unchanged copy of the UPAT model (CC BY 4.0, attribution in tests/data/upat/README.md).
-UPAT = Path(__file__).resolve().parents[1] / "data" / "upat" / "UPAT_Eye_Model_Passive_Pulleys_v3.osim"
+UPAT = Path(__file__).resolve().parents[2] / "data" / "upat" / "UPAT_Eye_Model_Passive_Pulleys_v3.osim"
 
 
 def _load(path=UPAT, **kw):

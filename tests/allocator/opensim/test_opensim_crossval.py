@@ -28,7 +28,7 @@ from allocator.opensim import OsimPluginWarning, strip_plugins, write_storage
 
 osim = pytest.importorskip("opensim")
 
-UPAT = Path(__file__).resolve().parents[1] / "data" / "upat" / "UPAT_Eye_Model_Passive_Pulleys_v3.osim"
+UPAT = Path(__file__).resolve().parents[2] / "data" / "upat" / "UPAT_Eye_Model_Passive_Pulleys_v3.osim"
 N_ORIENTATIONS = 40
 STRONG = 20.0
 
