@@ -4,9 +4,10 @@ from the forces alone (independent of the solver that produced them).
 The problem (per row; G (3, n) mm, T (3,) N·mm, F (n,) N, w (n,) 1/N², a (3,) 1/(N·mm)²)::
 
     phase 1   τ* = G F* with F* ∈ argmin Σₖ aₖ (G F − T)ₖ²   s.t. l ≤ F ≤ u
-    phase 2   min ½ Σᵢ wᵢ Fᵢ²   s.t.  G F = τ*,  l ≤ F ≤ u
+    phase 2   min ½ Σᵢ wᵢ Fᵢ² + Σᵢ cᵢ Fᵢ   s.t.  G F = τ*,  l ≤ F ≤ u
 
-(τ* = T when T is attainable). F is optimal iff, with d = a ⊙ (G F − T) and γ = Gᵀd:
+(τ* = T when T is attainable; c (n,) 1/N the linear term, zero unless given; l, u, c may differ
+from row to row). F is optimal iff, with d = a ⊙ (G F − T) and γ = Gᵀd:
 
 1. **box**: l ≤ F ≤ u;
 2. **torque** (attainable rows): ‖G F − T‖ ≤ the torque tolerance (the caller's, absolute, N·mm);
@@ -14,7 +15,7 @@ The problem (per row; G (3, n) mm, T (3,) N·mm, F (n,) N, w (n,) 1/N², a (3,) 
    bound, γᵢ ≤ 0 at an upper bound. Muscles with γᵢ ≠ 0 are fixed at their bound by phase 1; the
    rest (γᵢ = 0: *undetermined*) are what phase 2 may move;
 4. **phase 2** (on the undetermined muscles; all muscles when attainable): a multiplier ν ∈ R³ with
-   μᵢ = wᵢFᵢ − gᵢ·ν = 0 inside the box, μᵢ ≥ 0 at a lower and ≤ 0 at an upper bound. When the
+   μᵢ = wᵢFᵢ + cᵢ − gᵢ·ν = 0 (stationarity W F + c − Gᵀν − μ = 0) inside the box, μᵢ ≥ 0 at a lower and ≤ 0 at an upper bound. When the
    undetermined columns of an unattainable row are independent, G F = τ* fixes them: F is the only
    phase-1 solution and this condition holds trivially.
 
@@ -32,7 +33,7 @@ with), so one threshold serves every weight, axis weight and torque magnitude:
 * phase 1: |γᵢ| relative to pᵢ = Σₖ |Gₖᵢ| aₖ (Σⱼ |Gₖⱼ| s_F + |Tₖ|) — every term of gᵢ·d expanded —
   and a separation proof that T is unattainable (the duality gap of phase 1 below half the squared
   residual; :func:`phase1_violation`);
-* phase 2: |μᵢ| relative to cᵢ = wᵢ s_F + Σₖ |Gₖᵢ| |νₖ|.
+* phase 2: |μᵢ| relative to wᵢ s_F + |cᵢ| + Σₖ |Gₖᵢ| |νₖ|.
 
 The certificate of a row is the largest of these relative violations (dimensionless); the row is
 certified when it is ≤ ``THRESHOLDS.kkt`` and (attainable rows) the torque is within tolerance.
@@ -92,7 +93,13 @@ def _scaled_norm(x: np.ndarray, axis: int) -> np.ndarray:
 
 
 # ------------------------------------------------------------------ vectorised terms (rows last)
-# Layout: G (3, n) shared or (3, n, m) per row; T (3, m); F (n, m); l, u, w (n,); a (3,).
+# Layout: G (3, n) shared or (3, n, m) per row; T (3, m); F (n, m); w (n,); l, u (n,) shared or
+# (n, m) per row; a (3,).
+def _cols(x: np.ndarray) -> np.ndarray:
+    """A per-muscle quantity, (n,) shared or (n, m) per row, as an array that broadcasts with (n, m)."""
+    return x[:, None] if x.ndim == 1 else x
+
+
 def _torque(G: np.ndarray, F: np.ndarray) -> np.ndarray:
     return G @ F if G.ndim == 2 else np.einsum("anm,nm->am", G, F)
 
@@ -103,7 +110,8 @@ def _gradient(G: np.ndarray, d: np.ndarray) -> np.ndarray:
 
 def force_scale(F: np.ndarray, l: np.ndarray, u: np.ndarray) -> np.ndarray:
     """(m,) s_F = max(|lᵢ|, |uᵢ|, |Fᵢ|) over the muscles (N), at least the smallest normal float."""
-    b = float(np.max(np.maximum(np.abs(l), np.where(np.isfinite(u), np.abs(u), 0.0)), initial=0.0))
+    b = np.max(np.maximum(np.abs(_cols(l)), np.where(np.isfinite(_cols(u)), np.abs(_cols(u)), 0.0)), axis=0,
+               initial=0.0)
     return np.maximum(np.maximum(np.max(np.abs(F), axis=0), b), _TINY)
 
 
@@ -111,11 +119,12 @@ def near_bounds(F: np.ndarray, l: np.ndarray, u: np.ndarray, force_tol: float,
                 th: Thresholds = THRESHOLDS) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(near lower, near upper, pinned) masks (n, m): within max(force_tol, th.bound·(u − l)) of the
     bound. A pinned muscle (l = u) counts as near both (it takes part in no sign condition)."""
-    span = np.maximum(u - l, 0.0)
-    pinned = np.broadcast_to((span <= 0)[:, None], F.shape)
-    eps = np.maximum(force_tol, th.bound * span)[:, None]
-    near_l = ((F - l[:, None]) <= eps) | pinned
-    near_u = ((u[:, None] - F) <= eps) | pinned
+    lc, uc = _cols(l), _cols(u)
+    span = np.maximum(uc - lc, 0.0)
+    pinned = np.broadcast_to(span <= 0, F.shape)
+    eps = np.maximum(force_tol, th.bound * span)
+    near_l = ((F - lc) <= eps) | pinned
+    near_u = ((uc - F) <= eps) | pinned
     return near_l, near_u, pinned
 
 
@@ -127,7 +136,7 @@ def _sign_violation(x: np.ndarray, near_l: np.ndarray, near_u: np.ndarray) -> np
 
 def box_violation(F: np.ndarray, l: np.ndarray, u: np.ndarray) -> np.ndarray:
     """(m,) largest box violation relative to the force scale s_F."""
-    v = np.maximum(np.max(np.maximum(l[:, None] - F, F - u[:, None]), axis=0), 0.0)
+    v = np.maximum(np.max(np.maximum(_cols(l) - F, F - _cols(u)), axis=0), 0.0)
     return v / force_scale(F, l, u)
 
 
@@ -160,7 +169,7 @@ def phase1_violation(G: np.ndarray, T: np.ndarray, F: np.ndarray, l: np.ndarray,
     # what exceeds it counts towards the gap (with axis weights spanning 1e12, that rounding is
     # the size of the true gradient, and the proof is as strong as floating point allows).
     noise = 2.0 * (F.shape[0] + 3) * np.finfo(float).eps * p
-    terms = (u[:, None] - F) * np.maximum(gp - noise, 0.0) + (F - l[:, None]) * np.maximum(-gp - noise, 0.0)
+    terms = (_cols(u) - F) * np.maximum(gp - noise, 0.0) + (F - _cols(l)) * np.maximum(-gp - noise, 0.0)
     gap = np.sum(np.where(pinned, 0.0, np.maximum(terms, 0.0)), axis=0)
     r2 = np.sum(e * r, axis=0)
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -177,8 +186,9 @@ def phase1_violation(G: np.ndarray, T: np.ndarray, F: np.ndarray, l: np.ndarray,
 
 # ------------------------------------------------------------------ phase 2 (per row)
 def _multiplier_violation(G: np.ndarray, wF: np.ndarray, w: np.ndarray, sF: float, rows: np.ndarray,
-                          near_l: np.ndarray, near_u: np.ndarray) -> float:
-    """min over ν of maxᵢ violation(μᵢ)/cᵢ over the muscles ``rows`` (condition 4), one row.
+                          near_l: np.ndarray, near_u: np.ndarray, lin: np.ndarray | None = None) -> float:
+    """min over ν of maxᵢ violation(μᵢ)/cᵢ over the muscles ``rows`` (condition 4), one row;
+    ``wF`` is W F + c (the objective's gradient), ``lin`` |c| (part of the scale cᵢ) or None.
 
     ν is first estimated by least squares on the muscles inside their box (scaled by 1/√wᵢ, the
     metric of the objective); cᵢ uses that estimate. If the estimate does not certify (ν not unique:
@@ -194,8 +204,10 @@ def _multiplier_violation(G: np.ndarray, wF: np.ndarray, w: np.ndarray, sF: floa
     sw = np.sqrt(w[src])
     nu0, *_ = np.linalg.lstsq((G[:, src] / sw).T, wF[src] / sw, rcond=None)
 
+    base = w[idx] * sF if lin is None else w[idx] * sF + lin[idx]
+
     def relviol(nu: np.ndarray) -> float:
-        c = w[idx] * sF + np.abs(Gi).T @ np.abs(nu)
+        c = base + np.abs(Gi).T @ np.abs(nu)
         mu = wF[idx] - Gi.T @ nu
         v = _sign_violation(mu[:, None], near_l[idx, None], near_u[idx, None])[:, 0]
         return float(np.max(v / np.maximum(c, _TINY)))
@@ -205,7 +217,7 @@ def _multiplier_violation(G: np.ndarray, wF: np.ndarray, w: np.ndarray, sF: floa
         return v0
     from scipy.optimize import linprog
 
-    c = np.maximum(w[idx] * sF + np.abs(Gi).T @ np.abs(nu0), _TINY)
+    c = np.maximum(base + np.abs(Gi).T @ np.abs(nu0), _TINY)
     A, b = [], []
     for k, i in enumerate(idx):
         g, r = G[:, i] / c[k], wF[i] / c[k]
@@ -226,8 +238,9 @@ def _multiplier_violation(G: np.ndarray, wF: np.ndarray, w: np.ndarray, sF: floa
 
 def certify_rows(G: np.ndarray, T: np.ndarray, F: np.ndarray, w: np.ndarray, l: np.ndarray, u: np.ndarray,
                  a: np.ndarray, torque_tol: np.ndarray, force_tol: float,
-                 th: Thresholds = THRESHOLDS) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Certificate of N rows, G (N|1, 3, n), T (N, 3), F (N, n); ``torque_tol`` (N,) N·mm absolute.
+                 th: Thresholds = THRESHOLDS, linear: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Certificate of N rows, G (N|1, 3, n), T (N, 3), F (N, n); ``torque_tol`` (N,) N·mm absolute;
+    l, u (n,) or (N, n) N; ``linear`` c None, (n,) or (N, n) 1/N.
 
     Attainability is decided here, from the forces: a row is attainable iff ‖G F − T‖ ≤ torque_tol.
     Returns (certificate (N,) dimensionless, attainable (N,), certified (N,)). Non-finite forces are
@@ -237,6 +250,10 @@ def certify_rows(G: np.ndarray, T: np.ndarray, F: np.ndarray, w: np.ndarray, l: 
     Fc = np.where(finite[:, None], F, 0.0).T  # (n, N)
     Gc = G[0] if G.shape[0] == 1 else np.transpose(G, (1, 2, 0))
     Tc = T.T
+    l, u = np.asarray(l, dtype=float), np.asarray(u, dtype=float)
+    if l.ndim == 2 or u.ndim == 2:  # per row: both (n, N), rows last
+        l, u = np.broadcast_to(l, (N, n)).T, np.broadcast_to(u, (N, n)).T
+    cl = None if linear is None else np.broadcast_to(np.asarray(linear, dtype=float), (N, n))
     resid = safe_norm(_torque(Gc, Fc) - Tc, axis=0)
     attainable = resid <= torque_tol
     box = box_violation(Fc, l, u)
@@ -254,7 +271,9 @@ def certify_rows(G: np.ndarray, T: np.ndarray, F: np.ndarray, w: np.ndarray, l: 
             k = int(rows.sum())
             if k == 0 or (k <= 3 and np.linalg.matrix_rank(Gi[:, rows], tol=1e-9 * np.abs(Gi[:, rows]).max()) == k):
                 continue  # G F = τ* fixes the undetermined muscles: the phase-1 solution is unique
-        mv = _multiplier_violation(Gi, w * Fc[:, i], w, float(sF[i]), rows, near_l[:, i], near_u[:, i])
+        grad = w * Fc[:, i] if cl is None else w * Fc[:, i] + cl[i]
+        mv = _multiplier_violation(Gi, grad, w, float(sF[i]), rows, near_l[:, i], near_u[:, i],
+                                   None if cl is None else np.abs(cl[i]))
         kkt[i] = max(kkt[i], mv)
     kkt = np.where(finite, kkt, np.inf)
     ok = finite & (kkt <= th.kkt)
@@ -273,12 +292,15 @@ def kkt_violation(
     *,
     attainable: bool = True,
     tol: float = 1e-9,
+    linear: np.ndarray | None = None,
 ) -> float:
     """Certificate of one row (G (3, n), T (3,), F (n,)): the largest relative violation of the
-    optimality conditions (module doc). ``attainable`` says which problem F claims to solve
+    optimality conditions (module doc); ``linear`` c (n,) 1/N the objective's linear term (none by
+    default). ``attainable`` says which problem F claims to solve
     (the torque term counts relative to 1 + ‖T‖); ``tol`` is the force tolerance (N) for at-bound."""
     a = np.ones(3) if axis_weights is None else np.asarray(axis_weights, dtype=float)
     T = np.asarray(T, dtype=float)
     tt = np.array([np.inf if attainable else 0.0])
-    cert, att, _ = certify_rows(np.asarray(G, float)[None], T[None], np.asarray(F, float)[None], w, l, u, a, tt, tol)
+    cert, att, _ = certify_rows(np.asarray(G, float)[None], T[None], np.asarray(F, float)[None], w, l, u, a, tt, tol,
+                                linear=None if linear is None else np.asarray(linear, dtype=float))
     return float(cert[0])

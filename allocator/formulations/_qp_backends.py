@@ -76,11 +76,12 @@ class RowBackend(Backend):
     def __init__(self, name: str, description: str):
         self.name, self.description = name, description
 
-    def row(self, G, T, w, l, u, a, tol):
-        """(x or None, attainable) on non-pinned muscles; ``tol`` the absolute torque tolerance, N·mm."""
+    def row(self, G, T, w, l, u, a, tol, c=None):
+        """(x or None, attainable) on non-pinned muscles; ``tol`` the absolute torque tolerance, N·mm;
+        c the linear term (1/N) or None."""
         if self.name == "cvxpy":
-            return _cvxpy_row(G, T, w, l, u, a, tol)
-        return _qpsolvers_row(self.name, G, T, w, l, u, a, tol)
+            return _cvxpy_row(G, T, w, l, u, a, tol, c)
+        return _qpsolvers_row(self.name, G, T, w, l, u, a, tol, c)
 
     def solve(self, qp: BoundedQP) -> QPSolution:
         N, n = qp.n_rows, qp.n_muscles
@@ -89,33 +90,36 @@ class RowBackend(Backend):
         tt = qp.torque_tol
         got = np.zeros(N, dtype=bool)
         for i in range(N):
-            x, _ = row(qp.G_row(i), qp.T[i], qp.weights, qp.lower, qp.upper, qp.axis_weights, float(tt[i]))
+            x, _ = row(qp.G_row(i), qp.T[i], qp.weights, qp.lower_row(i), qp.upper_row(i), qp.axis_weights,
+                       float(tt[i]), None if qp.linear is None else qp.linear_row(i))
             if x is not None:
                 out.forces[i], got[i] = x, True
         idx = np.flatnonzero(got)
         if idx.size:
-            G = qp.G if qp.shared else qp.G[idx]
-            cert, att, ok = certify_rows(G, qp.T[idx], out.forces[idx], qp.weights, qp.lower, qp.upper,
-                                         qp.axis_weights, tt[idx], qp.tolerances.force_N)
+            sub = qp.subset(idx)
+            cert, att, ok = certify_rows(sub.G, sub.T, out.forces[idx], qp.weights, sub.lower, sub.upper,
+                                         qp.axis_weights, tt[idx], qp.tolerances.force_N, linear=sub.linear)
             out.certificate[idx], out.attainable[idx], out.solved[idx] = cert, att, ok
         return out
 
 
 def solve_row_with(backend: str):
-    """Row solver ``f(G, T, w, l, u, a, tol) -> (F or None, attainable)`` of a registered per-row
-    backend on the full muscle set (pinned muscles eliminated; answers validated by :func:`accept`)."""
+    """Row solver ``f(G, T, w, l, u, a, tol, c=None) -> (F or None, attainable)`` of a registered
+    per-row backend on the full muscle set (pinned muscles eliminated; answers validated by
+    :func:`accept`; c (n,) 1/N the linear term)."""
     be = get_backend(backend)
     if not isinstance(be, RowBackend):
         raise UnknownBackendError("backend", f"{backend!r} is not a per-row backend",
                                   choices=[b for b in available_backends() if isinstance(get_backend(b), RowBackend)])
 
-    def solve(G, T, w, l, u, a, tol):
+    def solve(G, T, w, l, u, a, tol, c=None):
         var = u - l > 0
         F = l.copy()
         if not var.any():
             return F, bool(np.linalg.norm(G @ F - T) <= tol)
         try:
-            x, att = be.row(G[:, var], T - G[:, ~var] @ l[~var], w[var], l[var], u[var], a, tol)
+            x, att = be.row(G[:, var], T - G[:, ~var] @ l[~var], w[var], l[var], u[var], a, tol,
+                            None if c is None else c[var])
         except Exception:  # noqa: BLE001 - a third-party solver that raises is a failed row: the reference answers
             return None, False
         x = accept(x, l[var], u[var])
@@ -128,13 +132,13 @@ def solve_row_with(backend: str):
 
 
 # ------------------------------------------------------------------ qpsolvers
-def _qp_solve(solver: str, P, A, b, lb, ub) -> np.ndarray | None:
+def _qp_solve(solver: str, P, A, b, lb, ub, q=None) -> np.ndarray | None:
     from qpsolvers import Problem, solve_problem
     from scipy.sparse import csc_matrix
 
     if solver in _SPARSE:
         P, A = csc_matrix(P), csc_matrix(A)
-    prob = Problem(P=P, q=np.zeros(P.shape[0]), A=A, b=b, lb=lb, ub=ub)
+    prob = Problem(P=P, q=np.zeros(P.shape[0]) if q is None else q, A=A, b=b, lb=lb, ub=ub)
     try:
         with warnings.catch_warnings():
             # Infeasibility is expected for unattainable torques; the status tells us.
@@ -153,8 +157,8 @@ class _Qpsolvers:
     def __init__(self, solver: str):
         self.name = solver
 
-    def effort(self, G, tau, w, l, u):
-        return _qp_solve(self.name, np.diag(w), G, tau, l, u)
+    def effort(self, G, tau, w, l, u, c=None):
+        return _qp_solve(self.name, np.diag(w), G, tau, l, u, c)
 
     def least_residual(self, G, T, a, l, u):
         # min Σ aₖ sₖ²  s.t.  G x + s = T, l ≤ x ≤ u  (x, s) — the slack form every QP solver takes.
@@ -169,9 +173,9 @@ class _Qpsolvers:
         return None if y is None else y[:m]
 
 
-def _qpsolvers_row(solver: str, G, T, w, l, u, a, tol):
+def _qpsolvers_row(solver: str, G, T, w, l, u, a, tol, c=None):
     """One row through qpsolvers' ``solver`` (the two-phase driver); (x or None, attainable)."""
-    return two_phase(_Qpsolvers(solver), G, T, w, l, u, a, tol)
+    return two_phase(_Qpsolvers(solver), G, T, w, l, u, a, tol, c)
 
 
 # ------------------------------------------------------------------ cvxpy
@@ -189,9 +193,11 @@ class _CvxpyCache:
 
             x = cp.Variable(m)
             Gp, Tp, sw = cp.Parameter((r, m)), cp.Parameter(r), cp.Parameter(m, nonneg=True)
-            lp, up = cp.Parameter(m), cp.Parameter(m)
-            prob = cp.Problem(cp.Minimize(cp.sum_squares(cp.multiply(sw, x))), [Gp @ x == Tp, x >= lp, x <= up])
-            self._effort[(r, m)] = (x, Gp, Tp, sw, lp, up, prob)
+            lp, up, cq = cp.Parameter(m), cp.Parameter(m), cp.Parameter(m)
+            # Σ wᵢxᵢ² + 2 cᵀx = 2 (½ xᵀWx + cᵀx)
+            prob = cp.Problem(cp.Minimize(cp.sum_squares(cp.multiply(sw, x)) + 2 * cq @ x),
+                              [Gp @ x == Tp, x >= lp, x <= up])
+            self._effort[(r, m)] = (x, Gp, Tp, sw, lp, up, cq, prob)
         return self._effort[(r, m)]
 
     def error(self, m: int):
@@ -213,11 +219,12 @@ _CVXPY_KW = {"tol_feas": 1e-11, "tol_gap_abs": 1e-11, "tol_gap_rel": 1e-11}
 class _Cvxpy:
     name = "cvxpy"
 
-    def effort(self, G, tau, w, l, u):
+    def effort(self, G, tau, w, l, u, c=None):
         import cvxpy as cp
 
-        x, Gp, Tp, sw, lp, up, prob = _CVXPY.effort(*G.shape)
+        x, Gp, Tp, sw, lp, up, cq, prob = _CVXPY.effort(*G.shape)
         Gp.value, Tp.value, sw.value, lp.value, up.value = G, tau, np.sqrt(w), l, u
+        cq.value = np.zeros(w.size) if c is None else c
         try:
             prob.solve(solver=cp.CLARABEL, **_CVXPY_KW)
         except cp.error.SolverError:
@@ -239,9 +246,9 @@ class _Cvxpy:
         return None if x.value is None else np.asarray(x.value, dtype=float)
 
 
-def _cvxpy_row(G, T, w, l, u, a, tol):
+def _cvxpy_row(G, T, w, l, u, a, tol, c=None):
     """One row through cvxpy with Clarabel (the two-phase driver); (x or None, attainable)."""
-    return two_phase(_Cvxpy(), G, T, w, l, u, a, tol)
+    return two_phase(_Cvxpy(), G, T, w, l, u, a, tol, c)
 
 
 # ------------------------------------------------------------------ registry

@@ -65,6 +65,8 @@ def solve_exact(qp: BoundedQP, *, max_iter: int = 40) -> QPSolution:
     scale = qp.torque_scale
     tol_abs = qp.torque_tol
     target = newton_target(qp, scale)
+    if qp.extended:
+        return _solve_extended(qp, out, target, max_iter)
     if shared:
         _, zon = shared_setup(G[0], qp.weights, l, qp.upper, qp.axis_weights)
         # The facet margin costs one small matrix product per row; rows it proves outside skip Newton.
@@ -94,32 +96,52 @@ def solve_exact(qp: BoundedQP, *, max_iter: int = 40) -> QPSolution:
 
 def newton_target(qp: BoundedQP, scale: np.ndarray) -> np.ndarray:
     """(N,) torque residual Newton aims at, N·mm: tol·‖T‖ (scale-free, so tiny torques are solved as
-    accurately as large ones), plus the rounding of G l when lower bounds are nonzero."""
+    accurately as large ones), plus the rounding of G F when lower bounds or a linear term make the
+    forces nonzero at zero torque (Σ ‖gₖ‖ (|lₖ| + min(|cₖ|/wₖ, |uₖ|)))."""
     target = qp.tolerances.torque_rel * (scale - 1.0)
     l = qp.lower
-    if np.any(l):
-        # Σ ‖gₖ‖ |lₖ| per row (G (N|1, 3, n))
-        gl = np.sqrt(np.sum(qp.G * qp.G, axis=1)) @ np.abs(l)
+    size = np.abs(l) if np.any(l) else None
+    if qp.linear is not None:
+        pull = np.minimum(np.abs(qp.linear) / qp.weights, np.abs(qp.upper))
+        size = pull if size is None else size + pull
+    if size is not None:
+        gn = np.sqrt(np.sum(qp.G * qp.G, axis=1))  # (N|1, n)
+        gl = np.sum(gn * size, axis=1) if size.ndim == 2 else gn @ size
         target = target + 100 * np.finfo(float).eps * gl
     return target
+
+
+def _solve_extended(qp: BoundedQP, out: QPSolution, target: np.ndarray, max_iter: int) -> QPSolution:
+    """Per-row bounds or a linear term: the compiled kernel with its separation tests on every row;
+    the rows it does not answer (unattainable, or given up) are left unsolved for the reference."""
+    G, T = qp.G, qp.T
+    F, res, code = _kernel_rows(G, T, qp, target, qp.torque_tol, max_iter, True)
+    good = code == CONVERGED
+    out.forces[good] = F[good]
+    out.certificate[good] = res[good] / qp.torque_scale[good]
+    out.solved[good] = True
+    return out
 
 
 def _kernel_rows(G, T, qp: BoundedQP, target, accept, max_iter: int, detect_outside: bool):
     """The compiled kernel over the rows, in threads of ≥ MIN_CHUNK rows when ``ALLOCATOR_THREADS``
     allows (the kernel releases the GIL)."""
-    w, l, u = qp.weights, qp.lower, qp.upper
+    w, l, u, c = qp.weights, qp.lower, qp.upper, qp.linear
     N = T.shape[0]
     workers = min(worker_count(), max(1, N // MIN_CHUNK))
     if workers <= 1:
-        return newton_kernel(G, T, w, l, u, target, accept, max_iter, detect_outside)
+        return newton_kernel(G, T, w, l, u, target, accept, max_iter, detect_outside, c)
     edges = np.linspace(0, N, workers + 1).round().astype(int)
     parts = list(zip(edges[:-1], edges[1:]))
     shared = G.shape[0] == 1
 
     def one(p):
         s, e = p
-        return newton_kernel(G if shared else G[s:e], T[s:e], w, l, u, target[s:e], accept[s:e], max_iter,
-                             detect_outside)
+        return newton_kernel(G if shared else G[s:e], T[s:e], w, part(l, s, e), part(u, s, e), target[s:e],
+                             accept[s:e], max_iter, detect_outside, None if c is None else part(c, s, e))
+
+    def part(x, s, e):
+        return x if x.ndim == 1 else x[s:e]
 
     with ThreadPoolExecutor(workers) as pool:
         got = list(pool.map(one, parts))

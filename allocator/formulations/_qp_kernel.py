@@ -1,12 +1,14 @@
 """Compiled row kernel of the ``dual_newton`` engine: the dual semi-smooth Newton method of
 :mod:`._qp_dual` for one row at a time, in one compiled pass over the rows (numba).
 
-    minimise ½ Σ wᵢ Fᵢ²   subject to  G F = T,  l ≤ F ≤ u        (per row; G (3, n), mm; T N·mm; F N)
+    minimise ½ Σ wᵢ Fᵢ² + Σ cᵢ Fᵢ   subject to  G F = T,  l ≤ F ≤ u
+    (per row; G (3, n), mm; T N·mm; F N; w 1/N²; c 1/N; l, u and c shared or one per row)
 
-Per row, with z = W⁻¹Gᵀν and F(ν) = clip(z, l, u) (stationarity, dual feasibility and
-complementarity hold by construction; what is solved is r(ν) = G F(ν) − T = 0):
+Per row, with z = W⁻¹(Gᵀν − c) and F(ν) = clip(z, l, u) (stationarity W F + c − Gᵀν − μ = 0, dual
+feasibility and complementarity hold by construction; what is solved is r(ν) = G F(ν) − T = 0):
 
-* start ν₀ = (G W⁻¹ Gᵀ)⁻¹ T (the unconstrained optimum's multiplier);
+* start ν₀ = (G W⁻¹ Gᵀ)⁻¹ (T + G W⁻¹ c) (the unconstrained optimum's multiplier), or a caller's ν
+  (:func:`qp_row`'s warm start);
 * on the current free set S = {i : lᵢ < zᵢ < uᵢ}, the Newton step Δ = −J⁻¹ r with
   J = Σ_{i∈S} gᵢgᵢᵀ/wᵢ in closed form (3×3 adjugate, :mod:`allocator._sym3`'s formula), which lands
   exactly on the piece's solution;
@@ -18,7 +20,7 @@ complementarity hold by construction; what is solved is r(ν) = G F(ν) − T = 
   quadratic in t with at most 2n breakpoints, maximised exactly: :func:`_exact_step`, the per-row
   form of :func:`._qp_dual.exact_step`);
 * with ``detect_outside`` a multiplier that separates T from the attainable set
-  (ν·T − Σ wᵢ max(lᵢzᵢ, uᵢzᵢ) > accept·‖ν‖) stops the row as proven unattainable, and so does the
+  (ν·T − Σ max(lᵢ gᵢ·ν, uᵢ gᵢ·ν) > accept·‖ν‖) stops the row as proven unattainable, and so does the
   facet margin of the attainable zonotope (:func:`_margin_outside`) for rows still open after
   eight iterations.
 
@@ -42,7 +44,7 @@ from numba import njit
 from .._compiled import INLINE, JIT, component_major, readonly
 from .._sym3 import cofactors
 
-__all__ = ["newton_kernel", "newton_one", "CONVERGED", "OUTSIDE", "GAVE_UP"]
+__all__ = ["newton_kernel", "newton_one", "qp_row", "row_work_size", "CONVERGED", "OUTSIDE", "GAVE_UP"]
 
 #: Row codes returned by :func:`newton_kernel`.
 CONVERGED, OUTSIDE, GAVE_UP = 0, 1, 2
@@ -87,13 +89,13 @@ def _gram(G, gk, iw, l, u, z, free_only):
 
 
 @njit(**INLINE)
-def _state(G, gk, nx, ny, nz, T, iw, l, u, z, F):
-    """z = W⁻¹Gᵀν, F = clip(z, l, u) into z, F (iw = 1/w; G[:, :, gk] is the row's G); returns
-    r = G F − T and ‖r‖²."""
+def _state(G, gk, nx, ny, nz, T, iw, l, u, c, z, F):
+    """z = W⁻¹(Gᵀν − c), F = clip(z, l, u) into z, F (iw = 1/w; G[:, :, gk] is the row's G; c the
+    linear term); returns r = G F − T and ‖r‖²."""
     rx, ry, rz = -T[0], -T[1], -T[2]
     for i in range(iw.size):
         gx, gy, gz = G[0, i, gk], G[1, i, gk], G[2, i, gk]
-        zi = (gx * nx + gy * ny + gz * nz) * iw[i]
+        zi = (gx * nx + gy * ny + gz * nz - c[i]) * iw[i]
         fi = min(max(zi, l[i]), u[i])
         z[i] = zi
         F[i] = fi
@@ -105,7 +107,8 @@ def _state(G, gk, nx, ny, nz, T, iw, l, u, z, F):
 
 @njit(**INLINE)
 def _dual(nx, ny, nz, T, w, z, F):
-    """d(ν) = ν·T − Σ wᵢ (zᵢ − ½Fᵢ) Fᵢ."""
+    """d(ν) = ν·T − Σ wᵢ (zᵢ − ½Fᵢ) Fᵢ (= ν·T + Σ min over the box of ½wᵢFᵢ² + (cᵢ − gᵢ·ν)Fᵢ, with
+    z = W⁻¹(Gᵀν − c): the linear term enters through z only)."""
     s = nx * T[0] + ny * T[1] + nz * T[2]
     for i in range(w.size):
         s -= w[i] * (z[i] - 0.5 * F[i]) * F[i]
@@ -283,26 +286,41 @@ def _margin_outside(G, gk, T, l, u, accept):
 
 
 @njit(**INLINE)
-def _newton_row(G, gk, T, w, iw, l, u, target, accept, max_iter, detect_outside, F, z, z1, F1, ev, dv):
-    """One row (G[:, :, gk], T (3,)); F (n,) output, z, z1, F1 (n,), ev, dv (2n,) scratch. Returns
-    (‖r‖ N·mm, code). Row data are read by index (no array views in the row loop: a view made per
-    row costs reference counting that the compiler cannot prune)."""
+def _newton_row(G, gk, T, w, iw, l, u, c, target, accept, max_iter, detect_outside, nu, warm, F, z, z1, F1, ev, dv):
+    """One row (G[:, :, gk], T (3,), bounds l, u and linear term c (n,)); F (n,) output, nu (3,) the
+    multiplier (the start when ``warm``, the final ν on return), z, z1, F1 (n,), ev, dv (2n,)
+    scratch. Returns (‖r‖ N·mm, code). Row data are read by index (no array views in the row loop: a
+    view made per row costs reference counting that the compiler cannot prune)."""
     n = w.size
     j00, j01, j02, j11, j12, j22 = _gram(G, gk, iw, l, u, z, False)
     scale = 3.0 / max(j00 + j11 + j22, 1e-300)
-    nx, ny, nz, ok = _sym_solve(j00, j01, j02, j11, j12, j22, T[0], T[1], T[2])
-    if not ok:
-        return np.nan, GAVE_UP
-    rx, ry, rz, rn2 = _state(G, gk, nx, ny, nz, T, iw, l, u, z, F)
+    if warm:
+        nx, ny, nz = nu[0], nu[1], nu[2]
+    else:
+        # the unconstrained optimum's multiplier: G W⁻¹ (Gᵀν − c) = T
+        bx, by, bz = T[0], T[1], T[2]
+        for i in range(n):
+            if c[i] != 0.0:
+                ci = c[i] * iw[i]
+                bx += G[0, i, gk] * ci
+                by += G[1, i, gk] * ci
+                bz += G[2, i, gk] * ci
+        nx, ny, nz, ok = _sym_solve(j00, j01, j02, j11, j12, j22, bx, by, bz)
+        if not ok:
+            return np.nan, GAVE_UP
+    rx, ry, rz, rn2 = _state(G, gk, nx, ny, nz, T, iw, l, u, c, z, F)
     tol2 = target * target
     it = 0
     while True:
+        nu[0], nu[1], nu[2] = nx, ny, nz
         if rn2 <= tol2:
             return math.sqrt(rn2), CONVERGED
         if detect_outside:
+            # ν separates T from {G F : l ≤ F ≤ u} (gᵢ·ν = wᵢzᵢ + cᵢ)
             sep = nx * T[0] + ny * T[1] + nz * T[2]
             for i in range(n):
-                sep -= w[i] * max(l[i] * z[i], u[i] * z[i])
+                gv = w[i] * z[i] + c[i]
+                sep -= max(l[i] * gv, u[i] * gv)
             if sep > accept * math.sqrt(nx * nx + ny * ny + nz * nz):
                 return math.sqrt(rn2), OUTSIDE
             # Rows still open after a few iterations get the facet margin test (as the vectorised
@@ -320,10 +338,10 @@ def _newton_row(G, gk, T, w, iw, l, u, target, accept, max_iter, detect_outside,
             # muscles do not move): go exactly there, an ascent step that frees that muscle.
             t = _first_breakpoint(G, gk, z, dx, dy, dz, w, l, u)
             mx, my, mz = nx + t * dx, ny + t * dy, nz + t * dz
-            sx, sy, sz, sn2 = _state(G, gk, mx, my, mz, T, iw, l, u, z1, F1)
+            sx, sy, sz, sn2 = _state(G, gk, mx, my, mz, T, iw, l, u, c, z1, F1)
         else:
             mx, my, mz = nx + dx, ny + dy, nz + dz
-            sx, sy, sz, sn2 = _state(G, gk, mx, my, mz, T, iw, l, u, z1, F1)
+            sx, sy, sz, sn2 = _state(G, gk, mx, my, mz, T, iw, l, u, c, z1, F1)
             if sn2 > tol2:
                 d0 = _dual(nx, ny, nz, T, w, z, F)
                 d1 = _dual(mx, my, mz, T, w, z1, F1)
@@ -331,7 +349,7 @@ def _newton_row(G, gk, T, w, iw, l, u, target, accept, max_iter, detect_outside,
                 if d1 < d0 + _ARMIJO * slope - 1e-13 * (abs(d0) + 1.0):
                     t = _exact_step(G, gk, z, dx, dy, dz, T, w, l, u, ev, dv)
                     mx, my, mz = nx + t * dx, ny + t * dy, nz + t * dz
-                    sx, sy, sz, sn2 = _state(G, gk, mx, my, mz, T, iw, l, u, z1, F1)
+                    sx, sy, sz, sn2 = _state(G, gk, mx, my, mz, T, iw, l, u, c, z1, F1)
         nx, ny, nz = mx, my, mz
         rx, ry, rz, rn2 = sx, sy, sz, sn2
         for i in range(n):
@@ -340,27 +358,49 @@ def _newton_row(G, gk, T, w, iw, l, u, target, accept, max_iter, detect_outside,
 
 
 @njit(**JIT)
-def _newton_all(G, T, w, l, u, target, accept, max_iter, detect_outside, F, res, code, work):
-    """Every row; ``work`` (9n + 3,) scratch (the kernel allocates nothing)."""
+def _newton_all(G, T, w, L, U, C, target, accept, max_iter, detect_outside, F, res, code, work):
+    """Every row; L, U, C (1 | m, n) bounds and linear term, shared or per row; ``work`` (12n + 6,)
+    scratch (the kernel allocates nothing)."""
     shared = G.shape[2] == 1
     n = w.size
     z, z1, F1, Fk, iw = work[0:n], work[n:2 * n], work[2 * n:3 * n], work[3 * n:4 * n], work[4 * n:5 * n]
     ev, dv, Tk = work[5 * n:7 * n], work[7 * n:9 * n], work[9 * n:9 * n + 3]
+    lk, uk, ck = work[9 * n + 3:10 * n + 3], work[10 * n + 3:11 * n + 3], work[11 * n + 3:12 * n + 3]
+    nu = work[12 * n + 3:12 * n + 6]
+    per_l, per_u, per_c = L.shape[0] > 1, U.shape[0] > 1, C.shape[0] > 1
     for i in range(n):
         iw[i] = 1.0 / w[i]
+        lk[i], uk[i], ck[i] = L[0, i], U[0, i], C[0, i]
     for k in range(T.shape[0]):
         Tk[0], Tk[1], Tk[2] = T[k, 0], T[k, 1], T[k, 2]
-        res[k], code[k] = _newton_row(G, 0 if shared else k, Tk, w, iw, l, u, target[k], accept[k], max_iter,
-                                      detect_outside, Fk, z, z1, F1, ev, dv)
+        # per-row data copied into scratch (no per-row views: see _newton_row)
+        if per_l:
+            for i in range(n):
+                lk[i] = L[k, i]
+        if per_u:
+            for i in range(n):
+                uk[i] = U[k, i]
+        if per_c:
+            for i in range(n):
+                ck[i] = C[k, i]
+        res[k], code[k] = _newton_row(G, 0 if shared else k, Tk, w, iw, lk, uk, ck, target[k], accept[k], max_iter,
+                                      detect_outside, nu, False, Fk, z, z1, F1, ev, dv)
         for i in range(n):
             F[k, i] = Fk[i]
 
 
+def _rows2(x, n: int) -> np.ndarray:
+    """A bound or linear term, (n,) or (m, n), as the kernel's read-only (1 | m, n) array."""
+    a = np.asarray(x, dtype=np.float64)
+    return readonly(a.reshape(1, n) if a.ndim == 1 else a)
+
+
 def newton_kernel(G: np.ndarray, T: np.ndarray, w: np.ndarray, l: np.ndarray, u: np.ndarray, target: np.ndarray,
-                  accept: np.ndarray, max_iter: int = 40, detect_outside: bool = False
+                  accept: np.ndarray, max_iter: int = 40, detect_outside: bool = False, c: np.ndarray | None = None
                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Every row of T (m, 3) N·mm with G (1 | m, 3, n) mm (one shared or one per row), weights w
-    (n,) 1/N², bounds l, u (n,) N; ``target`` (m,) N·mm the torque residual that ends a row,
+    (n,) 1/N², bounds l, u (n,) or (m, n) N (shared or per row), linear term c None, (n,) or (m, n)
+    1/N (objective ½ FᵀWF + cᵀF); ``target`` (m,) N·mm the torque residual that ends a row,
     ``accept`` (m,) the one accepted at the iteration limit (and the separation margin).
 
     Returns F (m, n) N, ‖G F − T‖ (m,) N·mm, code (m,) int8 (:data:`CONVERGED`, :data:`OUTSIDE`,
@@ -369,21 +409,67 @@ def newton_kernel(G: np.ndarray, T: np.ndarray, w: np.ndarray, l: np.ndarray, u:
     F = np.empty((m, n))
     res = np.empty(m)
     code = np.empty(m, dtype=np.int8)
-    _newton_all(component_major(G), readonly(T), readonly(w), readonly(l), readonly(u),
+    C = _zeros_row(n) if c is None else _rows2(c, n)
+    _newton_all(component_major(G), readonly(T), readonly(w), _rows2(l, n), _rows2(u, n), C,
                 readonly(np.broadcast_to(target, (m,))), readonly(np.broadcast_to(accept, (m,))), int(max_iter),
-                bool(detect_outside), F, res, code, np.empty(9 * n + 3))
+                bool(detect_outside), F, res, code, np.empty(12 * n + 6))
     return F, res, code
 
 
+_ZEROS: dict[int, np.ndarray] = {}
+
+
+def _zeros_row(n: int) -> np.ndarray:
+    """A read-only (1, n) zero linear term, made once per muscle count (the fast path calls often)."""
+    z = _ZEROS.get(n)
+    if z is None:
+        z = _ZEROS[n] = readonly(np.zeros((1, n)))
+    return z
+
+
+def row_work_size(n: int) -> int:
+    """Length of the ``work`` array :func:`qp_row` needs for n muscles (8n + 3)."""
+    return 8 * n + 3
+
+
 @njit(**JIT)
-def _newton_single(G, tx, ty, tz, w, l, u, target, accept, max_iter, detect_outside, F, work):
+def qp_row(G, gk, T, w, l, u, c, target, accept, max_iter, detect_outside, nu, warm, F, work):
+    """One row of the bounded QP, callable from other compiled (numba) code in a loop.
+
+        minimise ½ Σ wᵢFᵢ² + Σ cᵢFᵢ   subject to  G F = T,  l ≤ F ≤ u
+
+    Inputs: G (3, n, m) component-major moment arms, mm (``G[a, i, gk]`` is component a of muscle
+    i in row gk; :func:`allocator._compiled.component_major` of the engine's (m, 3, n)); ``gk`` the
+    row of G; T (3,) N·mm; w (n,) 1/N² (> 0); l, u (n,) N (l ≤ u; l = u pins a muscle); c (n,) 1/N
+    (zeros for the plain least-effort objective); ``target`` N·mm the torque residual that ends the
+    solve (e.g. tol·‖T‖ plus rounding, :func:`._qp_engine.newton_target`); ``accept`` N·mm the
+    residual accepted at the iteration limit and the separation margin (the torque tolerance
+    ``torque_rel``·(1 + ‖T‖)); ``max_iter`` (40 in the engine); ``detect_outside`` stop early on a
+    proof that T is unattainable.
+
+    Warm start: ``nu`` (3,) is the multiplier ν of G F = T (1/(N·mm)); with ``warm`` True the solve starts from it (e.g. the previous sample's), else from
+    the unconstrained optimum; on return it holds the final ν (pass it to the next row).
+
+    Outputs: F (n,) written (N); ``work`` (:func:`row_work_size` (n)) scratch. Returns
+    (‖G F − T‖ N·mm, code): :data:`CONVERGED` (F is the exact optimum of its free set, residual ≤
+    target, or ≤ accept at the iteration limit), :data:`OUTSIDE` (T proven unattainable: F is not a
+    solution; the least-residual problem is the caller's, e.g. :func:`._qp_engine.solve_exact` on
+    that row), :data:`GAVE_UP` (singular start or iteration limit: hand the row to the engine)."""
     n = w.size
     z, z1, F1, iw = work[0:n], work[n:2 * n], work[2 * n:3 * n], work[3 * n:4 * n]
-    ev, dv, T = work[4 * n:6 * n], work[6 * n:8 * n], work[8 * n:8 * n + 3]
+    ev, dv = work[4 * n:6 * n], work[6 * n:8 * n]
     for i in range(n):
         iw[i] = 1.0 / w[i]
+    return _newton_row(G, gk, T, w, iw, l, u, c, target, accept, max_iter, detect_outside, nu, warm, F, z, z1, F1,
+                       ev, dv)
+
+
+@njit(**JIT)
+def _newton_single(G, tx, ty, tz, w, l, u, c, target, accept, max_iter, detect_outside, F, work):
+    n = w.size
+    T, nu = work[8 * n:8 * n + 3], work[8 * n + 3:8 * n + 6]
     T[0], T[1], T[2] = tx, ty, tz
-    return _newton_row(G, 0, T, w, iw, l, u, target, accept, max_iter, detect_outside, F, z, z1, F1, ev, dv)
+    return qp_row(G, 0, T, w, l, u, c, target, accept, max_iter, detect_outside, nu, False, F, work[0:8 * n + 3])
 
 
 def newton_one(G: np.ndarray, T: tuple[float, float, float], w: np.ndarray, l: np.ndarray, u: np.ndarray,
@@ -395,6 +481,6 @@ def newton_one(G: np.ndarray, T: tuple[float, float, float], w: np.ndarray, l: n
     Returns (F (n,) N, ‖r‖ N·mm, code)."""
     n = w.size
     F = np.empty(n)
-    res, code = _newton_single(G, T[0], T[1], T[2], w, l, u, target, accept, max_iter, detect_outside, F,
-                               np.empty(8 * n + 3))
+    res, code = _newton_single(G, T[0], T[1], T[2], w, l, u, _zeros_row(n)[0], target, accept, max_iter,
+                               detect_outside, F, np.empty(8 * n + 6))
     return F, res, code

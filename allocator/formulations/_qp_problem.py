@@ -4,9 +4,12 @@
 Per row r (G (3, n) mm, λ-scaled; T (3,) N·mm; F (n,) N in LR-equivalent newtons)::
 
     phase 1   τ* = G F* with F* ∈ argmin Σₖ aₖ (G F − T)ₖ²   s.t.  l ≤ F ≤ u
-    phase 2   minimise ½ Σᵢ wᵢ Fᵢ²   s.t.  G F = τ*,  l ≤ F ≤ u
+    phase 2   minimise ½ Σᵢ wᵢ Fᵢ² + Σᵢ cᵢ Fᵢ   s.t.  G F = τ*,  l ≤ F ≤ u
 
 (τ* = T exactly when T is attainable, i.e. when the least residual is within the torque tolerance).
+The bounds l, u and the linear term c (1/N: cᵀF is dimensionless like ½ FᵀWF with w in 1/N²) may
+be one for all rows or one per row — e.g. rate limits around the previous sample's forces, or a
+pull towards them (c = −W F_prev gives ½ (F − F_prev)ᵀW(F − F_prev) up to a constant).
 """
 
 from __future__ import annotations
@@ -42,7 +45,8 @@ class Tolerances:
 @dataclass(frozen=True, eq=False)
 class BoundedQP:
     """N rows of the bounded QP. ``G`` (N, 3, n) per row or (1, 3, n) shared, mm; ``T`` (N, 3) N·mm;
-    ``weights`` w (n,) 1/N²; ``lower``/``upper`` (n,) N; ``axis_weights`` a (3,) 1/(N·mm)²."""
+    ``weights`` w (n,) 1/N²; ``lower``/``upper`` (n,) shared or (N, n) per row, N; ``axis_weights``
+    a (3,) 1/(N·mm)²; ``linear`` c None (zero), (n,) or (N, n), 1/N (objective ½ FᵀWF + cᵀF)."""
 
     G: np.ndarray
     T: np.ndarray
@@ -51,6 +55,20 @@ class BoundedQP:
     upper: np.ndarray
     axis_weights: np.ndarray
     tolerances: Tolerances = field(default_factory=Tolerances)
+    linear: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        N, n = self.T.shape[0], self.G.shape[2]
+        for name in ("lower", "upper", "linear"):
+            x = getattr(self, name)
+            if x is None:
+                continue
+            x = np.asarray(x, dtype=float)
+            if x.shape not in ((n,), (N, n)):
+                raise ValueError(f"BoundedQP.{name} must be ({n},) or ({N}, {n}), got {x.shape}")
+            object.__setattr__(self, name, x)
+        if self.linear is not None and not np.any(self.linear):
+            object.__setattr__(self, "linear", None)  # an all-zero linear term is no linear term
 
     @property
     def n_rows(self) -> int:
@@ -63,6 +81,17 @@ class BoundedQP:
     @property
     def shared(self) -> bool:
         return self.G.shape[0] == 1
+
+    @property
+    def per_row_bounds(self) -> bool:
+        """True when ``lower`` or ``upper`` is one per row ((N, n))."""
+        return self.lower.ndim == 2 or self.upper.ndim == 2
+
+    @property
+    def extended(self) -> bool:
+        """Per-row bounds or a linear term: the problem the facet enumeration of a shared attainable set
+        (:mod:`._qp_zonotope`) does not cover."""
+        return self.per_row_bounds or self.linear is not None
 
     @cached_property
     def torque_scale(self) -> np.ndarray:
@@ -77,21 +106,39 @@ class BoundedQP:
     def G_row(self, i: int) -> np.ndarray:
         return self.G[0] if self.shared else self.G[i]
 
+    def lower_row(self, i: int) -> np.ndarray:
+        """(n,) lower bounds of row i, N."""
+        return self.lower if self.lower.ndim == 1 else self.lower[i]
+
+    def upper_row(self, i: int) -> np.ndarray:
+        """(n,) upper bounds of row i, N."""
+        return self.upper if self.upper.ndim == 1 else self.upper[i]
+
+    def linear_row(self, i: int) -> np.ndarray:
+        """(n,) linear term of row i, 1/N (zeros when there is none)."""
+        if self.linear is None:
+            return np.zeros(self.n_muscles)
+        return self.linear if self.linear.ndim == 1 else self.linear[i]
+
+    def bounds_rows(self) -> tuple[np.ndarray, np.ndarray]:
+        """(lower, upper) both (n,) when shared, else both (N, n), N (for the vectorised certificate)."""
+        if not self.per_row_bounds:
+            return self.lower, self.upper
+        N, n = self.n_rows, self.n_muscles
+        return np.broadcast_to(self.lower, (N, n)), np.broadcast_to(self.upper, (N, n))
+
+    def _take(self, x: np.ndarray | None, rows) -> np.ndarray | None:
+        return x if (x is None or x.ndim == 1) else x[rows]
+
     def row(self, i: int) -> BoundedQP:
         """Row i as a one-row problem."""
-        return BoundedQP(self.G_row(i)[None], self.T[i][None], self.weights, self.lower, self.upper,
-                         self.axis_weights, self.tolerances)
+        return self.subset(np.array([i]))
 
     def subset(self, rows: np.ndarray) -> BoundedQP:
         """The rows ``rows`` (indices) as a problem of their own."""
         G = self.G if self.shared else self.G[rows]
-        return BoundedQP(G, self.T[rows], self.weights, self.lower, self.upper, self.axis_weights, self.tolerances)
-
-    def restricted(self, upper: np.ndarray, rows: np.ndarray | None = None, T: np.ndarray | None = None) -> BoundedQP:
-        """The same problem with other upper bounds (rows ``rows``, torques ``T``): supports in min_activation."""
-        G = self.G if (rows is None or self.shared) else self.G[rows]
-        TT = (self.T if rows is None else self.T[rows]) if T is None else T
-        return BoundedQP(G, TT, self.weights, self.lower, upper, self.axis_weights, self.tolerances)
+        return BoundedQP(G, self.T[rows], self.weights, self._take(self.lower, rows), self._take(self.upper, rows),
+                         self.axis_weights, self.tolerances, self._take(self.linear, rows))
 
 
 @dataclass

@@ -26,18 +26,19 @@ class Reference:
     def __init__(self) -> None:
         self.used: list[str] = []
 
-    def effort(self, G, tau, w, l, u):
+    def effort(self, G, tau, w, l, u, c=None):
         """daqp; Clarabel when daqp gives no answer or one whose torque is off by more than 1e-10
         relative (daqp can lose accuracy when the weights span many decades); the better of the two."""
         from qpsolvers import Problem, solve_problem
 
         P = np.diag(w)
+        q = np.zeros(w.size) if c is None else np.asarray(c, dtype=float)
 
         def err(x):
             return np.linalg.norm(G @ x - tau) / (1.0 + np.linalg.norm(tau))
 
         best = None
-        sol = solve_problem(Problem(P=P, q=np.zeros(w.size), A=G, b=tau, lb=l, ub=u), solver="daqp", primal_tol=1e-12)
+        sol = solve_problem(Problem(P=P, q=q, A=G, b=tau, lb=l, ub=u), solver="daqp", primal_tol=1e-12)
         if sol.found and sol.x is not None and np.all(np.isfinite(sol.x)):
             best, how = np.asarray(sol.x, dtype=float), "daqp"
             if err(best) <= 1e-10:
@@ -45,7 +46,7 @@ class Reference:
                 return best
         with warnings.catch_warnings():  # an infeasible or inaccurate end is reported by the status
             warnings.simplefilter("ignore")
-            sol = solve_problem(Problem(P=P, q=np.zeros(w.size), A=G, b=tau, lb=l, ub=u), solver="clarabel",
+            sol = solve_problem(Problem(P=P, q=q, A=G, b=tau, lb=l, ub=u), solver="clarabel",
                                 tol_feas=1e-12, tol_gap_abs=1e-12, tol_gap_rel=1e-12)
         if sol.found and sol.x is not None and np.all(np.isfinite(sol.x)):
             x = np.clip(np.asarray(sol.x, dtype=float), l, u)
@@ -65,14 +66,14 @@ class Reference:
 def reference_row(qp: BoundedQP, i: int = 0) -> tuple[np.ndarray, bool, str]:
     """Row i of ``qp``: (F (n,) N, attainable, how — the methods used, e.g. ``bvls+daqp``)."""
     G, T = qp.G_row(i), qp.T[i]
-    l, u = qp.lower, qp.upper
+    l, u, c = qp.lower_row(i), qp.upper_row(i), qp.linear_row(i)
     var = u - l > 0
     F = l.copy()
     if not var.any():
         return F, bool(np.linalg.norm(G @ F - T) <= qp.torque_tol[i]), "pinned"
     ref = Reference()
     x, att = two_phase(ref, G[:, var], T - G[:, ~var] @ l[~var], qp.weights[var], l[var], u[var],
-                       qp.axis_weights, float(qp.torque_tol[i]))
+                       qp.axis_weights, float(qp.torque_tol[i]), c[var])
     if x is not None:
         F[var] = x
     how = "+".join(dict.fromkeys(ref.used)) or "lstsq"

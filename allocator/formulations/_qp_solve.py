@@ -32,8 +32,9 @@ def solve_problem(qp: BoundedQP, backend: str = DEFAULT_BACKEND) -> QPSolution:
         if not ok and _SECOND in available_backends() and be.name != _SECOND:
             # BVLS loses accuracy when the axis weights span many decades (its rows are scaled by √a);
             # an interior-point solve of the same two phases is the second opinion.
-            x2, _ = solve_row_with(_SECOND)(qp.G_row(i), qp.T[i], qp.weights, qp.lower, qp.upper, qp.axis_weights,
-                                            float(tt[i]))
+            x2, _ = solve_row_with(_SECOND)(qp.G_row(i), qp.T[i], qp.weights, qp.lower_row(i), qp.upper_row(i),
+                                            qp.axis_weights, float(tt[i]),
+                                            None if qp.linear is None else qp.linear_row(i))
             if x2 is not None:
                 F2, cert2, att2, ok2 = _certified(qp, i, x2)
                 if ok2 or cert2 < cert:
@@ -49,9 +50,10 @@ _SECOND = "clarabel"
 def _certified(qp: BoundedQP, i: int, x: np.ndarray) -> tuple[np.ndarray, float, bool, bool]:
     """(forces, certificate, attainable, certified) of answer x to row i; non-finite → the lower bounds."""
     finite = bool(np.all(np.isfinite(x)))
-    F = x if finite else qp.lower.copy()
-    cert, att, ok = certify_rows(qp.G_row(i)[None], qp.T[i][None], F[None], qp.weights, qp.lower, qp.upper,
-                                 qp.axis_weights, qp.torque_tol[i:i + 1], qp.tolerances.force_N)
+    F = x if finite else qp.lower_row(i).copy()
+    cert, att, ok = certify_rows(qp.G_row(i)[None], qp.T[i][None], F[None], qp.weights, qp.lower_row(i),
+                                 qp.upper_row(i), qp.axis_weights, qp.torque_tol[i:i + 1], qp.tolerances.force_N,
+                                 linear=None if qp.linear is None else qp.linear_row(i))
     return F, float(cert[0]), bool(att[0]), bool(ok[0]) and finite
 
 

@@ -3,7 +3,8 @@
 A solver contributes two primitives on the muscles that can move (pinned ones, l = u, are
 eliminated before; G (r, k) with r ≤ 3 rows, forces in N):
 
-* ``effort(G, τ, w, l, u)`` → argmin ½ Σ wᵢxᵢ²  s.t.  G x = τ,  l ≤ x ≤ u   (None: no answer);
+* ``effort(G, τ, w, l, u, c)`` → argmin ½ Σ wᵢxᵢ² + Σ cᵢxᵢ  s.t.  G x = τ,  l ≤ x ≤ u   (None: no
+  answer; c (k,) 1/N the linear term, None for zero);
 * ``least_residual(G, T, a, l, u)`` → some argmin Σₖ aₖ (G x − T)ₖ²  s.t.  l ≤ x ≤ u.
 
 :func:`two_phase` runs: effort on T (attainable torques end there); else the least residual gives
@@ -29,7 +30,8 @@ __all__ = ["Primitives", "two_phase", "accept"]
 class Primitives(Protocol):
     name: str
 
-    def effort(self, G: np.ndarray, tau: np.ndarray, w: np.ndarray, l: np.ndarray, u: np.ndarray) -> np.ndarray | None: ...
+    def effort(self, G: np.ndarray, tau: np.ndarray, w: np.ndarray, l: np.ndarray, u: np.ndarray,
+               c: np.ndarray | None = None) -> np.ndarray | None: ...
 
     def least_residual(self, G: np.ndarray, T: np.ndarray, a: np.ndarray, l: np.ndarray, u: np.ndarray) -> np.ndarray | None: ...
 
@@ -52,16 +54,19 @@ def accept(x, l: np.ndarray, u: np.ndarray) -> np.ndarray | None:
     return np.clip(x, l, u)
 
 
-def _effort(p: Primitives, G, tau, w, l, u) -> np.ndarray | None:
+def _effort(p: Primitives, G, tau, w, l, u, c=None) -> np.ndarray | None:
     # (Scaling to x̃ = √w ⊙ x was measured worse: the torque error of x̃ is magnified by 1/√w.)
-    return accept(p.effort(G, tau, w, l, u), l, u)
+    return accept(p.effort(G, tau, w, l, u, c), l, u)
 
 
 def two_phase(p: Primitives, G: np.ndarray, T: np.ndarray, w: np.ndarray, l: np.ndarray, u: np.ndarray,
-              a: np.ndarray, torque_tol: float) -> tuple[np.ndarray | None, bool]:
+              a: np.ndarray, torque_tol: float, c: np.ndarray | None = None) -> tuple[np.ndarray | None, bool]:
     """Lexicographic solution of one row with no pinned muscle (G (3, k), T (3,) N·mm; ``torque_tol``
-    absolute, N·mm). Returns (x or None, attainable)."""
-    x = _effort(p, G, T, w, l, u)
+    absolute, N·mm; c (k,) 1/N the linear term of phase 2, None for zero). Returns (x or None,
+    attainable)."""
+    if c is not None and not np.any(c):
+        c = None
+    x = _effort(p, G, T, w, l, u, c)
     if x is not None and safe_norm(G @ x - T) <= torque_tol:
         return x, True
     y = accept(p.least_residual(G, T, a, l, u), l, u)
@@ -71,7 +76,7 @@ def two_phase(p: Primitives, G: np.ndarray, T: np.ndarray, w: np.ndarray, l: np.
     if safe_norm(tau - T) <= torque_tol:
         # Attainable after all (effort failed on T itself, a rounding-level boundary case): least
         # effort for τ* = G y, which y proves attainable; y itself if that fails (the certificate judges).
-        x2 = _effort(p, G, tau, w, l, u)
+        x2 = _effort(p, G, tau, w, l, u, c)
         good = x2 is not None and safe_norm(G @ x2 - T) <= torque_tol
         return (x2 if good else y), True
     F = y.copy()
@@ -98,7 +103,7 @@ def two_phase(p: Primitives, G: np.ndarray, T: np.ndarray, w: np.ndarray, l: np.
             F[R] = xr
             return F, False
     Q = orth(GR, rcond=1e-10)
-    xr = _effort(p, Q.T @ GR, Q.T @ rhs, w[R], l[R], u[R])
+    xr = _effort(p, Q.T @ GR, Q.T @ rhs, w[R], l[R], u[R], None if c is None else c[R])
     if xr is not None:
         F[R] = xr
     return F, False
