@@ -2,9 +2,9 @@
 :class:`~._qp_problem.QPSolution`), built from the imports that succeed, as qpsolvers does.
 
 * ``dual_newton`` (default; alias ``active_set``, its former name): the project's batched engine —
-  a dual semi-smooth Newton method whose last step is an exact active-set solve (:mod:`._qp_dual`),
-  with facet enumeration of the attainable zonotope for unattainable torques (:mod:`._qp_zonotope`),
-  every row certified (:mod:`._qp_engine`);
+  one compiled row kernel (:mod:`._qp_kernel`): a dual semi-smooth Newton method whose last step is
+  an exact active-set solve, with facet enumeration of the attainable zonotope for unattainable
+  torques, every row certified (:mod:`._qp_engine`);
 * ``clarabel``, ``osqp``, ``daqp``, ``quadprog`` (through qpsolvers) and ``cvxpy`` (with Clarabel):
   third-party solvers, one row per call, behind the shared two-phase driver (:mod:`._qp_two_phase`).
 
@@ -59,8 +59,8 @@ class Backend:
 
 class DualNewton(Backend):
     name = "dual_newton"
-    description = ("Batched dual semi-smooth Newton method with an exact active-set finish; unattainable "
-                   "torques by facet enumeration of the attainable set; vectorised over rows.")
+    description = ("Compiled dual semi-smooth Newton method with an exact active-set finish; unattainable "
+                   "torques by facet enumeration of the attainable set; one pass over the rows.")
 
     def solve(self, qp: BoundedQP) -> QPSolution:
         from ._qp_engine import solve_exact

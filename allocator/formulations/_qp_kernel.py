@@ -1,5 +1,6 @@
-"""Compiled row kernel of the ``dual_newton`` engine: the dual semi-smooth Newton method of
-:mod:`._qp_dual` for one row at a time, in one compiled pass over the rows (numba).
+"""Compiled row kernel of the ``dual_newton`` engine — the one production solver of the bounded QP:
+a dual semi-smooth Newton method for attainable rows and facet enumeration for unattainable ones,
+one row at a time, in one compiled pass over the rows (numba).
 
     minimise ½ Σ wᵢ Fᵢ² + Σ cᵢ Fᵢ   subject to  G F = T,  l ≤ F ≤ u
     (per row; G (3, n), mm; T N·mm; F N; w 1/N²; c 1/N; l, u and c shared or one per row)
@@ -12,22 +13,23 @@ feasibility and complementarity hold by construction; what is solved is r(ν) = 
 * on the current free set S = {i : lᵢ < zᵢ < uᵢ}, the Newton step Δ = −J⁻¹ r with
   J = Σ_{i∈S} gᵢgᵢᵀ/wᵢ in closed form (3×3 adjugate, :mod:`allocator._sym3`'s formula), which lands
   exactly on the piece's solution;
-* on a rank-deficient piece (J singular, relative determinant ≤ 1e-9) the closed forms of
-  :func:`._qp_dual._direction_from_J` per row: a null-space step to the first breakpoint where r has a
-  part in null(J), else −J⁺r;
+* on a rank-deficient piece (J singular, relative determinant ≤ 1e-9) closed forms
+  (:func:`_singular_parts`): a null-space step to the first breakpoint where r has a part in
+  null(J), else −J⁺r; a singular start matrix (all columns in a plane) starts from ν₀ = J⁺b;
 * a step that does not reach the torque target must raise the dual d(ν) = ν·T − Σ wᵢ(zᵢ − ½Fᵢ)Fᵢ by
   the Armijo fraction; one that does not gets the exact line search along Δ (d is a concave piecewise
-  quadratic in t with at most 2n breakpoints, maximised exactly: :func:`_exact_step`, the per-row
-  form of :func:`._qp_dual.exact_step`);
+  quadratic in t with at most 2n breakpoints, maximised exactly: :func:`_exact_step`);
 * with ``detect_outside`` a multiplier that separates T from the attainable set
   (ν·T − Σ max(lᵢ gᵢ·ν, uᵢ gᵢ·ν) > accept·‖ν‖) stops the row as proven unattainable, and so does the
   facet margin of the attainable zonotope (:func:`_margin_outside`) for rows still open after
-  eight iterations.
+  eight iterations;
+* a row proven unattainable (given axis weights) gets phases 1 and 2 by facet enumeration
+  (:func:`_facet_project`, code ``UNATTAINABLE``; exact in general position, certified by the caller).
 
-What the kernel does not treat it hands back (code ``GAVE_UP``) for the vectorised engine of
-:mod:`._qp_dual`: a singular start matrix G W⁻¹ Gᵀ, rows still open at the iteration limit.
-So every row the kernel answers is the exact solution of its free set, certified by ‖r‖ ≤ target,
-and the others are answered by the one vectorised path.
+What the kernel does not answer it hands back (``GAVE_UP``: the iteration limit; ``OUTSIDE``:
+unattainable with no facet) for the reference. Measured on the seeded sets of
+``benchmarks/qp_sets.py`` (docs/numerics.md, "Tiers"), only unattainable rows of geometry not in
+general position reach the reference.
 
 The kernel runs without the GIL (chunks may run on threads), allocates nothing (its callers pass the
 outputs and a scratch array) and is compiled once per machine and cached (options:
@@ -44,14 +46,15 @@ from numba import njit
 from .._compiled import INLINE, JIT, component_major, readonly
 from .._sym3 import cofactors
 
-__all__ = ["newton_kernel", "newton_one", "qp_row", "row_work_size", "CONVERGED", "OUTSIDE", "GAVE_UP"]
+__all__ = ["newton_kernel", "newton_one", "qp_row", "lexicographic_row", "row_work_size", "CONVERGED", "OUTSIDE",
+           "GAVE_UP", "UNATTAINABLE"]
 
 #: Row codes returned by :func:`newton_kernel`.
-CONVERGED, OUTSIDE, GAVE_UP = 0, 1, 2
+CONVERGED, OUTSIDE, GAVE_UP, UNATTAINABLE = 0, 1, 2, 3
 _ARMIJO = 1e-4
-#: Iterations before an open row gets the facet margin test (``_qp_engine._FIRST_ITER``).
+#: Iterations before an open row gets the facet margin test.
 _FIRST_ITER = 8
-#: Relative determinant below which a piece's J counts as singular (``_qp_dual._direction_from_J``).
+#: Relative determinant below which a piece's J counts as singular.
 _DET_REL = 1e-9
 
 #: The adjugate and determinant of a symmetric 3×3 matrix: :func:`allocator._sym3.cofactors` itself,
@@ -172,18 +175,12 @@ def _exact_step(G, gk, z, dx, dy, dz, T, w, l, u, ev, dv):
 
 
 @njit(**JIT)
-def _direction(j00, j01, j02, j11, j12, j22, rx, ry, rz, scale):
-    """``_qp_dual._direction_from_J`` for one row: the Newton direction −J⁺r, or the null-space
-    direction −c·P_null r (c = ``scale``) where J is singular and r has a part in null(J).
-    Closed forms: rank 3 — adj(J)/det; rank 2 — the null vector e from adj(J) = λ₁λ₂ e eᵀ and
-    J⁺ = (J + μ e eᵀ)⁻¹ − e eᵀ/μ; rank 1 — J⁺ = J/λ²; rank 0 — J⁺ = 0, P_null = I.
-    Returns (Δ, null-space step taken)."""
-    (c00, c01, c02, c11, c12, c22), det = _cofactors((j00, j01, j02, j11, j12, j22))
+def _singular_parts(j00, j01, j02, j11, j12, j22, c00, c01, c02, c11, c12, c22, rx, ry, rz, scale):
+    """For a singular symmetric J (6 entries, its cofactors c): (J⁺r, c·P_null r) (c = ``scale``).
+    Closed forms: rank 2 — the null vector e from adj(J) = λ₁λ₂ e eᵀ and
+    J⁺ = (J + μ e eᵀ)⁻¹ − e eᵀ/μ; rank 1 — J⁺ = J/λ²; rank 0 — J⁺ = 0, P_null = I."""
     tr = j00 + j11 + j22
     t3 = max(tr / 3.0, 1e-300)
-    if det > _DET_REL * t3 * t3 * t3:
-        return (-(c00 * rx + c01 * ry + c02 * rz) / det, -(c01 * rx + c11 * ry + c12 * rz) / det,
-                -(c02 * rx + c12 * ry + c22 * rz) / det, False)
     # the largest diagonal cofactor's column of adj(J) (first one on ties, as np.argmax)
     if c00 >= c11 and c00 >= c22:
         cmax, ex, ey, ez = c00, c00, c01, c02
@@ -198,19 +195,31 @@ def _direction(j00, j01, j02, j11, j12, j22, rx, ry, rz, scale):
         er = ex * rx + ey * ry + ez * rz
         qx, qy, qz, _ = _sym_solve_any(j00 + mu * ex * ex, j01 + mu * ex * ey, j02 + mu * ex * ez,
                                        j11 + mu * ey * ey, j12 + mu * ey * ez, j22 + mu * ez * ez, rx, ry, rz)
-        djx, djy, djz = -(qx - ex * er / mu), -(qy - ey * er / mu), -(qz - ez * er / mu)
-        dnx, dny, dnz = -ex * er * scale, -ey * er * scale, -ez * er * scale
-    else:
-        lam = max(tr, 1e-300)
-        Jx = j00 * rx + j01 * ry + j02 * rz
-        Jy = j01 * rx + j11 * ry + j12 * rz
-        Jz = j02 * rx + j12 * ry + j22 * rz
-        if lam > 1e-12 * 3.0 / scale:  # rank 1 unless J is negligible next to G W⁻¹ Gᵀ
-            djx, djy, djz = -Jx / (lam * lam), -Jy / (lam * lam), -Jz / (lam * lam)
-            dnx, dny, dnz = -(rx - Jx / lam) * scale, -(ry - Jy / lam) * scale, -(rz - Jz / lam) * scale
-        else:
-            djx = djy = djz = 0.0
-            dnx, dny, dnz = -rx * scale, -ry * scale, -rz * scale
+        return (qx - ex * er / mu, qy - ey * er / mu, qz - ez * er / mu,
+                ex * er * scale, ey * er * scale, ez * er * scale)
+    lam = max(tr, 1e-300)
+    Jx = j00 * rx + j01 * ry + j02 * rz
+    Jy = j01 * rx + j11 * ry + j12 * rz
+    Jz = j02 * rx + j12 * ry + j22 * rz
+    if lam > 1e-12 * 3.0 / scale:  # rank 1 unless J is negligible next to G W⁻¹ Gᵀ
+        return (Jx / (lam * lam), Jy / (lam * lam), Jz / (lam * lam),
+                (rx - Jx / lam) * scale, (ry - Jy / lam) * scale, (rz - Jz / lam) * scale)
+    return 0.0, 0.0, 0.0, rx * scale, ry * scale, rz * scale
+
+
+@njit(**JIT)
+def _direction(j00, j01, j02, j11, j12, j22, rx, ry, rz, scale):
+    """The Newton direction −J⁺r, or the null-space
+    direction −c·P_null r (c = ``scale``) where J is singular and r has a part in null(J)
+    (:func:`_singular_parts`). Returns (Δ, null-space step taken)."""
+    (c00, c01, c02, c11, c12, c22), det = _cofactors((j00, j01, j02, j11, j12, j22))
+    t3 = max((j00 + j11 + j22) / 3.0, 1e-300)
+    if det > _DET_REL * t3 * t3 * t3:
+        return (-(c00 * rx + c01 * ry + c02 * rz) / det, -(c01 * rx + c11 * ry + c12 * rz) / det,
+                -(c02 * rx + c12 * ry + c22 * rz) / det, False)
+    px, py, pz, qx, qy, qz = _singular_parts(j00, j01, j02, j11, j12, j22, c00, c01, c02, c11, c12, c22,
+                                             rx, ry, rz, scale)
+    djx, djy, djz, dnx, dny, dnz = -px, -py, -pz, -qx, -qy, -qz
     if dnx * dnx + dny * dny + dnz * dnz > 1e-12 * (djx * djx + djy * djy + djz * djz):
         return dnx, dny, dnz, True
     return djx, djy, djz, False
@@ -286,6 +295,107 @@ def _margin_outside(G, gk, T, l, u, accept):
 
 
 @njit(**INLINE)
+def _facet_project(G, gk, T, l, u, a, F):
+    """Phases 1 + 2 of an unattainable row by facet enumeration of Z = {G F : l ≤ F ≤ u}
+    (:mod:`._qp_zonotope`'s construction, per row): for every pair (i, j) of varying, non-parallel
+    columns and sign s, the facet with normal s·gᵢ × gⱼ has the other varying muscles at uₖ where
+    s (gᵢ × gⱼ)·gₖ > 0 and at lₖ otherwise; Fᵢ, Fⱼ solve the 2-variable box-constrained least
+    squares Σₖ aₖ (G F − T)ₖ² exactly (the unconstrained solution when inside the box, else the best
+    of its four clamped edges). The closest facet's forces are the lexicographic solution when the
+    geometry is in general position (then phase 2 has one solution); the caller certifies them
+    (:func:`._qp_zonotope.certify_unattainable`). Writes F; returns False when no pair spans a facet."""
+    n = l.size
+    a0, a1, a2 = a[0], a[1], a[2]
+    best = np.inf
+    bi = bj = -1
+    bs = 0.0
+    bxi = bxj = 0.0
+    for i in range(n):
+        if not u[i] > l[i]:
+            continue
+        ix, iy, iz = G[0, i, gk], G[1, i, gk], G[2, i, gk]
+        ni = ix * ix + iy * iy + iz * iz
+        for j in range(i + 1, n):
+            if not u[j] > l[j]:
+                continue
+            jx, jy, jz = G[0, j, gk], G[1, j, gk], G[2, j, gk]
+            cx, cy, cz = iy * jz - iz * jy, iz * jx - ix * jz, ix * jy - iy * jx
+            cn2 = cx * cx + cy * cy + cz * cz
+            if not cn2 > 1e-18 * ni * (jx * jx + jy * jy + jz * jz):
+                continue  # parallel pair: spans no facet
+            # base points of the two facets (+c and −c) in one pass
+            px, py, pz = -T[0], -T[1], -T[2]
+            mx, my, mz = px, py, pz
+            for k in range(n):
+                if k == i or k == j:
+                    continue
+                gx, gy, gz = G[0, k, gk], G[1, k, gk], G[2, k, gk]
+                d = cx * gx + cy * gy + cz * gz
+                hi, lo = (u[k], l[k]) if d > 0 else (l[k], u[k] if d < 0 else l[k])
+                px += gx * hi
+                py += gy * hi
+                pz += gz * hi
+                mx += gx * lo
+                my += gy * lo
+                mz += gz * lo
+            H11 = a0 * ix * ix + a1 * iy * iy + a2 * iz * iz
+            H12 = a0 * ix * jx + a1 * iy * jy + a2 * iz * jz
+            H22 = a0 * jx * jx + a1 * jy * jy + a2 * jz * jz
+            for side in range(2):
+                vx, vy, vz = (px, py, pz) if side == 0 else (mx, my, mz)  # b_f − T
+                r1 = -(a0 * ix * vx + a1 * iy * vy + a2 * iz * vz)
+                r2 = -(a0 * jx * vx + a1 * jy * vy + a2 * jz * vz)
+                xi, xj, q = _box_lsq2(H11, H12, H22, r1, r2, a0 * vx * vx + a1 * vy * vy + a2 * vz * vz,
+                                      l[i], u[i], l[j], u[j])
+                if q < best:
+                    best, bi, bj, bs, bxi, bxj = q, i, j, (1.0 if side == 0 else -1.0), xi, xj
+    if bi < 0:
+        return False
+    ix, iy, iz = G[0, bi, gk], G[1, bi, gk], G[2, bi, gk]
+    jx, jy, jz = G[0, bj, gk], G[1, bj, gk], G[2, bj, gk]
+    cx, cy, cz = bs * (iy * jz - iz * jy), bs * (iz * jx - ix * jz), bs * (ix * jy - iy * jx)
+    for k in range(n):
+        d = cx * G[0, k, gk] + cy * G[1, k, gk] + cz * G[2, k, gk]
+        F[k] = u[k] if d > 0 else l[k]
+    F[bi], F[bj] = bxi, bxj
+    return True
+
+
+@njit(**INLINE)
+def _box_lsq2(H11, H12, H22, r1, r2, vv, li, ui, lj, uj):
+    """argmin over li ≤ x ≤ ui, lj ≤ y ≤ uj of q = vv − 2(r1 x + r2 y) + H11 x² + 2 H12 xy + H22 y²
+    (H positive semi-definite): the unconstrained point when inside, else the best clamped edge.
+    Returns (x, y, q)."""
+    det = H11 * H22 - H12 * H12
+    if det > 1e-14 * H11 * H22:
+        x, y = (H22 * r1 - H12 * r2) / det, (H11 * r2 - H12 * r1) / det
+        if li <= x <= ui and lj <= y <= uj:
+            return x, y, vv - 2.0 * (r1 * x + r2 * y) + H11 * x * x + 2.0 * H12 * x * y + H22 * y * y
+    bq, bx, by = np.inf, li, lj
+    for e in range(4):
+        if e < 2:
+            x = li if e == 0 else ui
+            y = min(max((r2 - H12 * x) / H22, lj), uj) if H22 > 0 else lj
+        else:
+            y = lj if e == 2 else uj
+            x = min(max((r1 - H12 * y) / H11, li), ui) if H11 > 0 else li
+        q = vv - 2.0 * (r1 * x + r2 * y) + H11 * x * x + 2.0 * H12 * x * y + H22 * y * y
+        if q < bq:
+            bq, bx, by = q, x, y
+    return bx, by, bq
+
+
+@njit(**INLINE)
+def _residual(G, gk, T, F):
+    rx, ry, rz = -T[0], -T[1], -T[2]
+    for i in range(F.size):
+        rx += G[0, i, gk] * F[i]
+        ry += G[1, i, gk] * F[i]
+        rz += G[2, i, gk] * F[i]
+    return math.sqrt(rx * rx + ry * ry + rz * rz)
+
+
+@njit(**INLINE)
 def _newton_row(G, gk, T, w, iw, l, u, c, target, accept, max_iter, detect_outside, nu, warm, F, z, z1, F1, ev, dv):
     """One row (G[:, :, gk], T (3,), bounds l, u and linear term c (n,)); F (n,) output, nu (3,) the
     multiplier (the start when ``warm``, the final ν on return), z, z1, F1 (n,), ev, dv (2n,)
@@ -307,7 +417,10 @@ def _newton_row(G, gk, T, w, iw, l, u, c, target, accept, max_iter, detect_outsi
                 bz += G[2, i, gk] * ci
         nx, ny, nz, ok = _sym_solve(j00, j01, j02, j11, j12, j22, bx, by, bz)
         if not ok:
-            return np.nan, GAVE_UP
+            # G W⁻¹ Gᵀ singular (the columns span a plane or a line): the least-squares start J⁺b
+            (c00, c01, c02, c11, c12, c22), _ = _cofactors((j00, j01, j02, j11, j12, j22))
+            nx, ny, nz, _, _, _ = _singular_parts(j00, j01, j02, j11, j12, j22, c00, c01, c02, c11, c12, c22,
+                                                  bx, by, bz, scale)
     rx, ry, rz, rn2 = _state(G, gk, nx, ny, nz, T, iw, l, u, c, z, F)
     tol2 = target * target
     it = 0
@@ -358,9 +471,11 @@ def _newton_row(G, gk, T, w, iw, l, u, c, target, accept, max_iter, detect_outsi
 
 
 @njit(**JIT)
-def _newton_all(G, T, w, L, U, C, target, accept, max_iter, detect_outside, F, res, code, work):
-    """Every row; L, U, C (1 | m, n) bounds and linear term, shared or per row; ``work`` (12n + 6,)
-    scratch (the kernel allocates nothing)."""
+def _newton_all(G, T, w, L, U, C, A, skip, target, accept, max_iter, detect_outside, project, F, res, code, work):
+    """Every row; L, U, C (1 | m, n) bounds and linear term, shared or per row; A (3,) axis weights;
+    ``skip`` (m | 0,) int8: rows already proven unattainable (no Newton); with ``project`` the rows
+    proven unattainable get the facet projection (:func:`_facet_project`, code UNATTAINABLE);
+    ``work`` (12n + 6,) scratch (the kernel allocates nothing)."""
     shared = G.shape[2] == 1
     n = w.size
     z, z1, F1, Fk, iw = work[0:n], work[n:2 * n], work[2 * n:3 * n], work[3 * n:4 * n], work[4 * n:5 * n]
@@ -368,6 +483,7 @@ def _newton_all(G, T, w, L, U, C, target, accept, max_iter, detect_outside, F, r
     lk, uk, ck = work[9 * n + 3:10 * n + 3], work[10 * n + 3:11 * n + 3], work[11 * n + 3:12 * n + 3]
     nu = work[12 * n + 3:12 * n + 6]
     per_l, per_u, per_c = L.shape[0] > 1, U.shape[0] > 1, C.shape[0] > 1
+    any_skip = skip.size > 0
     for i in range(n):
         iw[i] = 1.0 / w[i]
         lk[i], uk[i], ck[i] = L[0, i], U[0, i], C[0, i]
@@ -383,8 +499,15 @@ def _newton_all(G, T, w, L, U, C, target, accept, max_iter, detect_outside, F, r
         if per_c:
             for i in range(n):
                 ck[i] = C[k, i]
-        res[k], code[k] = _newton_row(G, 0 if shared else k, Tk, w, iw, lk, uk, ck, target[k], accept[k], max_iter,
-                                      detect_outside, nu, False, Fk, z, z1, F1, ev, dv)
+        gk = 0 if shared else k
+        if any_skip and skip[k]:
+            rk, ok = np.nan, OUTSIDE
+        else:
+            rk, ok = _newton_row(G, gk, Tk, w, iw, lk, uk, ck, target[k], accept[k], max_iter, detect_outside, nu,
+                                 False, Fk, z, z1, F1, ev, dv)
+        if ok == OUTSIDE and project and _facet_project(G, gk, Tk, lk, uk, A, Fk):
+            rk, ok = _residual(G, gk, Tk, Fk), UNATTAINABLE
+        res[k], code[k] = rk, ok
         for i in range(n):
             F[k, i] = Fk[i]
 
@@ -396,27 +519,35 @@ def _rows2(x, n: int) -> np.ndarray:
 
 
 def newton_kernel(G: np.ndarray, T: np.ndarray, w: np.ndarray, l: np.ndarray, u: np.ndarray, target: np.ndarray,
-                  accept: np.ndarray, max_iter: int = 40, detect_outside: bool = False, c: np.ndarray | None = None
+                  accept: np.ndarray, max_iter: int = 40, detect_outside: bool = False, c: np.ndarray | None = None,
+                  a: np.ndarray | None = None, skip: np.ndarray | None = None
                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Every row of T (m, 3) N·mm with G (1 | m, 3, n) mm (one shared or one per row), weights w
     (n,) 1/N², bounds l, u (n,) or (m, n) N (shared or per row), linear term c None, (n,) or (m, n)
     1/N (objective ½ FᵀWF + cᵀF); ``target`` (m,) N·mm the torque residual that ends a row,
-    ``accept`` (m,) the one accepted at the iteration limit (and the separation margin).
+    ``accept`` (m,) the one accepted at the iteration limit (and the separation margin). With axis
+    weights ``a`` (3,) 1/(N·mm)², rows proven unattainable get the facet projection (phases 1 + 2,
+    code :data:`UNATTAINABLE`, to be certified by the caller); ``skip`` (m,) bool marks rows already
+    proven unattainable (no Newton iterations).
 
-    Returns F (m, n) N, ‖G F − T‖ (m,) N·mm, code (m,) int8 (:data:`CONVERGED`, :data:`OUTSIDE`,
-    :data:`GAVE_UP`; forces of the last two are not a solution)."""
+    Returns F (m, n) N, ‖G F − T‖ (m,) N·mm, code (m,) int8 (:data:`CONVERGED`, :data:`UNATTAINABLE`,
+    :data:`OUTSIDE`, :data:`GAVE_UP`; forces of the last two are not a solution)."""
     m, n = T.shape[0], w.size
     F = np.empty((m, n))
     res = np.empty(m)
     code = np.empty(m, dtype=np.int8)
     C = _zeros_row(n) if c is None else _rows2(c, n)
-    _newton_all(component_major(G), readonly(T), readonly(w), _rows2(l, n), _rows2(u, n), C,
+    A = _ONES3 if a is None else readonly(a)
+    S = _NO_SKIP if skip is None else np.ascontiguousarray(skip, dtype=np.int8)
+    _newton_all(component_major(G), readonly(T), readonly(w), _rows2(l, n), _rows2(u, n), C, A, S,
                 readonly(np.broadcast_to(target, (m,))), readonly(np.broadcast_to(accept, (m,))), int(max_iter),
-                bool(detect_outside), F, res, code, np.empty(12 * n + 6))
+                bool(detect_outside), a is not None, F, res, code, np.empty(12 * n + 6))
     return F, res, code
 
 
 _ZEROS: dict[int, np.ndarray] = {}
+_ONES3 = readonly(np.ones(3))
+_NO_SKIP = np.zeros(0, dtype=np.int8)
 
 
 def _zeros_row(n: int) -> np.ndarray:
@@ -462,6 +593,21 @@ def qp_row(G, gk, T, w, l, u, c, target, accept, max_iter, detect_outside, nu, w
         iw[i] = 1.0 / w[i]
     return _newton_row(G, gk, T, w, iw, l, u, c, target, accept, max_iter, detect_outside, nu, warm, F, z, z1, F1,
                        ev, dv)
+
+
+@njit(**JIT)
+def lexicographic_row(G, gk, T, w, l, u, c, a, target, accept, max_iter, nu, warm, F, work):
+    """:func:`qp_row` with the unattainable case solved too (callable from compiled code): the
+    lexicographic problem — phase 1 min Σₖ aₖ (G F − T)ₖ² over the box, phase 2 min ½ FᵀWF + cᵀF on
+    that torque — with ``a`` (3,) the axis weights, 1/(N·mm)². Arguments and warm start as
+    :func:`qp_row` (``detect_outside`` always on). Returns (‖G F − T‖ N·mm, code): :data:`CONVERGED`,
+    :data:`UNATTAINABLE` (F the facet projection of :func:`_facet_project`: exact in general
+    position; certify it, e.g. :func:`allocator._certify.certify_rows` over the rows afterwards),
+    :data:`OUTSIDE` (unattainable, no facet: rank-deficient G), :data:`GAVE_UP`."""
+    res, code = qp_row(G, gk, T, w, l, u, c, target, accept, max_iter, True, nu, warm, F, work)
+    if code == OUTSIDE and _facet_project(G, gk, T, l, u, a, F):
+        return _residual(G, gk, T, F), UNATTAINABLE
+    return res, code
 
 
 @njit(**JIT)

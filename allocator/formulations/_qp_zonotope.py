@@ -1,4 +1,11 @@
-"""Exact vectorised treatment of torques outside the attainable set (the lexicographic problem).
+"""The attainable zonotope: its facet margin (a vectorised proof that a torque is unattainable) and
+the certificate of the facet solutions of unattainable rows. The facet projection itself (phases 1
+and 2) is compiled, per row, in the engine's kernel (:func:`._qp_kernel._facet_project`).
+
+Why a numpy margin beside the kernel's own (:func:`._qp_kernel._margin_outside`): with one G and one
+box for all rows the facet normals are computed once and the margin of every row is one (p, 3)
+matrix product, which lets the rows it proves outside skip Newton; the kernel's per-row margin
+recomputes the normals each row (measured: see docs/numerics.md, "Tiers").
 
 The attainable set of ``l ≤ F ≤ u`` is the zonotope Z = {G F} = b₀ + Σₖ hₖ [0, 1] with base
 b₀ = G l and generators hₖ = gₖ (uₖ − lₖ) (N·mm; muscles pinned by lₖ = uₖ only shift b₀). For a
@@ -16,9 +23,8 @@ every facet is a parallelogram: for the pair (i, j) and sign s, the muscles k �
 s cᵢⱼ·gₖ > 0 and at lₖ otherwise (the facet's base point b_f), and Fᵢ, Fⱼ range over their boxes.
 The boundary of Z is the union of these closed facets, so τ* is the closest of the per-facet
 projections, each an exact 2-variable box-constrained least-squares problem (the unconstrained
-solution when it lies in the box, else the best of its four clamped edges). The engine first tries
-the three facets whose planes T lies farthest beyond, certifies the result, and enumerates all
-2·C(k, 2) facets only for the rows that fail (evaluated at once as (facets, rows) arrays).
+solution when it lies in the box, else the best of its four clamped edges); the kernel enumerates
+all 2·C(k, 2) facets of a row.
 
 Phase 2 (least effort among phase-1 solutions): in general position at most two muscles have
 gᵢ·d = 0 for the phase-1 gradient d = A(τ* − T) ≠ 0, and their columns are independent, so the
@@ -88,7 +94,6 @@ class Zonotope:
             self.sup_pos, self.sup_neg = 0.5 * (A + S), 0.5 * (A - S)
         else:
             self.sup_pos = self.sup_neg = np.zeros((0, G3.shape[2]))
-        self._facets = None
         self._general = None
         if self.shared and self.pairs.shape[0]:
             # Z is symmetric about its centre b_c = b₀ + ½Σh, so the two facets of a pair are at
@@ -163,85 +168,7 @@ class Zonotope:
         for name in ("G", "Gv", "b0", "h", "c", "D", "_Drel", "gn", "cn", "sup_pos", "sup_neg", "full_rank"):
             setattr(out, name, np.take(getattr(self, name), cols, axis=-1))
         out._general = None if self._general is None else self._general[cols]
-        out._facets = None
         return out
-
-    # ------------------------------------------------------------------ projection
-    def _facet_data(self):
-        """Per facet f = (pair, sign): generators hᵢ, hⱼ (3, f, m), base point b_f (3, f, m), the
-        bound pattern θ (f, k, m) of the other muscles (1 = upper) and the 2×2 Gram entries (f, m)."""
-        if self._facets is None:
-            p = self.pairs.shape[0]
-            pi = np.concatenate([self.pairs[:, 0]] * 2)
-            pj = np.concatenate([self.pairs[:, 1]] * 2)
-            ch = self._ch()
-            ch = np.concatenate([ch, -ch], axis=0)  # (2p, k, m): facet normal e = ±c
-            theta = ch > 0
-            f = np.arange(2 * p)
-            theta[f, pi] = False
-            theta[f, pj] = False
-            hi, hj = self.h[:, pi], self.h[:, pj]  # (3, 2p, m)
-            base = self.b0[:, None, :] + np.einsum("akm,fkm->afm", self.h, theta.astype(float))
-            a = self.a[:, None, None]
-            H11 = np.sum(a * hi * hi, axis=0)
-            H12 = np.sum(a * hi * hj, axis=0)
-            H22 = np.sum(a * hj * hj, axis=0)
-            self._facets = (pi, pj, theta, hi, hj, base, H11, H12, H22)
-        return self._facets
-
-    def _anorm(self) -> np.ndarray:
-        """(2p, m|1) ‖A^(-1/2) e‖ of the facet normals: dividing e·(T − b_f) by it gives the distance
-        beyond the facet plane in the metric of the torque error, Σ aₖ xₖ²."""
-        cA = np.sqrt(np.einsum("apm,a->pm", self.c * self.c, 1.0 / self.a))
-        return np.concatenate([cA, cA], axis=0)
-
-    def project(self, T: np.ndarray, top: int | None = 3) -> tuple[np.ndarray, np.ndarray]:
-        """Phases 1 + 2 by facet enumeration for T (3, m) outside Z (general position assumed).
-
-        ``top=k``: only the k facets whose planes T lies farthest beyond (in the A-metric) are tried (the nearest
-        point usually lies on one of them; the caller certifies the result and re-projects the rows
-        that fail with ``top=None``, every facet). Returns F (n, m) N and the A-weighted squared
-        torque error Σ aₖ (G F − T)ₖ² (m,) (N·mm)².
-        """
-        pi, pj, theta, hi, hj, base, H11, H12, H22 = self._facet_data()
-        a = self.a
-        m = T.shape[1]
-        nf = pi.size
-        cols = np.arange(m)
-        if top is not None and top < nf:
-            E = np.concatenate([self.c, -self.c], axis=1)  # facet normals (3, 2p, m|1)
-            if self.shared:
-                En, B = E[:, :, 0].T, base[:, :, 0].T  # (f, 3)
-                dist = (En @ T - np.sum(En * B, axis=1)[:, None]) / self._anorm()
-            else:
-                v = T[:, None, :] - base
-                dist = (E[0] * v[0] + E[1] * v[1] + E[2] * v[2]) / self._anorm()
-            f = np.argpartition(-dist, top - 1, axis=0)[:top]  # (top, m)
-            c = np.broadcast_to(cols, f.shape)
-        else:
-            f = np.broadcast_to(np.arange(nf)[:, None], (nf, m))
-            c = np.broadcast_to(cols, (nf, m))
-        if self.shared:
-            h1, h2, bf = hi[:, f, 0], hj[:, f, 0], base[:, f, 0]  # (3, k, m)
-            g11, g12, g22 = H11[f, 0], H12[f, 0], H22[f, 0]
-        else:
-            h1, h2, bf = hi[:, f, c], hj[:, f, c], base[:, f, c]
-            g11, g12, g22 = H11[f, c], H12[f, c], H22[f, c]
-        v = T[:, None, :] - bf
-        av = a[:, None, None] * v
-        b1 = np.sum(av * h1, axis=0)
-        b2 = np.sum(av * h2, axis=0)
-        vv = np.sum(av * v, axis=0)
-        q, al, be = _box_lsq2(g11, g12, g22, b1, b2, vv)
-        k = np.argmin(q, axis=0)
-        fb, qb, ab, bb = f[k, cols], q[k, cols], al[k, cols], be[k, cols]
-        th = theta[fb, :, 0].T if self.shared else theta[fb, :, cols].T  # (k, m)
-        frac = th.astype(float)
-        frac[pi[fb], cols] = ab
-        frac[pj[fb], cols] = bb
-        F = np.broadcast_to(self.l[:, None], (self.n, m)).copy()
-        F[self.var] = self.l[self.var][:, None] + frac * (self.u - self.l)[self.var][:, None]
-        return F, np.maximum(qb, 0.0)
 
 
 _INDEX_CACHE: dict[int, tuple] = {}
@@ -267,43 +194,6 @@ def _indices(k: int):
                 tsign[n, c] = -1.0 if inv % 2 else 1.0
         _INDEX_CACHE[k] = (np.array(pairs, dtype=np.intp).reshape(-1, 2), np.array(triples, dtype=np.intp).reshape(-1, 4), tidx, tsign)
     return _INDEX_CACHE[k]
-
-
-def _box_lsq2(H11, H12, H22, b1, b2, vv):
-    """min over α, β ∈ [0, 1] of q = H11α² + 2H12αβ + H22β² − 2b1α − 2b2β + vv (convex; exact).
-
-    The minimiser is the unconstrained one when it lies in the box, else on one of the four edges
-    (each a clamped 1-D minimisation). Arrays broadcast; returns (q, α, β)."""
-    D = H11 * H22 - H12 * H12
-    shape = np.broadcast_shapes(np.shape(H11), np.shape(b1))
-    with np.errstate(divide="ignore", invalid="ignore"):
-        iD = np.where(D > 0, 1.0 / D, 0.0)
-        a0 = (H22 * b1 - H12 * b2) * iD
-        b0 = (H11 * b2 - H12 * b1) * iD
-        iH11 = np.where(H11 > 0, 1.0 / H11, 0.0)
-        iH22 = np.where(H22 > 0, 1.0 / H22, 0.0)
-    inside = (D > 0) & (a0 >= 0) & (a0 <= 1) & (b0 >= 0) & (b0 <= 1)
-
-    def q_of(al, be):
-        return (H11 * al - 2.0 * b1) * al + (H22 * be - 2.0 * b2) * be + 2.0 * H12 * al * be + vv
-
-    al_best = np.where(inside, a0, 0.0)
-    be_best = np.where(inside, b0, 0.0)
-    q_best = np.where(inside, q_of(al_best, be_best), np.inf)
-    for fixed in (0.0, 1.0):
-        for along_beta in (True, False):
-            if along_beta:  # α fixed, β clamped
-                al = np.full(shape, fixed)
-                be = np.clip((b2 - H12 * fixed) * iH22, 0.0, 1.0)
-            else:
-                be = np.full(shape, fixed)
-                al = np.clip((b1 - H12 * fixed) * iH11, 0.0, 1.0)
-            q = q_of(al, be)
-            better = (q < q_best) & ~inside
-            q_best = np.where(better, q, q_best)
-            al_best = np.where(better, al, al_best)
-            be_best = np.where(better, be, be_best)
-    return q_best, al_best, be_best
 
 
 def certify_unattainable(

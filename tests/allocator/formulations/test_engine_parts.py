@@ -1,15 +1,16 @@
-"""Building blocks of the batched engine against direct computations (no timing).
+"""Building blocks of the engine against direct computations (no timing).
 
 Vectorised G(gaze) against the path formulas evaluated one gaze at a time; the zonotope margin
-against LP attainability; general-position detection; the closed-form pseudo-inverse of J on every
-rank; the exact line search against a fine grid; the free-set tables against ``np.linalg.pinv``.
+against LP attainability; general-position detection; the kernel's closed-form pseudo-inverse of J
+on every rank against ``np.linalg.pinv``; its exact line search against a fine grid.
 """
 
 import numpy as np
 import pytest
 
 from allocator.geometry import gaze_rotations
-from allocator.formulations._qp_dual import SharedGeometry, _direction_from_J, exact_step
+from allocator._compiled import component_major
+from allocator.formulations._qp_kernel import _direction, _exact_step
 from allocator.formulations._qp_zonotope import Zonotope
 from tests.allocator.kkt_reference import lp_attainable
 
@@ -76,9 +77,10 @@ def test_margin_bounds_the_distance(model):
     G = model.moment_matrix()
     l, u, a = np.zeros(6), np.full(6, UPPER), np.ones(3)
     T = rng.normal(size=(40, 3)) * 30
+    from scipy.optimize import lsq_linear
+
     z = Zonotope(G, l, u, a)
-    F, q = z.project(T.T)
-    dist = np.sqrt(q)
+    dist = np.array([np.linalg.norm(G @ lsq_linear(G, t, bounds=(l, u), method="bvls", tol=1e-15).x - t) for t in T])
     assert np.all(z.margin(T.T) <= dist + 1e-9)
 
 
@@ -115,7 +117,9 @@ def test_closed_form_direction_on_every_rank(rank):
     J = np.einsum("mak,mbk->mab", V, V)
     r = rng.normal(size=(3, m))
     scale = 0.37
-    d, sing = _direction_from_J(sym6(J), r, scale)
+    got = [_direction(*sym6(J)[:, k], *r[:, k], scale) for k in range(m)]
+    d = np.array([g[:3] for g in got]).T
+    sing = np.array([g[3] for g in got])
     Jp = np.linalg.pinv(J, rcond=1e-10, hermitian=True)
     newton = -np.einsum("mab,bm->am", Jp, r)
     null = np.eye(3)[None] - np.einsum("mab,mbc->mac", Jp, J)
@@ -129,18 +133,6 @@ def test_closed_form_direction_on_every_rank(rank):
         np.testing.assert_allclose(d, nstep, rtol=1e-8, atol=1e-12)
 
 
-def test_free_set_tables_equal_pinv(model):
-    G = model.moment_matrix()
-    w = np.array([1, 2, 1, 1, 3, 1.0])
-    geo = SharedGeometry(G, w)
-    for code in (0, 1, 3, 7, 21, 63):
-        S = np.array([(code >> i) & 1 for i in range(6)], bool)
-        J = (G[:, S] / w[S]) @ G[:, S].T
-        np.testing.assert_allclose(geo.K[code].reshape(3, 3), np.linalg.pinv(J, rcond=1e-12, hermitian=True),
-                                   atol=1e-12 * max(1.0, np.abs(np.linalg.pinv(J)).max()))
-        assert geo.sing[code] == (np.linalg.matrix_rank(J) < 3)
-
-
 def test_exact_line_search_maximises_the_dual(model):
     rng = np.random.default_rng(45)
     G = model.moment_matrix()
@@ -151,8 +143,9 @@ def test_exact_line_search_maximises_the_dual(model):
     z = G.T @ nu
     d = -(G @ np.clip(z, l[:, None], u[:, None]) - T) * 1e-3  # the dual gradient: an ascent direction
     d[:, ::3] += rng.normal(size=(3, len(range(0, m, 3)))) * 1e-3  # and some mixed directions
-    zd = G.T @ d
-    t = exact_step(z, zd, T, d, w, l, u)
+    Gc = component_major(G[None])
+    t = np.array([_exact_step(Gc, 0, z[:, i].copy(), *d[:, i], T[:, i].copy(), w, l, u, np.empty(12), np.empty(12))
+                  for i in range(m)])
 
     def dual(tt, i):
         v = nu[:, i] + tt * d[:, i]

@@ -118,7 +118,6 @@ def test_chunking_and_threads_do_not_change_results(model, monkeypatch):
     rng = np.random.default_rng(15)
     T = np.vstack([feasible(model, rng, 300), rng.normal(size=(60, 3)) * 40.0])
     base = allocate_batch(T)
-    monkeypatch.setattr(_qp_engine, "CHUNK", 37)
     monkeypatch.setattr(_qp_engine, "MIN_CHUNK", 16)
     for threads in ("1", "2", "3"):
         monkeypatch.setenv("ALLOCATOR_THREADS", threads)
@@ -293,24 +292,12 @@ def test_many_muscles_without_free_set_tables():
     check_equal(r, F_ref, att)
 
 
-def test_facet_guess_falls_back_to_every_facet(model, monkeypatch):
-    """The engine tries the most violated facets first and certifies; rows the guess does not
-    certify are re-projected on every facet. With a one-facet guess many rows take that path."""
-    from allocator.formulations import _qp_engine
-
-    calls = []
-    real = _qp_engine.Zonotope.project
-
-    def one_facet_first(self, T, top=3):
-        calls.append(top)
-        return real(self, T, top=1 if top is not None else None)
-
-    monkeypatch.setattr(_qp_engine.Zonotope, "project", one_facet_first)
+def test_facet_projection_with_axis_weights_equals_reference(model):
+    """The kernel enumerates every facet of an unattainable row in the axis-weighted metric."""
     rng = np.random.default_rng(24)
     a = np.array([10.0, 0.1, 1.0])
     T = rng.normal(size=(80, 3)) * 30.0
     r = allocate_batch(T, axis_weights=list(a))
-    assert None in calls  # the fallback ran
     F_ref, att = reference(model.moment_matrix(), T, np.ones(6), np.zeros(6), np.full(6, UPPER), a)
     check_equal(r, F_ref, att)
     assert r.n_reference == 0

@@ -1,19 +1,17 @@
-"""The compiled row kernels against the vectorised numpy engine and independent solvers (no timing).
+"""The compiled row kernels against independent solvers and numpy forms (no timing).
 
-``_qp_kernel`` (the per-row dual Newton solve the engine and the fast path run) against
-``_qp_dual.newton_rows`` (the vectorised path it hands rows back to) and daqp; its building blocks
-(rank-deficient directions, the exact line search, the facet margin) against their numpy forms;
-``_diagnostics`` against the diagnostics computed directly from their definitions.
+``_qp_kernel`` (the per-row dual Newton solve the engine and the fast path run) against daqp and a
+solver-free KKT check; its facet margin against the zonotope's vectorised margin (its rank-deficient
+directions and exact line search: ``test_engine_parts.py``); ``_diagnostics`` against the
+diagnostics computed directly from their definitions.
 """
 
 import numpy as np
 import pytest
 
 from allocator.formulations._diagnostics import row_diagnostics
-from allocator.formulations._qp_dual import RowGeometry, _direction_from_J, exact_step, newton_rows
 from allocator._compiled import component_major, readonly
-from allocator.formulations._qp_kernel import (CONVERGED, GAVE_UP, OUTSIDE, _direction, _exact_step, _margin_outside,
-                                               newton_kernel, newton_one)
+from allocator.formulations._qp_kernel import CONVERGED, GAVE_UP, OUTSIDE, _margin_outside, newton_kernel, newton_one
 from allocator.formulations._qp_zonotope import Zonotope
 from allocator.solvers import solve_row_with
 from tests.allocator.kkt_reference import stationarity_error
@@ -52,7 +50,7 @@ def _targets(T, tol=1e-9):
 
 @pytest.mark.parametrize("eye", ["right", "left"])
 @pytest.mark.parametrize("case", sorted(BOUNDS))
-def test_kernel_equals_vectorised_newton_and_daqp(model, case, eye):
+def test_kernel_equals_daqp(model, case, eye):
     w, l, u = BOUNDS[case]
     G, T, _ = _rows(model, 7 + len(case), eye=eye)
     if case != "default":
@@ -65,14 +63,6 @@ def test_kernel_equals_vectorised_newton_and_daqp(model, case, eye):
     ok = code == CONVERGED
     assert np.all(res[ok] <= np.maximum(tgt[ok], acc[ok]))
     assert np.all((Fk[ok] >= l - 1e-15) & (Fk[ok] <= u + 1e-15))
-    Fv, resv, conv, _ = newton_rows(RowGeometry(G, w), np.ascontiguousarray(T.T), l, u, tgt, 40, acc, True)
-    both = ok & conv
-    assert both.sum() > 0.95 * len(T)
-    # Both stop at ‖G F − T‖ ≤ 1e-9·‖T‖, from the same start by the same steps in another order of
-    # floating-point operations: the forces agree to round-off, and always within the stopping rule.
-    dev = np.abs(Fk[both] - Fv.T[both]).max(axis=1)
-    assert np.mean(dev <= 1e-12) > 0.99
-    assert dev.max() <= 1e-10
     # An independent solver on a subset, and the solver-free KKT check.
     daqp = solve_row_with("daqp")
     for i in np.flatnonzero(ok)[:40]:
@@ -105,9 +95,9 @@ def test_shared_G_and_thread_split_give_the_same_rows(model, monkeypatch):
     w, l, u = BOUNDS["default"]
     tgt, acc = _targets(T)
     qp = BoundedQP(G, T, w, l, u, np.ones(3))
-    one = _kernel_rows(G, T, qp, tgt, acc, 40, True)
+    one = _kernel_rows(G, T, qp, tgt, acc, 40, None)
     monkeypatch.setenv("ALLOCATOR_THREADS", "2")
-    two = _kernel_rows(G, T, qp, tgt, acc, 40, True)
+    two = _kernel_rows(G, T, qp, tgt, acc, 40, None)
     for a, b in zip(one, two):
         np.testing.assert_array_equal(a, b)
     # One shared G (1, 3, n) is the same as that G repeated per row.
@@ -133,34 +123,6 @@ def test_single_row_entry_is_the_batch_kernel(model):
 
 def _sym6(J):
     return J[0, 0], J[0, 1], J[0, 2], J[1, 1], J[1, 2], J[2, 2]
-
-
-@pytest.mark.parametrize("rank", [0, 1, 2, 3])
-def test_row_direction_equals_vectorised_closed_forms(rank):
-    rng = np.random.default_rng(rank)
-    for _ in range(50):
-        V = rng.normal(size=(3, rank))
-        J = V @ V.T * rng.uniform(0.5, 20)
-        r = rng.normal(size=3)
-        scale = float(rng.uniform(0.01, 1.0))
-        d, sing = _direction_from_J(np.array(_sym6(J))[:, None], r[:, None], np.array([scale]))
-        dx, dy, dz, s1 = _direction(*_sym6(J), *r, scale)
-        assert s1 == bool(sing[0])
-        np.testing.assert_allclose([dx, dy, dz], d[:, 0], rtol=1e-9, atol=1e-12)
-
-
-def test_row_exact_step_equals_vectorised_line_search():
-    rng = np.random.default_rng(13)
-    n = 6
-    w, l, u = np.array([1.0, 2.0, 0.5, 1.0, 1.0, 3.0]), np.zeros(n), np.full(n, UPPER)
-    for _ in range(200):
-        g = rng.normal(size=(3, n)) * 10
-        nu, d, T = rng.normal(size=3), rng.normal(size=3), rng.normal(size=3) * 20
-        z = g.T @ nu / w
-        zd = g.T @ d / w
-        t_vec = exact_step(z[:, None], zd[:, None], T[:, None], d[:, None], w, l, u)[0]
-        t_row = _exact_step(component_major(g[None]), 0, z, *d, T, w, l, u, np.empty(2 * n), np.empty(2 * n))
-        assert t_row == pytest.approx(t_vec, rel=1e-12, abs=1e-15)
 
 
 def test_row_margin_equals_zonotope_margin(model):
