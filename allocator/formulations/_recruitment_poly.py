@@ -22,6 +22,11 @@ null directions the step is then a long gradient step, cut back by the line sear
 multiplier separates T from the attainable set (ν·T − h(ν) > tol·‖ν‖, h the support function)
 are reported unattainable; rows not converged after ``max_iter`` are reported unconverged, for the
 caller to hand to the reference.
+
+Why a Newton method of its own beside the bounded-QP engine (:mod:`._qp_kernel`): for p ≠ 2 the
+primal recovery a(ν) is a power of s = Hᵀν, not the clip of a linear function of ν that the engine's
+exact free-set steps rely on, so the engine cannot solve it. p = 2 is the bounded QP and goes to the
+engine (``recruitment._batched``).
 """
 
 from __future__ import annotations

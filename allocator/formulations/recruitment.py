@@ -21,7 +21,7 @@ lower/c … upper/c. An unattainable torque is a result: the least weighted torq
 
 Backends: ``active_set`` (default) — batched exact paths, every row certified by its optimality
 conditions: the polynomial criterion by Newton's method on its smooth 3-D dual
-(:mod:`._recruitment_poly`), ``linear``/``min_max`` by vertex enumeration over the muscles
+(:mod:`._recruitment_poly`; p = 2 by the bounded-QP engine, :mod:`._qp_engine`, which it is), ``linear``/``min_max`` by vertex enumeration over the muscles
 (:mod:`._recruitment_lp`); unattainable rows by the QP engine's exact lexicographic phase 1 when
 its least-residual face fixes the forces uniquely (then every criterion agrees). Rows none of this
 certifies are re-solved by the cvxpy reference (:mod:`._recruitment_reference`) and counted in
@@ -223,7 +223,15 @@ def _batched(crit, p, H, T, w, l, u, tol, tol_abs, A, cert, polished: list) -> n
         e = min(N, s + step)
         Tc = np.ascontiguousarray(T[s:e].T)
         Hc = H[0] if shared else np.ascontiguousarray(np.transpose(H[s:e], (1, 2, 0)))
-        if crit == "polynomial":
+        if crit == "polynomial" and p == 2.0:
+            # p = 2 is the bounded QP (½ Σ (2wᵢ) aᵢ² = Σ wᵢ aᵢ²): the one engine answers its attainable
+            # rows (its certificate is the torque term; the KKT conditions hold by construction).
+            sub = BoundedQP(H if shared else H[s:e], T[s:e], 2.0 * w, l, u, np.ones(3), Tolerances.from_strategy(tol))
+            eng = solve_exact(sub)
+            good = eng.solved & eng.attainable
+            a = eng.forces
+            cert[s:e][good] = eng.certificate[good]
+        elif crit == "polynomial":
             # Newton aims at tol·‖T‖ (scale-free) and accepts tol·(1 + ‖T‖) at its iteration limit.
             target = tol * np.linalg.norm(T[s:e], axis=1) + 1e-14 * (1.0 + np.linalg.norm(T[s:e], axis=1))
             a, _res, conv, _out, nu = polynomial_rows(Hc, Tc, w, l, u, p, target, tol_abs[s:e])
