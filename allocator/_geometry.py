@@ -28,8 +28,8 @@ class MusclePaths:
     direction at that point), ``moment`` (moment of a unit pull, mm), ``wraps`` (bool), ``length``
     (origin → pulley → tangent point → arc → insertion, mm), ``arc`` (wrapped arc length, mm).
 
-    Computed on first access: G(gaze) needs only ``moment`` (and ``wraps``), which are evaluated
-    component-wise on (N, n) arrays (no length-3 trailing axes), the rest on demand.
+    Computed on first access: G(gaze) (``moment``, ``moment_matrix``, ``wraps``) by the one compiled
+    kernel (:mod:`._moment_kernel`), the other path quantities in numpy on demand.
     """
 
     def __init__(self, rotations: np.ndarray, origin: np.ndarray, insertion: np.ndarray, pulley: np.ndarray,
@@ -37,45 +37,36 @@ class MusclePaths:
         self._R, self._O, self._I, self._P, self._r = rotations, origin, insertion, pulley, wrap_radius
         self._cache: dict[str, np.ndarray] = {}
 
-    # -- the moment core: components (N, 3, n)
+    # -- path intermediates (numpy, on demand) for the quantities other than G
     def _core(self) -> dict[str, np.ndarray]:
         c = self._cache
         if "ins3" not in c:
-            c.update(_moment_core(self._R, self._I, self._P, self._r, keep=True))
+            c.update(_path_core(self._R, self._I, self._P, self._r))
         return c
 
     def _moment(self) -> tuple[np.ndarray, np.ndarray]:
+        """Unit-pull moments (N, 3, n) (a view of a (3, n, N) block) and the wrap flags (N, n): the one
+        compiled G(gaze), with λ = 1."""
         c = self._cache
-        if "moment3" not in c:
-            R = self._R
-            N, n = R.shape[0], self._I.shape[0]
-            if N <= _CHUNK:
-                c.update(_moment_core(R, self._I, self._P, self._r, keep=True))
-            else:
-                # Chunks keep the (chunk, 3, n) temporaries in cache; only G and wraps are stored.
-                moment3 = np.empty((N, 3, n))
-                wraps = np.empty((N, n), dtype=bool)
-                for s in range(0, N, _CHUNK):
-                    part = _moment_core(R[s:s + _CHUNK], self._I, self._P, self._r, keep=False)
-                    moment3[s:s + _CHUNK], wraps[s:s + _CHUNK] = part["moment3"], part["wraps"]
-                c.update(moment3=moment3, wraps=wraps)
-        return c["moment3"], c["wraps"]
+        if "moment" not in c:
+            out, wraps = _moment_matrix_cmajor(self._R, self._I, self._P, self._r, np.ones(self._I.shape[0]))
+            c["moment"] = out.transpose(2, 0, 1)
+            c.setdefault("wraps", wraps)
+        return c["moment"], c["wraps"]
 
     @property
     def moment(self) -> np.ndarray:
         return np.swapaxes(self._moment()[0], 1, 2)
 
     def moment_matrix(self, lam: np.ndarray) -> np.ndarray:
-        """G = moment ⊙ λ (mm·λ, so G F is in N·mm), shape (N, 3, n).
+        """G = moment ⊙ λ (mm·λ, so G F is in N·mm), shape (N, 3, n): always the one compiled
+        G(gaze) (:mod:`._moment_kernel`), whatever else was computed before.
 
         Stored component-major: the array is a transposed view of a C-contiguous (3, n, N) block
-        (``G.transpose(1, 2, 0)`` is contiguous again), the layout in which the batched engine and
-        the diagnostics run every operation as one long contiguous pass. Written chunk by chunk
-        (no full-size temporaries)."""
-        if "moment3" in self._cache:
-            return self._cache["moment3"] * lam
+        (``G.transpose(1, 2, 0)`` is contiguous again), the layout in which the engine and the
+        diagnostics run every operation as one long contiguous pass."""
         out, wraps = _moment_matrix_cmajor(self._R, self._I, self._P, self._r, lam)
-        self._cache["wraps"] = wraps
+        self._cache.setdefault("wraps", wraps)
         return out.transpose(2, 0, 1)
 
     @property
@@ -129,13 +120,10 @@ class MusclePaths:
         return self._rest()["arc"]
 
 
-_CHUNK = 16384
-
-
-def _moment_core(R: np.ndarray, I: np.ndarray, P: np.ndarray, r: np.ndarray, *, keep: bool,
-                 lam: np.ndarray | None = None) -> dict[str, np.ndarray]:
-    """Moments of unit pulls for rotations R (N, 3, 3): components (N, 3, n) (times ``lam`` when
-    given) and the wrap flags; with ``keep`` also the intermediates the other path quantities reuse."""
+def _path_core(R: np.ndarray, I: np.ndarray, P: np.ndarray, r: np.ndarray) -> dict[str, np.ndarray]:
+    """The path intermediates for rotations R (N, 3, 3): rotated insertions ``ins3`` (N, 3, n), I·P
+    ``ip``, |P − I| ``pi_len`` (N, n) and the wrap flags (I·P < r², the same test as the compiled
+    G(gaze)). The moments themselves are :func:`_moment_matrix_cmajor`'s."""
     # R I₀ for every gaze and muscle, (N, 3, n): three broadcast multiply-adds. (Not a BLAS product:
     # a multi-threaded BLAS on these skinny shapes is several times slower on a busy machine.)
     ins3 = R[:, :, 0:1] * I[:, 0]
@@ -143,31 +131,17 @@ def _moment_core(R: np.ndarray, I: np.ndarray, P: np.ndarray, r: np.ndarray, *, 
     ins3 += R[:, :, 2:3] * I[:, 2]
     X, Y, Z = ins3[:, 0], ins3[:, 1], ins3[:, 2]
     Px, Py, Pz = P[:, 0], P[:, 1], P[:, 2]
-    cross = np.empty_like(ins3)  # I × P
-    np.subtract(Y * Pz, Z * Py, out=cross[:, 0])
-    np.subtract(Z * Px, X * Pz, out=cross[:, 1])
-    np.subtract(X * Py, Y * Px, out=cross[:, 2])
     ip = X * Px + Y * Py + Z * Pz
-    wraps = ip < r * r
-    cnorm = np.sqrt(np.einsum("Nan,Nan->Nn", cross, cross))
     pi_len = np.sqrt((Px - X) ** 2 + (Py - Y) ** 2 + (Pz - Z) ** 2)
-    # Wrapping: lever arm r along (I × P)/|I × P|; otherwise (I × P)/|P − I|.
-    factor = np.where(wraps, r / np.where(cnorm > 0, cnorm, 1.0), 1.0 / np.where(pi_len > 0, pi_len, 1.0))
-    factor[cnorm <= 0] = 0.0
-    if lam is not None:
-        factor *= lam
-    cross *= factor[:, None, :]
-    out = {"moment3": cross, "wraps": wraps}
-    if keep:
-        out.update(ins3=ins3, ip=ip, cnorm=cnorm, pi_len=pi_len)
-    return out
+    return {"ins3": ins3, "ip": ip, "pi_len": pi_len, "wraps": ip < r * r}
 
 
 def _moment_matrix_cmajor(R: np.ndarray, I: np.ndarray, P: np.ndarray, r: np.ndarray,
                           lam: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """λ-scaled moments of unit pulls for rotations R (N, 3, 3) as a C-contiguous (3, n, N) array,
-    and the wrap flags (N, n): the formulas of :func:`_moment_core`, one compiled pass over the gazes
-    (:func:`._moment_kernel.moment_matrix_cmajor`)."""
+    and the wrap flags (N, n): the module's moment rule, one compiled pass over the gazes
+    (:func:`._moment_kernel.moment_matrix_cmajor`, the one production G(gaze); its numpy reference
+    is in the tests)."""
     from ._moment_kernel import moment_matrix_cmajor
 
     return moment_matrix_cmajor(R, I, P, r, lam)

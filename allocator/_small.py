@@ -101,7 +101,13 @@ def _rotation(gaze: dict[str, Any] | None, left: bool) -> tuple[float, ...] | No
 
 
 def moment_columns(geo: _Geometry, R: tuple[float, ...]) -> tuple[list[float], list[float], list[float]]:
-    """G (3, n) as three lists (x, y, z components, mm), the formulas of ``_geometry._moment_core``."""
+    """G (3, n) as three lists (x, y, z components, mm): the moment rule of :mod:`._geometry` in plain
+    floats, for one gaze.
+
+    Why a copy of the compiled G(gaze) (:mod:`._moment_kernel`): the one-request path works on
+    plain-float lists, and for one gaze the compiled kernel plus its array set-up and conversion to
+    lists measured 1.2–1.3× this function's time (31–33 µs vs 23–25 µs per call, 6 muscles, same
+    run, machine under load 15). ``tests/allocator/test_geometry.py`` compares the two directly."""
     r0, r1, r2, r3, r4, r5, r6, r7, r8 = R
     gx, gy, gz = [], [], []
     for (ix, iy, iz), (px, py, pz), r, rr, lam in zip(geo.ins, geo.pul, geo.r, geo.r2, geo.lam):

@@ -165,3 +165,44 @@ def test_bad_gaze_arrays(model):
         model.moment_matrix(np.zeros((3, 4)))
     with pytest.raises(GazeError):
         model.moment_matrix([])
+
+
+def moment_reference(R, I, P, r, lam):
+    """The numpy reference of G(gaze) (the formulas of allocator._geometry's module doc, vectorised):
+    R (N, 3, 3), I (n, 3) insertions on their wrap spheres, P (n, 3) pulleys, r (n,), λ (n,) →
+    (N, 3, n) mm."""
+    ins = np.einsum("Nab,nb->Nna", R, I)
+    c = np.cross(ins, P[None])
+    cn = np.linalg.norm(c, axis=-1)
+    wraps = np.einsum("Nna,na->Nn", ins, P) < r * r
+    pl = np.linalg.norm(P[None] - ins, axis=-1)
+    f = np.where(wraps, r / np.where(cn > 0, cn, 1.0), 1.0 / np.where(pl > 0, pl, 1.0))
+    f = np.where(cn > 0, f, 0.0) * lam
+    return np.swapaxes(c * f[..., None], 1, 2), wraps
+
+
+@pytest.mark.parametrize("wrap", ["virtual_globe", "globe"])
+@pytest.mark.parametrize("eye", ["right", "left"])
+def test_compiled_G_equals_numpy_reference_whatever_was_computed_before(model, wrap, eye):
+    """The one production G(gaze) (compiled) against the numpy reference, on a fresh path object and
+    on one whose other quantities (insertion, length) were computed first: the same array."""
+    from allocator._small import _geometry, moment_columns
+
+    m = (model if eye == "right" else model.mirrored()).with_wrap(wrap)
+    rng = np.random.default_rng(7)
+    gz = rng.uniform(-50, 50, size=(400, 2))
+    R, _ = gaze_rotations(gz, m.eye)
+    ref, wraps = moment_reference(R, m.wrap_insertion, m.pulley, m.wrap_radius, m.lam)
+    fresh = m.paths(gz)
+    G1 = fresh.moment_matrix(m.lam)
+    np.testing.assert_allclose(G1, ref, atol=1e-12, rtol=0)
+    np.testing.assert_array_equal(fresh.wraps, wraps)
+    used = m.paths(gz)
+    _ = used.insertion, used.length, used.tangent
+    np.testing.assert_array_equal(used.moment_matrix(m.lam), G1)
+    np.testing.assert_allclose(used.moment * m.lam[None, :, None], np.swapaxes(ref, 1, 2), atol=1e-12, rtol=0)
+    # the one-request path's plain-float copy (kept for its measured speed: _small.moment_columns)
+    geo = _geometry(m)
+    for k in range(0, 400, 37):
+        cols = np.array(moment_columns(geo, tuple(R[k].ravel())))
+        np.testing.assert_allclose(cols, G1[k], atol=1e-13, rtol=0)
