@@ -8,10 +8,8 @@ kernel of :mod:`._qp_kernel`:
    torque tolerance, and F = clip(W⁻¹(Gᵀν − c), l, u) satisfies the certificate's box, stationarity
    and sign conditions exactly by construction (its certificate is the torque term,
    ‖G F − T‖ / (1 + ‖T‖));
-2. unattainable rows (proven by a separating multiplier or the facet margin; with one G and one box
-   for all rows, the facet margin of :class:`~._qp_zonotope.Zonotope` is evaluated first, vectorised,
-   and the rows it proves outside skip Newton): the exact lexicographic solution by facet
-   enumeration (:func:`._qp_kernel._facet_project`), checked by the certificate's phase-1 and box
+2. unattainable rows (proven by a separating multiplier or the kernel's facet margin): the exact
+   lexicographic solution by facet enumeration (:func:`._qp_kernel._facet_project`), checked by the certificate's phase-1 and box
    conditions and the uniqueness of the phase-2 solution (:func:`~._qp_zonotope.certify_unattainable`),
    accepted up to ``THRESHOLDS.kkt``.
 
@@ -24,8 +22,6 @@ limit — are returned as unsolved, for the caller to re-solve with the referenc
 from __future__ import annotations
 
 import os
-import threading
-from collections import OrderedDict
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
@@ -33,7 +29,7 @@ import numpy as np
 from .._certify import THRESHOLDS
 from ._qp_kernel import CONVERGED, UNATTAINABLE, newton_kernel
 from ._qp_problem import BoundedQP, QPSolution
-from ._qp_zonotope import Zonotope, certify_unattainable
+from ._qp_zonotope import certify_unattainable
 
 __all__ = ["solve_exact", "newton_target", "worker_count"]
 
@@ -55,15 +51,10 @@ def solve_exact(qp: BoundedQP, *, max_iter: int = 40) -> QPSolution:
     scale = qp.torque_scale
     tol_abs = qp.torque_tol
     target = newton_target(qp, scale)
-    skip = None
-    if qp.shared and not qp.extended:
-        # The facet margin costs one small matrix product per row; rows it proves outside skip Newton.
-        zon = shared_zonotope(G[0], qp.lower, qp.upper, qp.axis_weights)
-        if zon.full_rank.all():
-            skip = zon.margin(np.ascontiguousarray(T.T)) > tol_abs
-            if not skip.any():
-                skip = None
-    F, res, code = _kernel_rows(G, T, qp, target, tol_abs, max_iter, skip)
+    # (A vectorised facet-margin pre-test for one shared G, letting proven-unattainable rows skip
+    # Newton, was measured to cost more than it saved: 2.4 vs 1.0 µs/row on attainable rows, 3.9 vs
+    # 2.8 with 10 % unattainable, 100 000 rows, same process.)
+    F, res, code = _kernel_rows(G, T, qp, target, tol_abs, max_iter)
     conv = code == CONVERGED
     if conv.all():  # the common case: every row answered, no gather or scatter
         out.forces, out.certificate, out.solved[:] = F, res / scale, True
@@ -104,14 +95,14 @@ def newton_target(qp: BoundedQP, scale: np.ndarray) -> np.ndarray:
     return target
 
 
-def _kernel_rows(G, T, qp: BoundedQP, target, accept, max_iter: int, skip):
+def _kernel_rows(G, T, qp: BoundedQP, target, accept, max_iter: int):
     """The compiled kernel over the rows (separation tests and facet projection on), in threads of
     ≥ MIN_CHUNK rows when ``ALLOCATOR_THREADS`` allows (the kernel releases the GIL)."""
     w, l, u, c, a = qp.weights, qp.lower, qp.upper, qp.linear, qp.axis_weights
     N = T.shape[0]
     workers = min(worker_count(), max(1, N // MIN_CHUNK))
     if workers <= 1:
-        return newton_kernel(G, T, w, l, u, target, accept, max_iter, True, c, a, skip)
+        return newton_kernel(G, T, w, l, u, target, accept, max_iter, True, c, a)
     edges = np.linspace(0, N, workers + 1).round().astype(int)
     parts = list(zip(edges[:-1], edges[1:]))
     shared = G.shape[0] == 1
@@ -119,8 +110,7 @@ def _kernel_rows(G, T, qp: BoundedQP, target, accept, max_iter: int, skip):
     def one(p):
         s, e = p
         return newton_kernel(G if shared else G[s:e], T[s:e], w, part(l, s, e), part(u, s, e), target[s:e],
-                             accept[s:e], max_iter, True, None if c is None else part(c, s, e), a,
-                             None if skip is None else skip[s:e])
+                             accept[s:e], max_iter, True, None if c is None else part(c, s, e), a)
 
     def part(x, s, e):
         return x if x.ndim == 1 else x[s:e]
@@ -128,27 +118,6 @@ def _kernel_rows(G, T, qp: BoundedQP, target, accept, max_iter: int, skip):
     with ThreadPoolExecutor(workers) as pool:
         got = list(pool.map(one, parts))
     return tuple(np.concatenate([g[k] for g in got]) for k in range(3))
-
-
-_SETUP_CACHE: OrderedDict[bytes, Zonotope] = OrderedDict()
-_SETUP_LOCK = threading.Lock()
-
-
-def shared_zonotope(G: np.ndarray, l, u, a) -> Zonotope:
-    """The attainable zonotope of one G (3, n) with its bounds (its facet margin), cached: a stream of
-    small batches at the same gaze (or single requests) reuses it (building it costs ≈ 0.3 ms)."""
-    key = b"|".join(np.ascontiguousarray(x, dtype=float).tobytes() for x in (G, l, u, a)) + bytes(str(G.shape), "ascii")
-    with _SETUP_LOCK:
-        hit = _SETUP_CACHE.get(key)
-        if hit is not None:
-            _SETUP_CACHE.move_to_end(key)
-            return hit
-    made = Zonotope(G, l, u, a)
-    with _SETUP_LOCK:
-        _SETUP_CACHE[key] = made
-        while len(_SETUP_CACHE) > 64:
-            _SETUP_CACHE.popitem(last=False)
-    return made
 
 
 def worker_count() -> int:

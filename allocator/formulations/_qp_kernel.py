@@ -251,7 +251,7 @@ def _first_breakpoint(G, gk, z, dx, dy, dz, w, l, u):
 
 @njit(**INLINE)
 def _margin_outside(G, gk, T, l, u, accept):
-    """The facet margin test of :meth:`._qp_zonotope.Zonotope.margin` for one row: T lies more than
+    """The facet margin test of the attainable zonotope for one row (its vectorised reference: ``tests/allocator/formulations/zonotope_reference.py``): T lies more than
     ``accept`` (N·mm) beyond a facet plane of {G F : l ≤ F ≤ u} (normals ±gᵢ × gⱼ of the varying
     columns), and those columns span R³ (else the margin proves nothing)."""
     n = l.size
@@ -297,7 +297,7 @@ def _margin_outside(G, gk, T, l, u, accept):
 @njit(**INLINE)
 def _facet_project(G, gk, T, l, u, a, F):
     """Phases 1 + 2 of an unattainable row by facet enumeration of Z = {G F : l ≤ F ≤ u}
-    (:mod:`._qp_zonotope`'s construction, per row): for every pair (i, j) of varying, non-parallel
+    (the construction in :mod:`._qp_zonotope`'s docstring): for every pair (i, j) of varying, non-parallel
     columns and sign s, the facet with normal s·gᵢ × gⱼ has the other varying muscles at uₖ where
     s (gᵢ × gⱼ)·gₖ > 0 and at lₖ otherwise; Fᵢ, Fⱼ solve the 2-variable box-constrained least
     squares Σₖ aₖ (G F − T)ₖ² exactly (the unconstrained solution when inside the box, else the best
@@ -471,10 +471,9 @@ def _newton_row(G, gk, T, w, iw, l, u, c, target, accept, max_iter, detect_outsi
 
 
 @njit(**JIT)
-def _newton_all(G, T, w, L, U, C, A, skip, target, accept, max_iter, detect_outside, project, F, res, code, work):
+def _newton_all(G, T, w, L, U, C, A, target, accept, max_iter, detect_outside, project, F, res, code, work):
     """Every row; L, U, C (1 | m, n) bounds and linear term, shared or per row; A (3,) axis weights;
-    ``skip`` (m | 0,) int8: rows already proven unattainable (no Newton); with ``project`` the rows
-    proven unattainable get the facet projection (:func:`_facet_project`, code UNATTAINABLE);
+    with ``project`` the rows proven unattainable get the facet projection (:func:`_facet_project`, code UNATTAINABLE);
     ``work`` (12n + 6,) scratch (the kernel allocates nothing)."""
     shared = G.shape[2] == 1
     n = w.size
@@ -483,7 +482,6 @@ def _newton_all(G, T, w, L, U, C, A, skip, target, accept, max_iter, detect_outs
     lk, uk, ck = work[9 * n + 3:10 * n + 3], work[10 * n + 3:11 * n + 3], work[11 * n + 3:12 * n + 3]
     nu = work[12 * n + 3:12 * n + 6]
     per_l, per_u, per_c = L.shape[0] > 1, U.shape[0] > 1, C.shape[0] > 1
-    any_skip = skip.size > 0
     for i in range(n):
         iw[i] = 1.0 / w[i]
         lk[i], uk[i], ck[i] = L[0, i], U[0, i], C[0, i]
@@ -500,11 +498,8 @@ def _newton_all(G, T, w, L, U, C, A, skip, target, accept, max_iter, detect_outs
             for i in range(n):
                 ck[i] = C[k, i]
         gk = 0 if shared else k
-        if any_skip and skip[k]:
-            rk, ok = np.nan, OUTSIDE
-        else:
-            rk, ok = _newton_row(G, gk, Tk, w, iw, lk, uk, ck, target[k], accept[k], max_iter, detect_outside, nu,
-                                 False, Fk, z, z1, F1, ev, dv)
+        rk, ok = _newton_row(G, gk, Tk, w, iw, lk, uk, ck, target[k], accept[k], max_iter, detect_outside, nu,
+                             False, Fk, z, z1, F1, ev, dv)
         if ok == OUTSIDE and project and _facet_project(G, gk, Tk, lk, uk, A, Fk):
             rk, ok = _residual(G, gk, Tk, Fk), UNATTAINABLE
         res[k], code[k] = rk, ok
@@ -520,15 +515,13 @@ def _rows2(x, n: int) -> np.ndarray:
 
 def newton_kernel(G: np.ndarray, T: np.ndarray, w: np.ndarray, l: np.ndarray, u: np.ndarray, target: np.ndarray,
                   accept: np.ndarray, max_iter: int = 40, detect_outside: bool = False, c: np.ndarray | None = None,
-                  a: np.ndarray | None = None, skip: np.ndarray | None = None
-                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+                  a: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Every row of T (m, 3) N·mm with G (1 | m, 3, n) mm (one shared or one per row), weights w
     (n,) 1/N², bounds l, u (n,) or (m, n) N (shared or per row), linear term c None, (n,) or (m, n)
     1/N (objective ½ FᵀWF + cᵀF); ``target`` (m,) N·mm the torque residual that ends a row,
     ``accept`` (m,) the one accepted at the iteration limit (and the separation margin). With axis
     weights ``a`` (3,) 1/(N·mm)², rows proven unattainable get the facet projection (phases 1 + 2,
-    code :data:`UNATTAINABLE`, to be certified by the caller); ``skip`` (m,) bool marks rows already
-    proven unattainable (no Newton iterations).
+    code :data:`UNATTAINABLE`, to be certified by the caller).
 
     Returns F (m, n) N, ‖G F − T‖ (m,) N·mm, code (m,) int8 (:data:`CONVERGED`, :data:`UNATTAINABLE`,
     :data:`OUTSIDE`, :data:`GAVE_UP`; forces of the last two are not a solution)."""
@@ -538,8 +531,7 @@ def newton_kernel(G: np.ndarray, T: np.ndarray, w: np.ndarray, l: np.ndarray, u:
     code = np.empty(m, dtype=np.int8)
     C = _zeros_row(n) if c is None else _rows2(c, n)
     A = _ONES3 if a is None else readonly(a)
-    S = _NO_SKIP if skip is None else np.ascontiguousarray(skip, dtype=np.int8)
-    _newton_all(component_major(G), readonly(T), readonly(w), _rows2(l, n), _rows2(u, n), C, A, S,
+    _newton_all(component_major(G), readonly(T), readonly(w), _rows2(l, n), _rows2(u, n), C, A,
                 readonly(np.broadcast_to(target, (m,))), readonly(np.broadcast_to(accept, (m,))), int(max_iter),
                 bool(detect_outside), a is not None, F, res, code, np.empty(12 * n + 6))
     return F, res, code
@@ -547,7 +539,6 @@ def newton_kernel(G: np.ndarray, T: np.ndarray, w: np.ndarray, l: np.ndarray, u:
 
 _ZEROS: dict[int, np.ndarray] = {}
 _ONES3 = readonly(np.ones(3))
-_NO_SKIP = np.zeros(0, dtype=np.int8)
 
 
 def _zeros_row(n: int) -> np.ndarray:

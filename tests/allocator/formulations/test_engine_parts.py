@@ -11,7 +11,7 @@ import pytest
 from allocator.geometry import gaze_rotations
 from allocator._compiled import component_major
 from allocator.formulations._qp_kernel import _direction, _exact_step
-from allocator.formulations._qp_zonotope import Zonotope
+from tests.allocator.formulations.zonotope_reference import Zonotope
 from tests.allocator.kkt_reference import lp_attainable
 
 UPPER = 1.471

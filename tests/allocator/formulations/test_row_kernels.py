@@ -12,7 +12,7 @@ import pytest
 from allocator.formulations._diagnostics import row_diagnostics
 from allocator._compiled import component_major, readonly
 from allocator.formulations._qp_kernel import CONVERGED, GAVE_UP, OUTSIDE, _margin_outside, newton_kernel, newton_one
-from allocator.formulations._qp_zonotope import Zonotope
+from tests.allocator.formulations.zonotope_reference import Zonotope
 from allocator.solvers import solve_row_with
 from tests.allocator.kkt_reference import stationarity_error
 
@@ -95,9 +95,9 @@ def test_shared_G_and_thread_split_give_the_same_rows(model, monkeypatch):
     w, l, u = BOUNDS["default"]
     tgt, acc = _targets(T)
     qp = BoundedQP(G, T, w, l, u, np.ones(3))
-    one = _kernel_rows(G, T, qp, tgt, acc, 40, None)
+    one = _kernel_rows(G, T, qp, tgt, acc, 40)
     monkeypatch.setenv("ALLOCATOR_THREADS", "2")
-    two = _kernel_rows(G, T, qp, tgt, acc, 40, None)
+    two = _kernel_rows(G, T, qp, tgt, acc, 40)
     for a, b in zip(one, two):
         np.testing.assert_array_equal(a, b)
     # One shared G (1, 3, n) is the same as that G repeated per row.
