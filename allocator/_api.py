@@ -13,9 +13,10 @@ import numpy as np
 from ._errors import ModelError, OptionError, TorqueError
 from ._model import EyeModel
 from ._problem import GazeArray, as_torques, build_problem
-from ._result import BOUND_CODES, AllocationResult, BatchResult
-from ._small import SMALL_STRATEGIES, allocate_one, parse_gaze, parse_torque, scalar_options
-from .formulations import STRATEGIES, Strategy, make_strategy
+from ._result import AllocationResult, BatchResult
+from ._small import allocate_one, parse_gaze, parse_torque, solve_one
+from .formulations import DEFAULT_STRATEGY, STRATEGIES, Strategy, make_strategy
+from .formulations._results import batch_of_answers
 from .formulations._qp_backends import ALIASES, DEFAULT_BACKEND, available_backends
 
 __all__ = ["allocate", "allocate_batch", "strategies", "resolve_model", "parse_strategy_spec", "backends"]
@@ -98,7 +99,7 @@ def _resolved(name: str, options: dict[str, Any], model: EyeModel) -> tuple[Stra
     for v in resolved.values():
         if isinstance(v, np.ndarray):
             v.setflags(write=False)
-    scalars = scalar_options(resolved, strat.tolerance())
+    scalars = strat.fast_scalars(resolved)
     # A third-party backend's resolution also depends on what is installed (checked on every call);
     # those calls cost milli-seconds per row anyway, so they are not cached.
     if resolved.get("backend", DEFAULT_BACKEND) != DEFAULT_BACKEND:
@@ -114,7 +115,7 @@ def _resolved(name: str, options: dict[str, Any], model: EyeModel) -> tuple[Stra
 def allocate(
     torque: Any,
     *,
-    strategy: str = "nonnegative_qp",
+    strategy: str = DEFAULT_STRATEGY,
     model: EyeModel | str | None = None,
     gaze: Any = None,
     eye: str | None = None,
@@ -150,7 +151,7 @@ def allocate(
 def allocate_batch(
     torques: Any,
     *,
-    strategy: str = "nonnegative_qp",
+    strategy: str = DEFAULT_STRATEGY,
     model: EyeModel | str | None = None,
     gazes: Any = None,
     eye: str | None = None,
@@ -163,7 +164,7 @@ def allocate_batch(
     """
     m = resolve_model(model, eye)
     strat, resolved, scalars = _resolved(strategy, options, m)
-    if strat.name in SMALL_STRATEGIES:
+    if strat.has_fast_path():
         small = _small_batch(strat, resolved, scalars, m, torques, gazes)
         if small is not None:
             return small
@@ -178,16 +179,18 @@ SMALL_BATCH = 16
 
 def _small_batch(strat: Strategy, resolved: dict[str, Any], scalars: dict[str, Any], model: EyeModel, torques: Any,
                  gazes: Any) -> BatchResult | None:
-    """A small batch through :func:`._small.allocate_one`, assembled into the :class:`BatchResult`
-    the batched engine returns; None (the batched engine) for anything else, including every input
-    that needs the full validation and its errors."""
+    """A small batch through the strategy's fast path row by row, built into a :class:`BatchResult`
+    by the one builder (:func:`.formulations._results.batch_of_answers`, as the batched engine's);
+    None (the batched engine) for anything else, including every input that needs the full
+    validation and its errors."""
     if not isinstance(torques, (list, tuple, np.ndarray)) or not 0 < len(torques) <= SMALL_BATCH:
         return None
     rows = [parse_torque(t) for t in torques]
     if any(r is None for r in rows):
         return None
     N = len(rows)
-    if gazes is None or isinstance(gazes, dict):
+    shared = gazes is None or isinstance(gazes, dict)
+    if shared:
         g = parse_gaze(gazes)
         if g is False:
             return None
@@ -204,42 +207,15 @@ def _small_batch(strat: Strategy, resolved: dict[str, Any], scalars: dict[str, A
         return None
     if any(x is False for x in per_row):
         return None
-    out = []
+    requests, answers, elapsed = [], [], 0.0
     for t, g in zip(rows, per_row):
-        r = allocate_one(strat, scalars, model, t, g)
-        if r is None:
+        out = solve_one(strat, scalars, model, t, g)
+        if out is None:
             return None
-        out.append(r)
-    return _stack(strat, resolved, model, out, glist)
-
-
-def _stack(strat: Strategy, resolved: dict[str, Any], model: EyeModel, rows: list[AllocationResult],
-           gazes: Any) -> BatchResult:
-    """One :class:`BatchResult` from per-row results (the fields ``finalise`` would have built)."""
-    names = model.muscles
-    N = len(rows)
-    code = {c: k for k, c in enumerate(BOUND_CODES)}
-    arr = lambda f: np.array([getattr(r, f) for r in rows])  # noqa: E731
-    obj = lambda f: np.array([getattr(r, f) for r in rows], dtype=object)  # noqa: E731
-    mask = lambda f: np.array([[m in getattr(r, f) for m in names] for r in rows], dtype=bool)  # noqa: E731
-    extra: dict[str, Any] = {}
-    if strat.name == "pseudo_inverse":
-        extra["constraint_residual"] = np.zeros(N)  # no constraint rows on this path
-    return BatchResult(
-        muscles=names, forces=arr("forces"), tensions=arr("tensions"), torque=arr("torque"),
-        produced_torque=arr("produced_torque"), residual=arr("residual"), residual_norm=arr("residual_norm"),
-        status=obj("status"), active=mask("active"),
-        bound_code=np.array([[code[r.bound[m]] for m in names] for r in rows], dtype=np.int8),
-        negative=mask("negative"), null_space_forces=arr("null_space_forces"), internal_load=arr("internal_load"),
-        co_contraction=arr("co_contraction"), co_contraction_index=arr("co_contraction_index"),
-        objective=arr("objective"), certificate=arr("certificate").astype(float), backend=obj("backend"),
-        strategy=strat.name, options=dict(strat.options), model=model.name, eye=model.eye, wrap=model.wrap,
-        gazes=gazes, lower=np.asarray(resolved["lower"], dtype=float), upper=np.asarray(resolved["upper"], dtype=float),
-        tolerance=rows[0].tolerance, solve_time_s=sum(r.solve_time_s for r in rows), n_reference=0,
-        switched_off=None,
-        minimal_sets=None if rows[0].minimal_sets is None else [list(r.minimal_sets) for r in rows],
-        extra=extra,
-    )
+        requests.append(out[0])
+        answers.append(out[1])
+        elapsed += out[2]
+    return batch_of_answers(strat, model, resolved, scalars, requests, answers, glist, shared, elapsed)
 
 
 def strategies() -> list[dict[str, Any]]:
@@ -255,8 +231,9 @@ def strategies() -> list[dict[str, Any]]:
 
 
 def backends() -> tuple[str, ...]:
-    """Backends of ``nonnegative_qp`` available on this machine, default first (the alias
-    ``active_set`` of ``dual_newton`` is accepted as an option value but not listed)."""
+    """Backends of the bounded QP (the ``backend`` option of the QP strategies) available on this
+    machine, default first (the alias ``active_set`` of ``dual_newton`` is accepted as an option
+    value but not listed)."""
     return available_backends()
 
 
@@ -277,10 +254,10 @@ def parse_strategy_spec(spec: str) -> tuple[str, dict[str, Any]]:
     """``"name"`` or ``"name:key=value,key=value"`` → (name, options).
 
     Values are JSON when they parse as JSON (numbers, ``true``, ``{"SO": 0.5}``, ``[1, 2]``), else a
-    comma-separated list continues until the next ``key=``: ``"pseudo_inverse:muscles_off=SO,IR,redistribute=true"``.
+    comma-separated list continues until the next ``key=``: ``"<strategy>:muscles_off=SO,IR,redistribute=true"``.
     """
     if not isinstance(spec, str) or not spec.strip():
-        raise OptionError("strategy", "must be a non-empty string such as 'nonnegative_qp:backend=osqp'")
+        raise OptionError("strategy", f"must be a non-empty string such as '{DEFAULT_STRATEGY}:tolerance=1e-10'")
     name, _, rest = spec.strip().partition(":")
     options: dict[str, Any] = {}
     if rest:
@@ -319,7 +296,7 @@ def _fast(strat: Strategy, scalars: dict[str, Any], model: EyeModel, T: tuple[fl
     return None if g is False else allocate_one(strat, scalars, model, T, g)
 
 
-def fast_path_accepts(torque: Any, gaze: Any = None, *, strategy: str = "nonnegative_qp",
+def fast_path_accepts(torque: Any, gaze: Any = None, *, strategy: str = DEFAULT_STRATEGY,
                       options: dict[str, Any] | None = None, model: Any = None) -> bool:
     """Whether :func:`allocate` answers this request on the small-problem fast path (``True``) or hands
     it to the batched engine (``False``: unattainable torques, rotation-vector gazes, other backends…).

@@ -1,23 +1,28 @@
 """The strategy interface. Strategies hold options only; building the problem and the diagnostics
-shared by every strategy live here."""
+shared by every strategy live here (results: :mod:`._results`).
+
+A strategy owns its whole contract: its options (:attr:`Strategy.options_spec`), its batched solve
+(:meth:`Strategy.solve`) and its fast path for one request (:meth:`Strategy.fast_path`, or none);
+nothing outside the strategy's module names it."""
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass
-from typing import Any, ClassVar
+from typing import Any, ClassVar, NamedTuple
 
 import numpy as np
 
-from .._bounds import upper_source
 from .._errors import OptionError
 from .._model import EyeModel
 from .._options import OptionSpec, parse_float
 from .._problem import AllocationProblem
 from .._result import BatchResult
-from ._diagnostics import row_diagnostics
+from ._one_row import FastRequest
+from ._results import batch_result
 
-__all__ = ["Strategy", "RawSolution", "TOLERANCE_SPEC", "torque_scale"]
+__all__ = ["Strategy", "RawSolution", "FastAnswer", "FastRequest", "TOLERANCE_SPEC", "torque_scale"]
 
 #: The ``tolerance`` option every strategy declares (the base class reads it), in N.
 TOLERANCE_SPEC = OptionSpec(
@@ -49,6 +54,18 @@ class RawSolution:
     switched_off: np.ndarray | None = None
     minimal_sets: list[list[tuple[str, ...]]] | None = None
     extra: dict[str, Any] | None = None
+
+
+class FastAnswer(NamedTuple):
+    """What a strategy's fast path returns for one request; the one result builder
+    (:mod:`._results`) derives every diagnostic, as for a batch's :class:`RawSolution`."""
+
+    forces: list[float]  # (n,) N, in model.muscles order
+    status: str  # one of allocator._result.STATUSES
+    backend: str  # which solver answered
+    certificate: float = math.nan  # N·mm, largest optimality-condition violation found (NaN: not checked)
+    minimal_sets: list[tuple[str, ...]] | None = None
+    extra: dict[str, float] | None = None  # the row's value of each of RawSolution.extra's (N,) arrays
 
 
 class Strategy:
@@ -87,6 +104,36 @@ class Strategy:
     def solve(self, problem: AllocationProblem, resolved: dict[str, Any]) -> RawSolution:
         raise NotImplementedError
 
+    # -- optional: a fast path for one request -----------------------------------------------------
+    def fast_path(self, request: FastRequest, scalars: dict[str, Any]) -> FastAnswer | None:
+        """The answer for one request by plain-float arithmetic (no batch machinery), or ``None`` to
+        decline it (then the batched :meth:`solve` answers, with the same result). ``scalars`` is
+        :meth:`fast_scalars`'s form of the resolved options. A strategy that overrides this must give
+        what :meth:`solve` gives for that row (forces to 1e-12 N, status, backend, certificate,
+        minimal sets, extras); ``tests/allocator/test_small_path.py`` checks it for every registered
+        strategy. The default declines every request."""
+        return None
+
+    @classmethod
+    def has_fast_path(cls) -> bool:
+        """Whether the strategy declares a fast path (overrides :meth:`fast_path`)."""
+        return cls.fast_path is not Strategy.fast_path
+
+    def fast_scalars(self, resolved: dict[str, Any]) -> dict[str, Any]:
+        """The resolved options in the fast path's form (computed once per cached resolution):
+        ``resolved``'s entries plus ``_tol``, ``_w``/``_l``/``_u`` (weights 1/N², bounds N as float
+        lists) with read-only float64 copies ``_w_array``/``_l_array``/``_u_array`` and ``_any_l``.
+        A strategy extends it (``super().fast_scalars(resolved)``) with what its own fast path needs."""
+        out = dict(resolved)
+        out["_tol"] = self.tolerance()
+        for key, src in (("_w", "weights"), ("_l", "lower"), ("_u", "upper")):
+            out[key] = [float(x) for x in np.asarray(resolved[src])]
+            arr = np.array(out[key], dtype=np.float64)
+            arr.setflags(write=False)  # the compiled kernels take read-only inputs; the result's ``upper`` is
+            out[key + "_array"] = arr
+        out["_any_l"] = any(out["_l"])
+        return out
+
     # -- shared ------------------------------------------------------------------------------------
     def run(self, problem: AllocationProblem, resolved: dict[str, Any] | None = None) -> BatchResult:
         """Solve and finalise; ``resolved`` is :meth:`resolve`'s output for ``problem.model`` when the
@@ -99,48 +146,9 @@ class Strategy:
         return finalise(self, problem, resolved, raw, elapsed)
 
 
+
 def finalise(
     strategy: Strategy, problem: AllocationProblem, resolved: dict[str, Any], raw: RawSolution, elapsed: float
 ) -> BatchResult:
-    """The :class:`BatchResult` of ``raw``: its forces, statuses and certificates with every diagnostic
-    (:mod:`._diagnostics`, one compiled pass over the rows)."""
-    model = problem.model
-    F = np.ascontiguousarray(raw.forces, dtype=float)
-    tol = strategy.tolerance()
-    lower, upper, w = resolved["lower"], resolved["upper"], resolved["weights"]
-    d = row_diagnostics(problem.G, F, problem.torques, model.lam, w, lower, upper, tol)
-    return BatchResult(
-        muscles=model.muscles,
-        forces=F,
-        tensions=d.tensions,
-        torque=problem.torques,
-        produced_torque=d.produced,
-        residual=d.residual,
-        residual_norm=d.residual_norm,
-        status=np.asarray(raw.status, dtype=object),
-        active=d.active,
-        bound_code=d.bound,
-        negative=d.negative,
-        null_space_forces=d.null,
-        internal_load=d.internal,
-        co_contraction=d.co,
-        co_contraction_index=d.co_idx,
-        objective=d.objective,
-        certificate=np.asarray(raw.certificate, dtype=float),
-        backend=np.asarray(raw.backend, dtype=object),
-        strategy=strategy.name,
-        options=dict(strategy.options),
-        model=model.name,
-        eye=model.eye,
-        wrap=model.wrap,
-        gazes=problem.gazes,
-        lower=np.asarray(lower, dtype=float),
-        upper=np.asarray(upper, dtype=float),
-        tolerance=tol,
-        solve_time_s=elapsed,
-        n_reference=raw.n_reference,
-        switched_off=raw.switched_off,
-        minimal_sets=raw.minimal_sets,
-        extra=raw.extra or {},
-        upper_source=upper_source(strategy.options, model),
-    )
+    """The :class:`BatchResult` of ``raw`` (:func:`._results.batch_result`, the one builder)."""
+    return batch_result(strategy, problem.model, resolved, problem.G, problem.torques, problem.gazes, raw, elapsed)

@@ -18,6 +18,7 @@ Exact methods:
 
 from __future__ import annotations
 
+import math
 from itertools import combinations
 from typing import Any
 
@@ -27,7 +28,8 @@ from .._certify import safe_norm
 from .._model import EyeModel
 from .._options import OptionSpec, parse_bool, parse_choice
 from .._problem import AllocationProblem
-from ._base import TOLERANCE_SPEC, RawSolution, Strategy, torque_scale
+from ._base import TOLERANCE_SPEC, FastAnswer, FastRequest, RawSolution, Strategy, torque_scale
+from ._one_row import EPS, cross3, dot3, kernel_row, qp_row
 from ._qp_backends import DEFAULT_BACKEND
 from ._qp_engine import solve_exact
 from ._qp_problem import BoundedQP, Tolerances
@@ -91,6 +93,20 @@ class MinActivation(Strategy):
             n_reference=n_ref + full.n_reference,
             minimal_sets=sets if resolved["all_sets"] else None,
         )
+
+
+    def fast_path(self, request: FastRequest, scalars: dict[str, Any]) -> FastAnswer | None:
+        """``enumerate`` for one attainable row: supports by increasing size, those of ≤ 3 muscles
+        in closed form (the formulas of :func:`_small_support`), larger ones by the engine's row
+        kernel on the restricted bounds. Declined: ``milp``, unattainable torques, dependent
+        columns, rows the kernel hands back."""
+        if scalars["method"] != "enumerate":
+            return None
+        out = _enumerate_one(request, scalars, scalars["_tol"])
+        if out is None:
+            return None
+        F, sets = out
+        return FastAnswer(F, "optimal", "min_activation:enumerate", minimal_sets=sets if scalars["all_sets"] else None)
 
 
 def _restricted(resolved: dict[str, Any], S: tuple[int, ...], n: int) -> tuple[np.ndarray, np.ndarray]:
@@ -246,3 +262,111 @@ def _milp(G, target, resolved, tol, model: EyeModel):
             cut[n + np.array(S, dtype=int)] = 1.0
             cons.append(LinearConstraint(cut[None], -np.inf, len(S) - 1))
     return best_F, sets, n_ref
+
+
+class _Supports:
+    """Closed-form least squares on supports of ≤ 3 muscles for one row — the formulas of
+    :func:`_small_support` with the pair products (Gram entries, cross products) computed once for
+    all supports. ``cols``: G's columns (mm)."""
+
+    def __init__(self, cols):
+        n = len(cols)
+        self.cols = cols
+        self.gram = [[dot3(cols[i], cols[j]) for j in range(n)] for i in range(n)]
+        self.norm = [math.sqrt(self.gram[i][i]) for i in range(n)]
+        self.crs = {(i, j): cross3(cols[i], cols[j]) for i in range(n) for j in range(i + 1, n)}
+
+    def solve(self, S, rhs):
+        """(x, unique) for the sorted support S and right-hand side rhs (N·mm)."""
+        cols, gram = self.cols, self.gram
+        k = len(S)
+        if k == 1:
+            (i,) = S
+            diag = gram[i][i]
+            unique = diag > 0
+            return [dot3(cols[i], rhs) / (diag if unique else 1.0)], unique
+        if k == 2:
+            i, j = S
+            g00, g01, g11 = gram[i][i], gram[i][j], gram[j][j]
+            b0, b1 = dot3(cols[i], rhs), dot3(cols[j], rhs)
+            det = g00 * g11 - g01 * g01
+            unique = det > 1e-20 * (g00 + g11) ** 2
+            inv = 1.0 / (det if unique else 1.0)
+            return [(g11 * b0 - g01 * b1) * inv, (g00 * b1 - g01 * b0) * inv], unique
+        i, j, q = S
+        x12, x01 = self.crs[(j, q)], self.crs[(i, j)]
+        x20 = tuple(-c for c in self.crs[(i, q)])
+        det = dot3(cols[i], x12)
+        unique = abs(det) > 1e-10 * self.norm[i] * self.norm[j] * self.norm[q]
+        inv = 1.0 / (det if unique else 1.0)
+        return [dot3(x12, rhs) * inv, dot3(x20, rhs) * inv, dot3(x01, rhs) * inv], unique
+
+
+def _enumerate_one(request: FastRequest, scalars: dict[str, Any], tol: float):
+    """:func:`_enumerate` for one attainable row: (F (n,) N, minimal sets) or None (the batched path)."""
+    cols = request.columns
+    n = len(cols)
+    w, l, u = scalars["_w"], scalars["_l"], scalars["_u"]
+    if qp_row(request, scalars, tol) is None:
+        return None  # unattainable (least-residual target) or hard: the batched path
+    target = request.torque
+    muscles = request.muscles
+    mandatory = tuple(i for i in range(n) if l[i] > tol)
+    optional = [i for i in range(n) if i not in mandatory]
+    tn = math.sqrt(dot3(target, target))
+    tol_abs = tol * (1.0 + tn)
+    best_F, best_obj, sets = None, math.inf, []
+    sup = _Supports(cols)
+    any_l = scalars["_any_l"]
+    b0 = [sum(cols[i][a] * l[i] for i in range(n)) for a in range(3)] if any_l else [0.0, 0.0, 0.0]
+    for extra in range(len(optional) + 1):
+        for combo in combinations(optional, extra):
+            S = tuple(sorted(mandatory + combo))
+            if len(S) <= 3:
+                # F = l outside S, F_S the least-squares solution of G_S F_S = target − G l (outside S).
+                if any_l:
+                    rhs = [target[a] - b0[a] + sum(cols[i][a] * l[i] for i in S) for a in range(3)]
+                else:
+                    rhs = target
+                p = [b0[a] - sum(cols[i][a] * l[i] for i in S) for a in range(3)] if any_l else [0.0, 0.0, 0.0]
+                F = list(l)
+                if S:
+                    x, unique = sup.solve(S, rhs)
+                    if not unique:
+                        return None  # dependent columns: the engine on the restricted problem
+                    for xi, i in zip(x, S):
+                        F[i] = xi
+                        c = cols[i]
+                        p[0] += c[0] * xi
+                        p[1] += c[1] * xi
+                        p[2] += c[2] * xi
+                resid = math.sqrt((p[0] - target[0]) ** 2 + (p[1] - target[1]) ** 2 + (p[2] - target[2]) ** 2)
+                # Outside S, F = l = the restricted upper bound: within the bounds by construction.
+                ok = resid <= tol_abs and all(l[i] - tol <= F[i] <= u[i] + tol for i in S)
+                if not ok:
+                    continue
+                for i in S:
+                    F[i] = min(max(F[i], l[i]), u[i])
+            else:
+                # The engine on the restricted bounds (target tol·‖T‖ as in the batched engine).
+                ur = list(l)
+                for i in S:
+                    ur[i] = u[i]
+                tgt = tol * tn
+                if any_l:
+                    tgt += 100 * EPS * sum(abs(l[k]) * sup.norm[k] for k in range(n))
+                ua = np.array(ur)
+                ua.flags.writeable = False
+                out = kernel_row(request, scalars, scalars["_l_array"], ua, tgt, tol_abs)
+                if out is None:
+                    return None
+                if out is False:
+                    continue  # proven unattainable on this support (the engine certifies the same)
+                F = out[0]
+            obj = sum(F[i] * w[i] * F[i] for i in range(n))
+            if obj < best_obj:
+                best_obj, best_F = obj, F
+            sets.append(tuple(muscles[i] for i in S))
+        if best_F is not None:
+            return best_F, sets
+    return None

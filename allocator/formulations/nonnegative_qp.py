@@ -29,7 +29,8 @@ from .._bounds import UPPER_DEFAULT_DOC, upper_bounds
 from .._model import EyeModel
 from .._options import FORCE_LIMIT_N, PER_MUSCLE, WEIGHT_MAX, WEIGHT_MIN, OptionSpec, axis_vector, parse_float, per_muscle
 from .._problem import AllocationProblem
-from ._base import TOLERANCE_SPEC, RawSolution, Strategy
+from ._base import TOLERANCE_SPEC, FastAnswer, FastRequest, RawSolution, Strategy
+from ._one_row import qp_row
 from ._qp_backends import ALIASES, DEFAULT_BACKEND, KNOWN_BACKENDS, canonical_backend
 from ._qp_problem import BoundedQP, Tolerances
 from ._qp_solve import solve_problem, statuses
@@ -92,6 +93,17 @@ class NonnegativeQP(Strategy):
 
     def solve(self, problem: AllocationProblem, resolved: dict[str, Any]) -> RawSolution:
         return solve_qp_rows(problem.G, problem.torques, resolved, self.tolerance())
+
+    def fast_path(self, request: FastRequest, scalars: dict[str, Any]) -> FastAnswer | None:
+        """One attainable row with the default backend: the engine's compiled row kernel
+        (:func:`._one_row.qp_row`), the very code the batched engine runs on that row. Declined:
+        other backends, unattainable torques, rows the kernel hands back."""
+        if scalars["backend"] != DEFAULT_BACKEND:
+            return None
+        out = qp_row(request, scalars, scalars["_tol"])
+        if out is None:
+            return None
+        return FastAnswer(out[0], "optimal", DEFAULT_BACKEND, out[1])
 
 
 def bounded_qp(G: np.ndarray, T: np.ndarray, resolved: dict[str, Any], tol: float) -> BoundedQP:

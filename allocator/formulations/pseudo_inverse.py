@@ -19,6 +19,7 @@ Shapes: G (N, 3, n), T (N, 3) N·mm, F (N, n) N.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 from typing import Any
 
@@ -30,7 +31,8 @@ from .._bounds import UPPER_DEFAULT_DOC, upper_bounds
 from .._model import EyeModel
 from .._options import FORCE_LIMIT_N, PER_MUSCLE, OptionSpec, muscle_list, parse_bool, parse_choice, parse_float, per_muscle
 from .._problem import AllocationProblem
-from ._base import TOLERANCE_SPEC, RawSolution, Strategy, torque_scale
+from .._sym3 import cofactors
+from ._base import TOLERANCE_SPEC, FastAnswer, FastRequest, RawSolution, Strategy, torque_scale
 
 __all__ = ["PseudoInverse"]
 
@@ -139,6 +141,89 @@ class PseudoInverse(Strategy):
             switched_off=(off & ~resolved["off"]) if resolved["redistribute"] else None,
             extra={"constraint_residual": constraint_res},
         )
+
+    def fast_scalars(self, resolved: dict[str, Any]) -> dict[str, Any]:
+        out = super().fast_scalars(resolved)
+        out["_on"] = [not x for x in resolved["off"]]
+        out["_eps"] = [float(x) for x in resolved["epsilon"]]
+        return out
+
+    def fast_path(self, request: FastRequest, scalars: dict[str, Any]) -> FastAnswer | None:
+        """Without constraint rows and redistribution: F = G⁺T + (I − G⁺G)ε with G⁺ = Gᵀ(GGᵀ)⁻¹ in
+        closed form (switched-off muscles: their columns zeroed, exact zeros). Declined: constraint
+        rows, ``redistribute``, an ill-conditioned GGᵀ (the batched path's SVD then)."""
+        if scalars["A"].shape[0] or scalars["redistribute"]:
+            return None
+        F = _pinv_forces(request, scalars)
+        if F is None:
+            return None
+        status = _status_one(request, F, scalars)
+        return FastAnswer(F, status, "numpy_pinv", extra={"constraint_residual": 0.0})
+
+
+def _gram_inverse(cols, on):
+    """(cofactors, det) of S = G_on G_onᵀ for one row, or None when S is far from well-conditioned."""
+    a = b = c = d = e = f = 0.0
+    for (x, y, z), o in zip(cols, on):
+        if o:
+            a += x * x
+            b += x * y
+            c += x * z
+            d += y * y
+            e += y * z
+            f += z * z
+    C, det = cofactors((a, b, c, d, e, f))
+    # A stricter test than the batched one (1e-3): the normal equations then lose < 1e-14 relative.
+    if not det > 1e-2 * max((a + d + f) / 3.0, 1e-300) ** 3:
+        return None
+    return C, det
+
+
+def _pinv_apply(cols, on, inv, tx, ty, tz):
+    """G_on⁺ t = G_onᵀ (G_on G_onᵀ)⁻¹ t for one row, switched-off columns exactly zero."""
+    (c00, c01, c02, c11, c12, c22), det = inv
+    yx = (c00 * tx + c01 * ty + c02 * tz) / det
+    yy = (c01 * tx + c11 * ty + c12 * tz) / det
+    yz = (c02 * tx + c12 * ty + c22 * tz) / det
+    return [(x * yx + y * yy + z * yz) if o else 0.0 for (x, y, z), o in zip(cols, on)]
+
+
+def _pinv_forces(request: FastRequest, scalars: dict[str, Any]) -> list[float] | None:
+    """Eq. 6 for one row (no constraint rows): F (n,) N, or None (ill-conditioned GGᵀ)."""
+    on = scalars["_on"]
+    cols = request.columns
+    n = len(cols)
+    inv = _gram_inverse(cols, on)
+    if inv is None:
+        return None
+    F = _pinv_apply(cols, on, inv, *request.torque)
+    eps = scalars["_eps"]
+    if any(eps):
+        e_on = [eps[k] if on[k] else 0.0 for k in range(n)]
+        ge = [sum(cols[k][a] * e_on[k] for k in range(n)) for a in range(3)]
+        back = _pinv_apply(cols, on, inv, *ge)
+        F = [(F[k] + e_on[k] - back[k]) if on[k] else 0.0 for k in range(n)]
+    return F
+
+
+def _status_one(request: FastRequest, F: list[float], scalars: dict[str, Any]) -> str:
+    """The status rule of :meth:`PseudoInverse.solve` for one row (same precedence)."""
+    tol = scalars["_tol"]
+    T = request.torque
+    px = py = pz = 0.0
+    for x, y, z, f in zip(request.gx, request.gy, request.gz, F):  # G F in the diagnostics' order
+        px += x * f
+        py += y * f
+        pz += z * f
+    resid = math.sqrt((T[0] - px) ** 2 + (T[1] - py) ** 2 + (T[2] - pz) ** 2)
+    scale = 1.0 + math.sqrt(T[0] ** 2 + T[1] ** 2 + T[2] ** 2)
+    if any(f < -tol for f in F):
+        return "negative_tension"
+    if resid > tol * scale:
+        return "unattainable"
+    if any(f > hi + tol for f, hi in zip(F, scalars["_u"])):
+        return "above_maximum"
+    return "optimal"
 
 
 def _augmented_solve(
