@@ -14,7 +14,7 @@ from typing import Any
 
 from .._errors import UnknownStrategyError
 from .._options import KINDS, OptionSpec
-from ._base import TOLERANCE_SPEC, RawSolution, Strategy
+from ._base import TOLERANCE_SPEC, FastAnswer, FastRequest, RawSolution, Strategy
 from .min_activation import MinActivation
 from .nonnegative_qp import NonnegativeQP
 from .pseudo_inverse import PseudoInverse
@@ -28,6 +28,8 @@ __all__ = [
     "STRATEGIES",
     "Strategy",
     "RawSolution",
+    "FastAnswer",
+    "FastRequest",
     "get_strategy",
     "make_strategy",
     "register_strategy",
