@@ -17,7 +17,7 @@ from ._result import AllocationResult, BatchResult
 from ._small import allocate_one, parse_gaze, parse_torque, solve_one
 from .formulations import DEFAULT_STRATEGY, STRATEGIES, Strategy, make_strategy
 from .formulations._results import batch_of_answers
-from .formulations._qp_backends import ALIASES, DEFAULT_BACKEND, available_backends
+from .formulations._qp_backends import DEFAULT_BACKEND, available_backends
 
 __all__ = ["allocate", "allocate_batch", "strategies", "resolve_model", "parse_strategy_spec", "backends"]
 
@@ -219,15 +219,9 @@ def _small_batch(strat: Strategy, resolved: dict[str, Any], scalars: dict[str, A
 
 
 def strategies() -> list[dict[str, Any]]:
-    """Every strategy with its description and options (name, type, default, unit, meaning)."""
-    out = []
-    for cls in STRATEGIES.values():
-        d = cls.describe()
-        for o in d["options"]:
-            if o["name"] == "backend":
-                o["choices"] = list(available_backends()) + list(ALIASES)  # aliases: accepted former names
-        out.append(d)
-    return out
+    """Every strategy with its description and options (name, type, default, unit, meaning; the
+    choices of a ``backend`` option are those installed on this machine, as each strategy says)."""
+    return [cls.describe() for cls in STRATEGIES.values()]
 
 
 def backends() -> tuple[str, ...]:

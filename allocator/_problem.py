@@ -12,13 +12,14 @@ from ._errors import GazeError, TorqueError
 from ._gaze import gaze_rotations, normalise_gaze
 from ._model import EyeModel
 
-__all__ = ["AllocationProblem", "GazeArray", "build_problem", "as_torques", "TORQUE_LIMIT_NMM"]
+__all__ = ["AllocationProblem", "GazeArray", "build_problem", "as_torques", "FLOAT_TORQUE_LIMIT_NMM"]
 
 #: Largest accepted torque component, N·mm: a million million times the strongest attainable torque
 #: of a human eye (≈ 100 N·mm), and far below where squares of torques overflow (≈ 1e154). Beyond it
 #: no answer differs (the torque is unattainable in its direction), and floating point cannot
-#: compute residuals, so validation refuses it and says so.
-TORQUE_LIMIT_NMM = 1e12
+#: compute residuals, so validation refuses it and says so. (The library's floating-point limit; the
+#: HTTP API accepts a far smaller range, ``service.schemas.common.REQUEST_TORQUE_LIMIT_NMM``.)
+FLOAT_TORQUE_LIMIT_NMM = 1e12
 
 
 def reject_non_real(value: Any, field: str, error: type) -> None:
@@ -104,11 +105,11 @@ def as_torques(torques: Any, field: str = "torques") -> np.ndarray:
     if not np.all(np.isfinite(arr)):
         bad = int(np.argwhere(~np.isfinite(arr))[0, 0])
         raise TorqueError(f"{field}[{bad}]", "must be finite numbers (no NaN or infinity)")
-    big = np.abs(arr) > TORQUE_LIMIT_NMM
+    big = np.abs(arr) > FLOAT_TORQUE_LIMIT_NMM
     if big.any():
         bad = int(np.argwhere(big)[0, 0])
         raise TorqueError(f"{field}[{bad}]", f"has a component of magnitude {np.abs(arr[bad]).max():.3g} N·mm; "
-                          f"the limit is {TORQUE_LIMIT_NMM:g} N·mm (beyond it residuals cannot be computed in floating point)")
+                          f"the limit is {FLOAT_TORQUE_LIMIT_NMM:g} N·mm (beyond it residuals cannot be computed in floating point)")
     return arr
 
 

@@ -31,7 +31,7 @@ import numpy as np
 
 from ._gaze import MAX_FICK_DEG, listing_rotation_tuple, normalise_gaze
 from ._model import EyeModel
-from ._problem import TORQUE_LIMIT_NMM
+from ._problem import FLOAT_TORQUE_LIMIT_NMM
 from ._result import AllocationResult
 from .formulations._base import FastAnswer, Strategy
 from .formulations._one_row import FastRequest
@@ -122,7 +122,7 @@ def parse_torque(torque: Any) -> tuple[float, float, float] | None:
         if isinstance(v, bool) or not isinstance(v, (float, int)):
             return None
         f = float(v)
-        if not math.isfinite(f) or abs(f) > TORQUE_LIMIT_NMM:
+        if not math.isfinite(f) or abs(f) > FLOAT_TORQUE_LIMIT_NMM:
             return None
         out.append(f)
     return out[0], out[1], out[2]

@@ -36,7 +36,6 @@ __all__ = [
     "model_for",
     "inline_model_fields",
     "allocate_one",
-    "allocate_one_json",
     "allocate_many_json",
     "compare",
     "compare_json",
@@ -191,11 +190,6 @@ def allocate_one(req: Any, default_model: str) -> dict[str, Any]:
         **_options(req.options),
     )
     return _allocation(r)
-
-
-def allocate_one_json(req: Any, default_model: str) -> bytes:
-    """POST /v1/allocate as JSON bytes (checked for non-finite numbers)."""
-    return dumps(checked(allocate_one(req, default_model), req))
 
 
 def _batch_gazes(gaze: BaseModel | None, gazes: list[BaseModel | None] | None,

@@ -22,7 +22,7 @@ from starlette.exceptions import HTTPException as StarletteHTTPException
 from allocator import AllocatorError, UnknownStrategyError
 from allocator.geometry import GAZE_LIMIT_REASON
 
-from .schemas.common import DISCRIMINATOR_TAGS, GAZE_LIMIT_DEG, TORQUE_LIMIT_NMM
+from .schemas.common import DISCRIMINATOR_TAGS, GAZE_LIMIT_DEG, REQUEST_TORQUE_LIMIT_NMM
 
 __all__ = [
     "ServiceError",
@@ -120,7 +120,7 @@ def field_path(loc: tuple[Any, ...] | list[Any]) -> tuple[list[str | int], str]:
 def _hint(path: str) -> str:
     root = re.split(r"[.\[]", path, maxsplit=1)[0]
     if root in ("torque", "torques"):
-        return f" (N·mm; each torque component must lie within ±{TORQUE_LIMIT_NMM:g} N·mm)"
+        return f" (N·mm; each torque component must lie within ±{REQUEST_TORQUE_LIMIT_NMM:g} N·mm)"
     if root in ("gaze", "gazes", "gazes_deg", "horizontal_deg", "vertical_deg"):
         return f" (degrees; {GAZE_LIMIT_REASON})"
     return ""

@@ -10,7 +10,7 @@ import numpy as np
 from .._model import EyeModel
 from .requests import RequestSet
 from .specs import StrategySpec
-from .table import SUMMARY_SCHEMA, row_schema, summary_markdown
+from .table import row_schema, summary_markdown
 
 __all__ = ["Comparison"]
 
@@ -71,10 +71,6 @@ class Comparison:
     def to_arrow(self):
         """Per-request rows as a :class:`pyarrow.Table` (units in each field's metadata)."""
         return _arrow(self.rows, self.row_schema())
-
-    def summary_arrow(self):
-        """The summary as a :class:`pyarrow.Table`."""
-        return _arrow(self.summary, SUMMARY_SCHEMA)
 
     def title(self) -> str:
         n_out = int((~self.attainable).sum())

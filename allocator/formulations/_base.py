@@ -86,7 +86,21 @@ class Strategy:
 
     @classmethod
     def describe(cls) -> dict[str, Any]:
-        return {"name": cls.name, "description": cls.description, "options": [s.to_dict() for s in cls.options_spec]}
+        """Name, description and options (``allocator.strategies()``); a ``backend`` option lists the
+        choices :meth:`installed_backends` gives."""
+        d = {"name": cls.name, "description": cls.description, "options": [s.to_dict() for s in cls.options_spec]}
+        installed = cls.installed_backends()
+        if installed is not None:
+            for o in d["options"]:
+                if o["name"] == "backend":
+                    o["choices"] = list(installed)
+        return d
+
+    @classmethod
+    def installed_backends(cls) -> tuple[str, ...] | None:
+        """The values of the strategy's ``backend`` option usable on this machine (``None``: no such
+        option, or its declared choices). Each strategy's backend names are its own."""
+        return None
 
     def option(self, name: str) -> Any:
         if name in self.options:

@@ -166,11 +166,6 @@ def _row_torque(G: np.ndarray, F: np.ndarray) -> np.ndarray:
     return out
 
 
-def chunk_geometry(G: np.ndarray, w: np.ndarray, s: int, e: int, shared: SharedGeometry | None):
-    """Geometry for rows s:e: the shared one, or a :class:`RowGeometry` of that slice of G (N, 3, n)."""
-    return shared if shared is not None else RowGeometry(G[s:e], w)
-
-
 # ------------------------------------------------------------------------------------------ helpers
 def _dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Column-wise dot products of (k, m) arrays → (m,)."""

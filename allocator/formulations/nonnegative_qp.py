@@ -31,7 +31,7 @@ from .._options import FORCE_LIMIT_N, PER_MUSCLE, WEIGHT_MAX, WEIGHT_MIN, Option
 from .._problem import AllocationProblem
 from ._base import TOLERANCE_SPEC, FastAnswer, FastRequest, RawSolution, Strategy
 from ._one_row import qp_row
-from ._qp_backends import ALIASES, DEFAULT_BACKEND, KNOWN_BACKENDS, canonical_backend
+from ._qp_backends import ALIASES, DEFAULT_BACKEND, KNOWN_BACKENDS, available_backends, canonical_backend
 from ._qp_problem import BoundedQP, Tolerances
 from ._qp_solve import solve_problem, statuses
 
@@ -84,6 +84,11 @@ class NonnegativeQP(Strategy):
                    choices=KNOWN_BACKENDS + tuple(ALIASES), kind="choice"),
         TOLERANCE_SPEC,
     )
+
+    @classmethod
+    def installed_backends(cls) -> tuple[str, ...]:
+        """Backends installed here (default first), then the accepted former names (:data:`._qp_backends.ALIASES`)."""
+        return available_backends() + tuple(ALIASES)
 
     def resolve(self, model: EyeModel) -> dict[str, Any]:
         out = resolve_bounds(self, model)

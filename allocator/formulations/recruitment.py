@@ -19,13 +19,15 @@ lower/c … upper/c. An unattainable torque is a result: the least weighted torq
 Σ aₖ(G F − T)ₖ² (``axis_weights``) first, then the criterion among those forces; status
 ``unattainable``.
 
-Backends: ``active_set`` (default) — batched exact paths, every row certified by its optimality
+Backends: ``exact`` (default) — batched exact paths, every row certified by its optimality
 conditions: the polynomial criterion by Newton's method on its smooth 3-D dual
 (:mod:`._recruitment_poly`), ``linear``/``min_max`` by vertex enumeration over the muscles
 (:mod:`._recruitment_lp`); unattainable rows by the QP engine's exact lexicographic phase 1 when
 its least-residual face fixes the forces uniquely (then every criterion agrees). Rows none of this
 certifies are re-solved by the cvxpy reference (:mod:`._recruitment_reference`) and counted in
-``n_reference``. ``cvxpy``: the reference for every row.
+``n_reference``. ``cvxpy``: the reference for every row. (``exact`` was called ``active_set``
+before that name was given one meaning, ``nonnegative_qp``'s ``dual_newton``; here it is refused
+with the valid choices.)
 """
 
 from __future__ import annotations
@@ -49,7 +51,7 @@ __all__ = ["Recruitment", "CRITERIA", "NORMALISATIONS", "BACKENDS"]
 
 CRITERIA = ("polynomial", "min_max", "linear")
 NORMALISATIONS = ("max_force", "none")
-BACKENDS = ("active_set", "cvxpy")
+BACKENDS = ("exact", "cvxpy")
 P_MIN, P_MAX = 1.0, 10.0
 #: Relative optimality-condition violation up to which a row is certified.
 CERTIFY_TOL = 1e-7
@@ -79,8 +81,8 @@ OPTIONS = (
     OptionSpec("axis_weights", "number | {x, y, z} | [x, y, z]", 1.0,
           "Weights aₖ of the torque error Σ aₖ(GF − T)ₖ² minimised first when T is unattainable (> 0).",
           "1/(N·mm)²", kind="axes", gt=0.0),
-    OptionSpec("backend", "string", "active_set",
-          "active_set: batched exact paths with certification (reference fallback); cvxpy: the cvxpy + "
+    OptionSpec("backend", "string", "exact",
+          "exact: batched exact paths with certification (reference fallback); cvxpy: the cvxpy + "
           "Clarabel reference for every row.", choices=BACKENDS, kind="choice"),
     TOLERANCE_SPEC,
 )
@@ -138,9 +140,13 @@ class Recruitment(Strategy):
             "backend": backend,
         }
 
+    @classmethod
+    def installed_backends(cls) -> tuple[str, ...]:
+        return cls.available_backends()
+
     @staticmethod
     def available_backends() -> tuple[str, ...]:
-        return BACKENDS if cvxpy_available() else ("active_set",)
+        return BACKENDS if cvxpy_available() else ("exact",)
 
     def solve(self, problem: AllocationProblem, resolved: dict[str, Any]) -> RawSolution:
         return solve_recruitment(problem.G, problem.torques, resolved, self.tolerance())
@@ -163,25 +169,25 @@ def solve_recruitment(G: np.ndarray, T: np.ndarray, r: dict[str, Any], tol: floa
     A = np.full((N, n), np.nan)
     cert = np.full(N, np.nan)
     status = _filled(N, "optimal")
-    labels = _filled(N, f"active_set:{crit}")
+    labels = _filled(N, f"exact:{crit}")
     open_rows = np.ones(N, dtype=bool)
     polished: list[int] = []
-    if r["backend"] == "active_set":
+    if r["backend"] == "exact":
         solved = _batched(crit, p, H, T, w, l, u, tol, tol_abs, A, cert, polished)
-        labels[polished] = "active_set:polynomial+primal_newton"
+        labels[polished] = "exact:polynomial+primal_newton"
         open_rows = ~solved
         rows = np.flatnonzero(open_rows)
         if rows.size:
             done = _unattainable(H, T, rows, w, l, u, axw, tol, tol_abs, A, cert)
             status[done] = "unattainable"
-            labels[done] = "active_set:lexicographic"
+            labels[done] = "exact:lexicographic"
             open_rows[done] = False
     # Rows finished one at a time (the primal polish) count with the reference rows.
     n_ref = int(open_rows.sum()) + len(polished)
     for i in np.flatnonzero(open_rows):
         Hi = H[0] if H.shape[0] == 1 else H[i]
         x, att, how = reference_row(crit, p, Hi, T[i], w, l, u, axw, float(tol_abs[i]))
-        labels[i] = how if r["backend"] == "active_set" else how.replace("reference:", "")
+        labels[i] = how if r["backend"] == "exact" else how.replace("reference:", "")
         if x is None:
             status[i] = "solver_error"
             A[i] = np.clip(np.nan_to_num(A[i]), l, u)

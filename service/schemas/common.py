@@ -22,7 +22,7 @@ from allocator.model import HUMAN_MUSCLES
 
 __all__ = [
     "GAZE_LIMIT_DEG",
-    "TORQUE_LIMIT_NMM",
+    "REQUEST_TORQUE_LIMIT_NMM",
     "DISCRIMINATOR_TAGS",
     "RequestModel",
     "ResponseModel",
@@ -41,8 +41,9 @@ __all__ = [
 
 #: Largest accepted magnitude of each torque component, N·mm. The six muscles of the bundled models
 #: produce at most about 85 N·mm (Σᵢ ‖gᵢ‖ × 1.471 N at primary position); a request ten times that
-#: is a unit mistake (N·m, or mN·mm) rather than a torque to allocate.
-TORQUE_LIMIT_NMM = 1000.0
+#: is a unit mistake (N·m, or mN·mm) rather than a torque to allocate. (The library itself refuses
+#: only what floating point cannot handle: ``allocator._problem.FLOAT_TORQUE_LIMIT_NMM``.)
+REQUEST_TORQUE_LIMIT_NMM = 1000.0
 
 FRAME = "head frame (x temporal for the right eye, y anterior, z superior)"
 TORQUE_FRAME = f"N·mm, {FRAME}; +x elevation, +y extorsion, +z adduction for a right eye"
@@ -120,13 +121,13 @@ def tagged_union(name: str, tags: dict[str, Any], pick: Any, message: str, conte
     ]
 
 
-TorqueComponent = finite(ge=-TORQUE_LIMIT_NMM, le=TORQUE_LIMIT_NMM)
+TorqueComponent = finite(ge=-REQUEST_TORQUE_LIMIT_NMM, le=REQUEST_TORQUE_LIMIT_NMM)
 Torque = Annotated[
     list[TorqueComponent],
     Field(
         min_length=3, max_length=3,
         description=f"Requested torque [x, y, z], {TORQUE_FRAME}. Each component within "
-        f"±{TORQUE_LIMIT_NMM:g} N·mm.",
+        f"±{REQUEST_TORQUE_LIMIT_NMM:g} N·mm.",
         examples=[[1.0, 0.0, 0.0]],
     ),
 ]

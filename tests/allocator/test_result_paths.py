@@ -18,9 +18,9 @@ import pytest
 from allocator import AllocationResult, BatchResult, allocate, allocate_batch
 from allocator import _api
 from allocator._sym3 import cofactors
-from allocator.formulations import STRATEGIES, FastAnswer, RawSolution, Strategy, register_strategy, unregister_strategy
+from allocator.formulations import (STRATEGIES, TOLERANCE_SPEC, FastAnswer, RawSolution, Strategy, register_strategy,
+                                    unregister_strategy)
 from allocator.formulations.nonnegative_qp import bounds_options, resolve_bounds
-from allocator.formulations import TOLERANCE_SPEC
 
 SKIP = {"solve_time_s"}
 SIZES = (1, 2, _api.SMALL_BATCH, _api.SMALL_BATCH + 1)

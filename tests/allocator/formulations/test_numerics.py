@@ -18,7 +18,7 @@ import pytest
 from allocator import EyeModel, allocate, allocate_batch, backends
 from allocator._certify import THRESHOLDS, certify_rows
 from allocator._errors import GazeError, ModelError, TorqueError, UnknownBackendError
-from allocator._problem import TORQUE_LIMIT_NMM
+from allocator._problem import FLOAT_TORQUE_LIMIT_NMM
 from allocator.formulations._qp_backends import ALIASES, KNOWN_BACKENDS, available_backends, get_backend
 from allocator.formulations._qp_problem import BoundedQP, QPSolution, Tolerances
 from allocator.formulations._qp_solve import solve_problem, statuses
@@ -226,8 +226,8 @@ def test_statuses_right_at_every_admitted_magnitude(model, strategy):
     tiny = allocate_batch(D * 1e-300, strategy=strategy)
     assert all_finite(tiny) and set(tiny.status) <= {"optimal", "negative_tension"}
     with pytest.raises(TorqueError) as e:
-        allocate_batch([[0.0, 2 * TORQUE_LIMIT_NMM, 0.0]], strategy=strategy)
-    assert e.value.field == "torques[0]" and f"{TORQUE_LIMIT_NMM:g}" in str(e.value)
+        allocate_batch([[0.0, 2 * FLOAT_TORQUE_LIMIT_NMM, 0.0]], strategy=strategy)
+    assert e.value.field == "torques[0]" and f"{FLOAT_TORQUE_LIMIT_NMM:g}" in str(e.value)
 
 
 def test_min_activation_never_returns_inactive_forces_as_optimal(model):

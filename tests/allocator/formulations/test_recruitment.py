@@ -316,8 +316,8 @@ def test_rows_the_batched_path_leaves_open_go_to_the_reference_and_are_counted(m
     r = allocate_batch(T[:6], gazes=gz[:6], strategy="recruitment")
     # First the per-row primal polish from Newton's iterate, then the cvxpy reference; both counted.
     assert r.n_reference == 6
-    assert set(r.backend) <= {"active_set:polynomial+primal_newton", "reference:cvxpy"}
-    assert "active_set:polynomial+primal_newton" in set(r.backend)
+    assert set(r.backend) <= {"exact:polynomial+primal_newton", "reference:cvxpy"}
+    assert "exact:polynomial+primal_newton" in set(r.backend)
     assert (r.status == "optimal").all() and np.all(r.certificate <= 1e-5)
     np.testing.assert_allclose(r.forces, exact.forces, atol=5e-5)
     monkeypatch.setattr(rec, "primal_polish", lambda *a, **k: None)
