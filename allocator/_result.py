@@ -89,6 +89,26 @@ class BatchResult:
     def __len__(self) -> int:
         return int(self.forces.shape[0])
 
+    def __str__(self) -> str:
+        """A short summary: rows, statuses, the strategy and model, the largest residual (N·mm) and the
+        mean tension per muscle (N)."""
+        N = len(self)
+        counts = ", ".join(f"{k} {v}" for k, v in self.status_counts().items())
+        lines = [f"{N} allocations · {self.strategy} · model {self.model}, {self.eye} eye · {counts or 'no rows'}"]
+        if N:
+            width = max(len(m) for m in self.muscles)
+            lines.append(f"largest residual {float(self.residual_norm.max()):.3g} N·mm · "
+                         f"solve {self.solve_time_s:.3g} s")
+            lines.append("tensions (N), mean [min … max]:")
+            lines += [f"  {m:<{width}}  {mean:9.6f}  [{lo:.6f} … {hi:.6f}]" for m, mean, lo, hi in zip(
+                self.muscles, self.tensions.mean(axis=0).tolist(), self.tensions.min(axis=0).tolist(),
+                self.tensions.max(axis=0).tolist())]
+        return "\n".join(lines)
+
+    def __repr__(self) -> str:
+        return (f"BatchResult(rows={len(self)}, strategy={self.strategy!r}, model={self.model!r}, eye={self.eye!r}, "
+                f"status={self.status_counts()!r}, muscles={self.muscles!r})")
+
     @cached_property
     def bound(self) -> np.ndarray:
         """(N, n) object array of :data:`BOUND_CODES` labels per row and muscle, built from
@@ -223,6 +243,26 @@ class AllocationResult:
         obj.__dict__.update(fields)
         return obj
 
+    def __str__(self) -> str:
+        """A short summary with units: status, tensions by muscle (N), residual (N·mm), active set."""
+        t = ", ".join(f"{v:g}" for v in self.torque.tolist())
+        width = max(len(m) for m in self.muscles) if self.muscles else 0
+        lines = [f"{self.status}: torque [{t}] N·mm at {_gaze_text(self.gaze)} · {self.strategy} ({self.backend}) · "
+                 f"model {self.model}, {self.eye} eye",
+                 "tensions (N):"]
+        lines += [f"  {m:<{width}}  {v:9.6f}" for m, v in zip(self.muscles, self.tensions.tolist())]
+        lines.append(f"residual {self.residual_norm:.3g} N·mm · active {', '.join(self.active) or 'none'}")
+        if self.negative:
+            lines.append(f"negative (pushing) forces: {', '.join(self.negative)}")
+        return "\n".join(lines)
+
+    def __repr__(self) -> str:
+        tensions = ", ".join(f"{m!r}: {v:.6g}" for m, v in zip(self.muscles, self.tensions.tolist()))
+        return (f"AllocationResult(status={self.status!r}, strategy={self.strategy!r}, model={self.model!r}, "
+                f"eye={self.eye!r}, torque_Nmm={self.torque.tolist()!r}, gaze={self.gaze!r}, "
+                f"tensions_N={{{tensions}}}, residual_norm_Nmm={self.residual_norm:.3g}, active={self.active!r}, "
+                f"backend={self.backend!r})")
+
     @property
     def forces_by_muscle(self) -> dict[str, float]:
         return dict(zip(self.muscles, self.forces.tolist()))
@@ -270,6 +310,16 @@ class AllocationResult:
 
 
 _ALLOCATION_FIELDS = frozenset(AllocationResult.__dataclass_fields__)
+
+
+def _gaze_text(gaze: dict[str, Any] | None) -> str:
+    if gaze is None:
+        return "primary position"
+    if "horizontal_deg" in gaze:
+        return f"gaze {gaze['horizontal_deg']:g}° horizontal, {gaze['vertical_deg']:g}° vertical"
+    if "rotation_vector_deg" in gaze:
+        return f"rotation vector {list(gaze['rotation_vector_deg'])}°"
+    return "a given rotation matrix"
 
 
 def _jsonable(v: Any) -> Any:

@@ -193,7 +193,7 @@ def run(torques: np.ndarray, *, n_single: int = 400, batch_rows: int = 100_000, 
             "round_trip_s_best": min(batch_times),
             "round_trip_s_all": batch_times,
             "client_json_decode_s_best": min(decode_times),
-            "server_solve_time_ms": data.get("solve_time_ms"),
+            "server_solve_time_ms": None if data.get("solve_time_s") is None else data["solve_time_s"] * 1e3,
             "n_reference": data.get("n_reference"),
         },
     }

@@ -175,7 +175,6 @@ def _allocation(r: allocator.AllocationResult) -> dict[str, Any]:
     d = r.to_dict()
     # The library's upper/upper_source (bound used and its origin) are not in the response schema yet.
     d.pop("upper", None), d.pop("upper_source", None)
-    d["solve_time_ms"] = d.pop("solve_time_s") * 1e3
     d.setdefault("minimal_sets", None)
     return d
 
@@ -261,7 +260,7 @@ def batch_arrays(b: allocator.BatchResult, options: BaseModel) -> dict[str, Any]
         "objective": c(b.objective, dtype=float),
         "backend": [str(x) for x in b.backend.tolist()],
         "n_reference": int(b.n_reference),
-        "solve_time_ms": float(b.solve_time_s * 1e3),
+        "solve_time_s": float(b.solve_time_s),
     }
 
 

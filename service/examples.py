@@ -1,7 +1,7 @@
 """Request examples for the OpenAPI spec, and the generator of their response examples.
 
 The response examples are data: ``openapi/examples/<endpoint>.json``, real outputs of these requests
-(rounded to 6 significant digits, solve times set to :data:`FIXED_SOLVE_TIME_MS`), written by one
+(rounded to 6 significant digits, solve times set to :data:`FIXED_SOLVE_TIME_S`), written by one
 generator, ``python -m service.examples`` (the first step of ``make openapi``), and loaded by the
 app for its spec. ``tests/service/test_examples_drift.py`` regenerates them and compares, leaving out
 the fields that depend on the machine (:func:`machine_independent`).
@@ -22,7 +22,7 @@ __all__ = [
     "MODEL_QUERY",
     "EXAMPLES_DIR",
     "ENDPOINTS",
-    "FIXED_SOLVE_TIME_MS",
+    "FIXED_SOLVE_TIME_S",
     "response_examples",
     "load_responses",
     "generate",
@@ -33,8 +33,8 @@ EXAMPLES_DIR = Path(__file__).resolve().parent.parent / "openapi" / "examples"
 #: Where an installed (non-editable) package finds them: docker/Dockerfile copies openapi/examples here
 #: before ``pip install .`` (package data), since a wheel holds only what is inside its packages.
 PACKAGED_DIR = Path(__file__).resolve().parent / "openapi_examples"
-#: Every ``solve_time_ms`` in the examples, ms: a timing is the machine's, not the example's.
-FIXED_SOLVE_TIME_MS = 0.1
+#: Every ``solve_time_s`` in the examples, s: a timing is the machine's, not the example's.
+FIXED_SOLVE_TIME_S = 0.0001
 
 #: name → {"summary", "value"} (OpenAPI Example Objects) per endpoint.
 ALLOCATE: dict[str, dict[str, Any]] = {
@@ -166,7 +166,7 @@ def _round(v: Any, digits: int = 6) -> Any:
     if isinstance(v, list):
         return [_round(x, digits) for x in v]
     if isinstance(v, dict):
-        return {k: (FIXED_SOLVE_TIME_MS if k == "solve_time_ms" else _round(x, digits)) for k, x in v.items()}
+        return {k: (FIXED_SOLVE_TIME_S if k == "solve_time_s" else _round(x, digits)) for k, x in v.items()}
     return v
 
 
@@ -211,7 +211,7 @@ def machine_independent(name: str, body: Any) -> Any:
     installed here (the strategies listing's ``backends`` and backend ``choices``, readiness's
     ``backends`` and ``unavailable_backends``)."""
     if isinstance(body, dict):
-        drop = {"solve_time_ms"}
+        drop = {"solve_time_s"}
         if name in ("strategies", "ready"):
             drop |= {"backends", "unavailable_backends"}
         out = {k: machine_independent(name, v) for k, v in body.items() if k not in drop}

@@ -81,7 +81,7 @@ class AllocationResponse(ResponseModel):
     wrap: str = Field(description="Wrap sphere: virtual_globe (each muscle's own, SEE++) or globe.")
     gaze: Gaze | None = Field(description="The gaze used, normalised; null: primary position.")
     tolerance: float = Field(description="Tolerance used, N (see the strategy's tolerance option).")
-    solve_time_ms: float = Field(description="Time the strategy spent solving, ms (excludes HTTP and validation).")
+    solve_time_s: float = Field(description="Time the strategy spent solving, s (excludes HTTP and validation).")
     switched_off: list[str] = Field(description="Muscles switched off by redistribution (pseudo_inverse).")
     minimal_sets: list[list[str]] | None = Field(
         None, description="Every minimal muscle set (min_activation with all_sets=true)."

@@ -82,4 +82,4 @@ class BatchResponse(ResponseModel):
     objective: list[float] = Field(description="Σᵢ wᵢFᵢ² per row, N².")
     backend: list[str] = Field(description="Solver that answered each row.")
     n_reference: int = Field(description="Rows the fast engine handed to the reference solver (count).")
-    solve_time_ms: float = Field(description="Time the strategy spent on the whole batch, ms.")
+    solve_time_s: float = Field(description="Time the strategy spent on the whole batch, s.")

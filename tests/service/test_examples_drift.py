@@ -70,9 +70,9 @@ def test_machine_dependent_fields_are_left_out():
         for o in s["options"]:
             assert o["name"] != "backend" or "choices" not in o
     alloc = examples.machine_independent("allocate", examples.load_responses("allocate"))
-    assert all("solve_time_ms" not in v for v in alloc.values())
+    assert all("solve_time_s" not in v for v in alloc.values())
     # the files themselves hold one fixed timing, so that regenerating does not churn them
-    assert {v["solve_time_ms"] for v in examples.load_responses("allocate").values()} == {examples.FIXED_SOLVE_TIME_MS}
+    assert {v["solve_time_s"] for v in examples.load_responses("allocate").values()} == {examples.FIXED_SOLVE_TIME_S}
 
 
 def _without_nulls(v):

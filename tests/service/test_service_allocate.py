@@ -27,7 +27,7 @@ def test_default_strategy_matches_library(client):
     assert body["tensions"] == pytest.approx(lib.tensions_by_muscle, abs=1e-12)
     assert body["residual_torque"] == pytest.approx(lib.residual.tolist(), abs=1e-12)
     assert body["status"] == "optimal"
-    assert body["solve_time_ms"] >= 0
+    assert body["solve_time_s"] >= 0 and "solve_time_ms" not in body
     # tensions are λ-scaled forces, keyed by name
     lam = dict(zip(MUSCLES, allocator.EyeModel.default().lam))
     for m in MUSCLES:
