@@ -251,7 +251,9 @@ class AllocationResult:
                  f"model {self.model}, {self.eye} eye",
                  "tensions (N):"]
         lines += [f"  {m:<{width}}  {v:9.6f}" for m, v in zip(self.muscles, self.tensions.tolist())]
-        lines.append(f"residual {self.residual_norm:.3g} N·mm · active {', '.join(self.active) or 'none'}")
+        # Round-off (1e-15 N·mm) is shown as such, not as digits that differ between machines.
+        res = f"{self.residual_norm:.3g}" if self.residual_norm >= 1e-12 else "< 1e-12"
+        lines.append(f"residual {res} N·mm · active {', '.join(self.active) or 'none'}")
         if self.negative:
             lines.append(f"negative (pushing) forces: {', '.join(self.negative)}")
         return "\n".join(lines)

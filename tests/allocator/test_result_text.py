@@ -17,8 +17,13 @@ def test_allocation_str_is_a_short_summary_with_units(model):
     assert "tensions (N):" in text and "N·mm" in text
     for m, t in r.tensions_by_muscle.items():
         assert re.search(rf"^  {m}\s+{re.escape(f'{t:.6f}')}$", text, re.M), (m, t)
-    assert f"residual {r.residual_norm:.3g} N·mm" in text and "active " + ", ".join(r.active) in text
+    assert r.residual_norm < 1e-12 and "residual < 1e-12 N·mm" in text and "active " + ", ".join(r.active) in text
     assert "array(" not in text and "null_space_forces" not in text
+
+
+def test_an_unattainable_residual_is_shown_with_its_value(model):
+    r = allocate([0.0, 0.0, 100.0], model=model)
+    assert r.status == "unattainable" and f"residual {r.residual_norm:.3g} N·mm" in str(r)
 
 
 def test_negative_forces_are_named_in_the_summary(model):
