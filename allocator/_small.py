@@ -17,7 +17,8 @@ unattainable torque, a singular piece, constraint rows, another backend…), the
 vector, the model's wrap mode has no formulas here — the function returns ``None`` and the caller
 runs the batched engine, which treats that row exactly as it would in a batch.
 ``tests/allocator/test_small_path.py`` checks that both paths agree (forces to 1e-12 N, status,
-every diagnostic) on seeded sets for every registered strategy.
+every diagnostic) on seeded hard sets, ``tests/allocator/test_result_paths.py`` every field for every
+registered strategy.
 """
 
 from __future__ import annotations
@@ -153,8 +154,8 @@ def solve_one(strategy: Strategy, scalars: dict[str, Any], model: EyeModel, T: t
               gaze: dict[str, Any] | None) -> tuple[FastRequest, FastAnswer, float] | None:
     """One request through the strategy's fast path: (request, answer, elapsed s), or None when
     the batched engine must answer it. ``gaze``: :func:`parse_gaze`'s canonical form."""
-    if model.wrap not in SMALL_WRAPS:  # its G formulas are those of muscle_paths, not of other wrap modes
-        return None
+    if model.wrap not in SMALL_WRAPS or not strategy.has_fast_path():
+        return None  # G's formulas here are those of muscle_paths, not of other wrap modes
     geo = _geometry(model)
     R = _rotation(gaze, geo.left)
     if R is None:

@@ -11,6 +11,9 @@ so a burst of load on this shared machine hits both):
   ``pseudo_inverse`` and ``min_activation`` — vs daqp per call on the same samples with G given
   (daqp does not compute G; the library call does); timed in chunks of 20 samples, alternating,
   each side's best per chunk summed (:func:`_interleaved_chunks`);
+* ``small_batch_<strategy>``: ``allocate_batch`` of 8 requests at their own gazes (the small-batch
+  path: each strategy's fast path per row, one result builder) — vs daqp per call (no target: it
+  shows that path's cost per request beside the single calls);
 * ``shared_gaze_batch``: ``allocate_batch`` of N = 1e5 torques at one gaze (primary position), end
   to end — vs daqp per call.
 
@@ -93,12 +96,15 @@ def run(model, W, log, quick: bool = False) -> dict:
 
     def row(name: str, method_s: float, daqp_s: float, k: int, **extra) -> None:
         ratio = daqp_s / method_s
-        op, limit = TARGETS[name]
-        measured = ratio if op == "≥" else 1.0 / ratio
-        target = f"≥ {limit:g}× faster" if op == "≥" else f"≤ {limit:g}× daqp's time"
+        if name in TARGETS:
+            op, limit = TARGETS[name]
+            measured = ratio if op == "≥" else 1.0 / ratio
+            target = f"≥ {limit:g}× faster" if op == "≥" else f"≤ {limit:g}× daqp's time"
+            met = measured >= limit if op == "≥" else measured <= limit
+        else:
+            target, met = "(none)", None
         out[name] = {"us_per_request": method_s * 1e6, "daqp_us_per_request": daqp_s * 1e6, "speedup_vs_daqp": ratio,
-                     "target": target, "met": measured >= limit if op == "≥" else measured <= limit,
-                     "rounds": k, **extra}
+                     "target": target, "met": met, "rounds": k, **extra}
         log(f"  {name:24s} {method_s * 1e6:9.3f} µs/request, daqp {daqp_s * 1e6:7.2f} µs: "
             f"{'speed-up' if ratio >= 1 else 'slow-down'} {ratio if ratio >= 1 else 1 / ratio:.2f}× "
             f"(target {target})")
@@ -128,6 +134,17 @@ def run(model, W, log, quick: bool = False) -> dict:
         fast = sum(fast_path_accepts(list(t), g, strategy=strategy, model=model) for t, g in zip(torques, gazes))
         row(f"single_{strategy}", m, d, k, samples=S, fast_path_share=fast / S)
 
+    # Small batches (8 rows, a gaze each): the fast path per row, one result builder.
+    B = 8
+    for strategy in ("nonnegative_qp", "pseudo_inverse", "min_activation"):
+        def batches(s, e, strategy=strategy):
+            for j in range(s, e, B):
+                allocate_batch(T[j:min(j + B, e)], gazes=gz[j:min(j + B, e)], model=model, strategy=strategy)
+
+        k = 3 * rounds
+        d, m = _interleaved_chunks(lambda s, e: daqp_rows(Gs[s:e], T[s:e], w, l, u, a), batches, S, 4 * B, k)
+        row(f"small_batch_{strategy}", m, d, k, samples=S, rows_per_batch=B)
+
     # Shared gaze (primary position), N = 1e5, end to end.
     fw = W["feasible"]
     Tf = np.ascontiguousarray(fw.torques[:N])
@@ -144,6 +161,9 @@ def markdown(res: dict) -> list[str]:
         "single_nonnegative_qp": "`allocate()` one call, new gaze each call: `nonnegative_qp`",
         "single_pseudo_inverse": "`allocate()` one call, new gaze each call: `pseudo_inverse`",
         "single_min_activation": "`allocate()` one call, new gaze each call: `min_activation`",
+        "small_batch_nonnegative_qp": "`allocate_batch` of 8 rows, a gaze each: `nonnegative_qp`",
+        "small_batch_pseudo_inverse": "`allocate_batch` of 8 rows, a gaze each: `pseudo_inverse`",
+        "small_batch_min_activation": "`allocate_batch` of 8 rows, a gaze each: `min_activation`",
         "shared_gaze_batch": "`allocate_batch`, N = 1e5, one shared gaze (end to end)",
     }
     L = [
@@ -163,5 +183,5 @@ def markdown(res: dict) -> list[str]:
         cell = f"{ratio:.1f}× faster" if ratio >= 1 else f"{1 / ratio:.2f}× slower"
         note = f" (fast path answered {r['fast_path_share']:.0%})" if "fast_path_share" in r else ""
         L.append(f"| {title}{note} | {r['us_per_request']:.3f} | {r['daqp_us_per_request']:.2f} | {cell} | "
-                 f"{r['target']} | {'yes' if r['met'] else 'no'} |")
+                 f"{r['target']} | {'—' if r['met'] is None else ('yes' if r['met'] else 'no')} |")
     return L

@@ -124,7 +124,7 @@ class Strategy:
         decline it (then the batched :meth:`solve` answers, with the same result). ``scalars`` is
         :meth:`fast_scalars`'s form of the resolved options. A strategy that overrides this must give
         what :meth:`solve` gives for that row (forces to 1e-12 N, status, backend, certificate,
-        minimal sets, extras); ``tests/allocator/test_small_path.py`` checks it for every registered
+        minimal sets, extras); ``tests/allocator/test_result_paths.py`` checks it for every registered
         strategy. The default declines every request."""
         return None
 
