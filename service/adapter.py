@@ -36,7 +36,6 @@ __all__ = [
     "model_for",
     "inline_model_fields",
     "allocate_one",
-    "allocate_one_json",
     "allocate_many_json",
     "compare",
     "compare_json",
@@ -176,7 +175,6 @@ def _allocation(r: allocator.AllocationResult) -> dict[str, Any]:
     d = r.to_dict()
     # The library's upper/upper_source (bound used and its origin) are not in the response schema yet.
     d.pop("upper", None), d.pop("upper_source", None)
-    d["solve_time_ms"] = d.pop("solve_time_s") * 1e3
     d.setdefault("minimal_sets", None)
     return d
 
@@ -191,11 +189,6 @@ def allocate_one(req: Any, default_model: str) -> dict[str, Any]:
         **_options(req.options),
     )
     return _allocation(r)
-
-
-def allocate_one_json(req: Any, default_model: str) -> bytes:
-    """POST /v1/allocate as JSON bytes (checked for non-finite numbers)."""
-    return dumps(checked(allocate_one(req, default_model), req))
 
 
 def _batch_gazes(gaze: BaseModel | None, gazes: list[BaseModel | None] | None,
@@ -267,7 +260,7 @@ def batch_arrays(b: allocator.BatchResult, options: BaseModel) -> dict[str, Any]
         "objective": c(b.objective, dtype=float),
         "backend": [str(x) for x in b.backend.tolist()],
         "n_reference": int(b.n_reference),
-        "solve_time_ms": float(b.solve_time_s * 1e3),
+        "solve_time_s": float(b.solve_time_s),
     }
 
 
