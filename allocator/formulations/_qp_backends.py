@@ -207,7 +207,7 @@ class _CvxpyCache:
 
 
 _CVXPY = _CvxpyCache()
-_CVXPY_KW = {"tol_feas": 1e-11, "tol_gap_abs": 1e-11, "tol_gap_rel": 1e-11}
+_CVXPY_KW = {"tol_feas": 1e-11, "tol_gap_abs": 1e-11, "tol_gap_rel": 1e-11, "warm_start": False}
 
 
 class _Cvxpy:

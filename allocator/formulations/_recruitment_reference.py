@@ -35,7 +35,7 @@ __all__ = ["reference_row", "cvxpy_available"]
 
 _LOCK = threading.Lock()
 _CACHE: dict[tuple, Any] = {}
-_SETTINGS = {"tol_feas": 1e-11, "tol_gap_abs": 1e-11, "tol_gap_rel": 1e-11, "max_iter": 400}
+_SETTINGS = {"tol_feas": 1e-11, "tol_gap_abs": 1e-11, "tol_gap_rel": 1e-11, "max_iter": 400, "warm_start": False}
 _SLACK = 1e-10
 
 
