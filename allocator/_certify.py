@@ -9,7 +9,8 @@ The problem (per row; G (3, n) mm, T (3,) N·mm, F (n,) N, w (n,) 1/N², a (3,) 
 (τ* = T when T is attainable). F is optimal iff, with d = a ⊙ (G F − T) and γ = Gᵀd:
 
 1. **box**: l ≤ F ≤ u;
-2. **torque** (attainable rows): ‖G F − T‖ ≤ the torque tolerance (the caller's, absolute, N·mm);
+2. **torque** (attainable rows): ‖G F − T‖ ≤ the torque tolerance (the caller's, absolute, N·mm;
+   :func:`torque_tolerance`, relative to ‖T‖) plus the residual's rounding (:func:`torque_rounding`);
 3. **phase 1** (unattainable rows): γᵢ = 0 for a muscle strictly inside its box, γᵢ ≥ 0 at a lower
    bound, γᵢ ≤ 0 at an upper bound. Muscles with γᵢ ≠ 0 are fixed at their bound by phase 1; the
    rest (γᵢ = 0: *undetermined*) are what phase 2 may move;
@@ -27,7 +28,7 @@ relative to the magnitude of those terms (the quantity its rounding and a solver
 with), so one threshold serves every weight, axis weight and torque magnitude:
 
 * box: relative to the row's force scale s_F = max(|lᵢ|, |uᵢ|, |Fᵢ|) (N);
-* torque: ‖G F − T‖ / (1 + ‖T‖) is reported; the caller's tolerance decides (it is not a certificate
+* torque: ‖G F − T‖ / ‖T‖ is reported (0 within rounding); the caller's tolerance decides (it is not a certificate
   threshold but the definition of *attainable*);
 * phase 1: |γᵢ| relative to pᵢ = Σₖ |Gₖᵢ| aₖ (Σⱼ |Gₖⱼ| s_F + |Tₖ|) — every term of gᵢ·d expanded —
   and a separation proof that T is unattainable (the duality gap of phase 1 below half the squared
@@ -45,7 +46,7 @@ from dataclasses import dataclass
 import numpy as np
 
 __all__ = ["Thresholds", "THRESHOLDS", "kkt_violation", "certify_rows", "phase1_violation", "box_violation",
-           "near_bounds", "safe_norm"]
+           "near_bounds", "safe_norm", "torque_tolerance", "torque_rounding"]
 
 
 @dataclass(frozen=True)
@@ -81,6 +82,27 @@ def safe_norm(x: np.ndarray, axis: int = -1) -> np.ndarray:
         return _scaled_norm(x, -1)
     plain[redo] = _scaled_norm(x[redo], -1)
     return plain
+
+
+def torque_tolerance(torque_norm: np.ndarray | float, rel: float, rounding: np.ndarray | float = 0.0) -> np.ndarray:
+    """Absolute torque tolerance (N·mm) of a torque of norm ‖T‖: ``rel × ‖T‖ + rounding``.
+
+    The one definition of *attainable* for every strategy: T is attained when ‖G F − T‖ is within
+    it. It is relative to ‖T‖ alone — the problem is homogeneous (T, l, u → sT, sl, su scales F by
+    s), so whether a direction is attainable cannot depend on its magnitude. (It was
+    ``rel × (1 + ‖T‖)``: below 1e-3 N·mm that is an absolute 1e-9 N·mm, and F = 0 "attained" a
+    torque of 1e-9 N·mm in a direction no admissible force can produce.) ``rounding`` (N·mm) is the
+    floating-point floor of the residual that the caller can bound — :func:`torque_rounding` of the
+    forces, or the rounding of G l before a solve — so that T = 0 is attained by F = 0 and a sum
+    with cancellation is not judged below its own rounding."""
+    return rel * np.asarray(torque_norm, dtype=float) + rounding
+
+
+def torque_rounding(G: np.ndarray, F: np.ndarray) -> np.ndarray:
+    """(N,) rounding bound of ‖G F‖, N·mm: 8 (n + 3) ε ‖|G| |F|‖ for G (N|1, 3, n), F (N, n)."""
+    n = F.shape[-1]
+    mag = np.einsum("Nkn,Nn->Nk", np.abs(np.broadcast_to(G, (F.shape[0],) + G.shape[1:])), np.abs(F))
+    return 8.0 * (n + 3) * np.finfo(float).eps * safe_norm(mag, axis=1)
 
 
 def _scaled_norm(x: np.ndarray, axis: int) -> np.ndarray:
@@ -238,12 +260,17 @@ def certify_rows(G: np.ndarray, T: np.ndarray, F: np.ndarray, w: np.ndarray, l: 
     Gc = G[0] if G.shape[0] == 1 else np.transpose(G, (1, 2, 0))
     Tc = T.T
     resid = safe_norm(_torque(Gc, Fc) - Tc, axis=0)
-    attainable = resid <= torque_tol
+    # The caller's tolerance plus the residual's own rounding (scale-aware: T = 0, F = 0 is attained).
+    rounding = torque_rounding(G, np.where(finite[:, None], F, 0.0))
+    attainable = resid <= torque_tol + rounding
     box = box_violation(Fc, l, u)
     p1, undetermined = phase1_violation(Gc, Tc, Fc, l, u, a, force_tol, th)
     near_l, near_u, pinned = near_bounds(Fc, l, u, force_tol, th)
     sF = force_scale(Fc, l, u)
-    torque_rel = resid / (1.0 + safe_norm(Tc, axis=0))
+    # Relative to ‖T‖ (not 1 + ‖T‖): a residual of 1e-9 N·mm on a torque of 1e-9 N·mm is 100 %.
+    tn = safe_norm(Tc, axis=0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        torque_rel = np.where(resid <= rounding, 0.0, resid / np.maximum(tn, _TINY))
     kkt = np.where(attainable, box, np.maximum(box, p1))
     for i in range(N):
         Gi = Gc if Gc.ndim == 2 else Gc[:, :, i]

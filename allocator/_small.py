@@ -151,7 +151,9 @@ def _qp_forces(gx, gy, gz, T, res: dict, tol: float):
     if res["_any_l"]:
         gl = sum(abs(l[k]) * math.sqrt(gx[k] ** 2 + gy[k] ** 2 + gz[k] ** 2) for k in range(len(gx)))
         target += 100 * _EPS * gl
-    out = newton_one(gx, gy, gz, T, res, res["_l_array"], res["_u_array"], target, tol * scale)
+    # Accepted: the batched engine's torque tolerance, tol·‖T‖ plus the rounding of G l
+    # (allocator._certify.torque_tolerance; scale-aware, not tol·(1 + ‖T‖)).
+    out = newton_one(gx, gy, gz, T, res, res["_l_array"], res["_u_array"], target, target)
     if not out:
         return None
     F, rn = out
@@ -271,7 +273,7 @@ def _min_activation(gx, gy, gz, T, res: dict, tol: float, muscles):
     mandatory = tuple(i for i in range(n) if l[i] > tol)
     optional = [i for i in range(n) if i not in mandatory]
     tn = math.sqrt(_dot3(target, target))
-    tol_abs = tol * (1.0 + tn)
+    tol_abs = tol * tn  # scale-aware, as allocator._certify.torque_tolerance (rounding added below)
     best_F, best_obj, sets = None, math.inf, []
     cols = list(zip(gx, gy, gz))
     sup = _Supports(cols)
@@ -300,7 +302,8 @@ def _min_activation(gx, gy, gz, T, res: dict, tol: float, muscles):
                         p[2] += c[2] * xi
                 resid = math.sqrt((p[0] - target[0]) ** 2 + (p[1] - target[1]) ** 2 + (p[2] - target[2]) ** 2)
                 # Outside S, F = l = the restricted upper bound: within the bounds by construction.
-                ok = resid <= tol_abs and all(l[i] - tol <= F[i] <= u[i] + tol for i in S)
+                rnd = 8 * (n + 3) * _EPS * sum(abs(F[i]) * sup.norm[i] for i in range(n))
+                ok = resid <= tol_abs + rnd and all(l[i] - tol <= F[i] <= u[i] + tol for i in S)
                 if not ok:
                     continue
                 for i in S:

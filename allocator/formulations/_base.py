@@ -25,7 +25,7 @@ TOLERANCE_SPEC = OptionSpec(
     "float",
     1e-9,
     "Force threshold for counting a muscle active (F > tolerance) or at a bound, and the relative "
-    "torque tolerance: a residual above tolerance × (1 + ‖T‖) N·mm makes a torque unattainable.",
+    "torque tolerance: a residual above tolerance × ‖T‖ N·mm (plus rounding) makes a torque unattainable.",
     unit="N",
     ge=1e-12,
     le=1e-3,
@@ -33,8 +33,9 @@ TOLERANCE_SPEC = OptionSpec(
 
 
 def torque_scale(torques: np.ndarray) -> np.ndarray:
-    """(N,) scale 1 + ‖T‖ (N·mm) used for relative torque tolerances."""
-    return 1.0 + np.linalg.norm(torques, axis=-1)
+    """(N,) ‖T‖ (N·mm), the scale of the relative torque tolerance tol × ‖T‖ (scale-aware: see
+    :func:`allocator._certify.torque_tolerance`, to which callers add the rounding of their forces)."""
+    return np.linalg.norm(torques, axis=-1)
 
 
 @dataclass

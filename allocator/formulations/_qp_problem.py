@@ -16,7 +16,7 @@ from functools import cached_property
 
 import numpy as np
 
-from .._certify import safe_norm
+from .._certify import safe_norm, torque_tolerance
 
 __all__ = ["BoundedQP", "QPSolution", "Tolerances"]
 
@@ -25,8 +25,8 @@ __all__ = ["BoundedQP", "QPSolution", "Tolerances"]
 class Tolerances:
     """The tolerances of one solve, each named for what it is.
 
-    ``torque_rel``: a torque is attainable when some admissible F has ‖G F − T‖ ≤ torque_rel × (1 + ‖T‖)
-    (dimensionless; N·mm over N·mm). ``force_N``: distance (N) within which a muscle counts as at its
+    ``torque_rel``: a torque is attainable when some admissible F has ‖G F − T‖ ≤ torque_rel × ‖T‖
+    (dimensionless; N·mm over N·mm) plus rounding (:func:`allocator._certify.torque_tolerance`). ``force_N``: distance (N) within which a muscle counts as at its
     bound (and, for the result, as inactive). The certificate's own thresholds are fixed
     (:data:`allocator._certify.THRESHOLDS`)."""
 
@@ -71,8 +71,13 @@ class BoundedQP:
 
     @cached_property
     def torque_tol(self) -> np.ndarray:
-        """(N,) absolute torque tolerance, N·mm: torque_rel × (1 + ‖T‖)."""
-        return self.tolerances.torque_rel * self.torque_scale
+        """(N,) absolute torque tolerance, N·mm: torque_rel × ‖T‖ plus the rounding of G l
+        (:func:`allocator._certify.torque_tolerance`; scale-aware: a direction's attainability does
+        not depend on its magnitude)."""
+        rounding = 0.0
+        if np.any(self.lower):
+            rounding = 100 * np.finfo(float).eps * (np.sqrt(np.sum(self.G * self.G, axis=1)) @ np.abs(self.lower))
+        return torque_tolerance(self.torque_scale - 1.0, self.tolerances.torque_rel, rounding)
 
     def G_row(self, i: int) -> np.ndarray:
         return self.G[0] if self.shared else self.G[i]

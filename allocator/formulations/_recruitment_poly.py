@@ -281,7 +281,7 @@ def primal_polish(H: np.ndarray, T: np.ndarray, x: np.ndarray, w: np.ndarray, l:
     struggles (large p, activations of 10⁻⁴). Returns the activations or None."""
     n = x.size
     span = u - l
-    S = (x > l + 1e-6 * (1 + span)) & (x < u - 1e-6 * (1 + span))
+    S = (x > l + 1e-6 * (1 + np.minimum(span, 1.0))) & (x < u - 1e-6 * (1 + np.minimum(span, 1.0)))
     a = np.where(S, x, np.where(x - l <= u - x, l, u))
     k = int(S.sum())
     if k == 0:
@@ -317,7 +317,7 @@ def polish_multiplier(H: np.ndarray, a: np.ndarray, w: np.ndarray, l: np.ndarray
     """The multiplier that makes activations a (n,) of one row (H (3, n)) stationary, fitted by
     least squares on its clearly free muscles: a start for Newton from another solver's answer."""
     span = u - l
-    free = (a > l + 1e-6 * (1 + span)) & (a < u - 1e-6 * (1 + span))
+    free = (a > l + 1e-6 * (1 + np.minimum(span, 1.0))) & (a < u - 1e-6 * (1 + np.minimum(span, 1.0)))
     wt = free.astype(float) + 1e-9
     g = p * w * _pow(np.maximum(a, 0.0), p - 1.0)
     M = (H * wt) @ H.T
@@ -341,7 +341,7 @@ def polynomial_kkt_with(H, T, a, nu, w, l, u, p, tol=1e-9) -> np.ndarray:
                            np.max(np.where(at_u, g, 0.0), axis=0)]) / (1.0 + np.max(np.abs(grad), axis=0))
     r = _Ha(H, a) - T
     resid = np.sqrt(np.einsum("am,am->m", r, r)) / (1.0 + np.sqrt(np.einsum("am,am->m", T, T)))
-    box = np.max(np.maximum(lc - a, 0.0) + np.maximum(a - uc, 0.0), axis=0) / (1.0 + np.max(u))
+    box = np.max(np.maximum(lc - a, 0.0) + np.maximum(a - uc, 0.0), axis=0) / (1.0 + min(float(np.max(u)), 1.0))
     return np.maximum.reduce([resid, box, v])
 
 
@@ -400,7 +400,7 @@ def polynomial_kkt(H, T, a, w, l, u, p, tol=1e-9):
         for j in low[v0 > 1e-9 * gs[low]]:  # rare: torques on an edge of the attainable set
             v[j] = _mult_lp(Hb[j], grad[j], free[j], sign[j])
     resid = np.linalg.norm(np.einsum("Nai,Ni->Na", Hb, a) - T, axis=1) / (1.0 + np.linalg.norm(T, axis=1))
-    box = np.max(np.maximum(l - a, 0.0) + np.maximum(a - u, 0.0), axis=1) / (1.0 + np.max(u))
+    box = np.max(np.maximum(l - a, 0.0) + np.maximum(a - u, 0.0), axis=1) / (1.0 + min(float(np.max(u)), 1.0))
     return np.maximum.reduce([resid, box, v / gs])
 
 

@@ -132,7 +132,7 @@ def reference_row(
         d = axis_weights * (tau - T)
         g = H.T @ d
         gscale = np.linalg.norm(H, axis=0) * np.linalg.norm(d)
-        inside = (x0 > l + 1e-12 * (1 + u - l)) & (x0 < u - 1e-12 * (1 + u - l))
+        inside = (x0 > l + 1e-12 * (1 + np.minimum(u - l, 1.0))) & (x0 < u - 1e-12 * (1 + np.minimum(u - l, 1.0)))
         R = var & ((np.abs(g) <= 1e-9 * np.maximum(gscale, 1e-300)) | inside)
         x = np.where(R, x0, np.where(g > 0, l, u))
         x[~var] = l[~var]

@@ -23,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from .._certify import safe_norm
+from .._certify import safe_norm, torque_rounding, torque_tolerance
 from .._model import EyeModel
 from .._options import OptionSpec, parse_bool, parse_choice
 from .._problem import AllocationProblem
@@ -79,7 +79,7 @@ class MinActivation(Strategy):
         # The answer's own torque decides, as for every strategy: an "optimal" support must produce
         # T within the tolerance, an unattainable one the least-residual torque τ*.
         produced = np.einsum("Nik,Nk->Ni", Gb, F)
-        off = safe_norm(produced - target, axis=1) > tol * (1.0 + safe_norm(target, axis=1))
+        off = safe_norm(produced - target, axis=1) > torque_tolerance(safe_norm(target, axis=1), tol, torque_rounding(Gb, F))
         failed |= off
         status = np.where(attainable, "optimal", "unattainable").astype(object)
         status[failed] = "solver_error"
@@ -160,7 +160,7 @@ def _enumerate(G, target, resolved, tol, model: EyeModel):
             if len(S) == 0:
                 unique[:] = True
                 res = np.linalg.norm(np.einsum("Nik,Nk->Ni", Gb[rows], F) - target[rows], axis=1)
-                ok = res <= tol_abs[rows]
+                ok = res <= tol_abs[rows] + torque_rounding(Gb[rows], F)
             elif len(S) <= 3:
                 Gs = (G if G.shape[0] == 1 else G[rows])[..., Sl]
                 x, uq = _small_support(Gs, target[rows] - off_torque)
@@ -172,7 +172,7 @@ def _enumerate(G, target, resolved, tol, model: EyeModel):
                 # tolerance 1e-6) would otherwise be accepted and returned as all zeros.
                 F = np.clip(F, l, u)
                 res = np.linalg.norm(np.einsum("Nik,Nk->Ni", Gb[rows], F) - target[rows], axis=1)
-                ok = unique & inside & (res <= tol_abs[rows])
+                ok = unique & inside & (res <= tol_abs[rows] + torque_rounding(Gb[rows], F))
             general = np.flatnonzero(~unique)
             if general.size:
                 sub = rows[general]

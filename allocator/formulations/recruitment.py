@@ -51,6 +51,9 @@ CRITERIA = ("polynomial", "min_max", "linear")
 NORMALISATIONS = ("max_force", "none")
 BACKENDS = ("active_set", "cvxpy")
 P_MIN, P_MAX = 1.0, 10.0
+#: Upper bound on the activation per unit of torque (:func:`torque_units`) while solving a row in
+#: those units; a row that reaches it is solved again without it (see :func:`solve_recruitment`).
+UNIT_CAP = 1e3
 #: Relative optimality-condition violation up to which a row is certified.
 CERTIFY_TOL = 1e-7
 #: Rows per chunk (the LP enumeration holds every candidate of a chunk in memory).
@@ -152,12 +155,63 @@ def _filled(N: int, value: str) -> np.ndarray:
     return out
 
 
+def torque_units(T: np.ndarray) -> np.ndarray:
+    """(N,) the unit s (N·mm) each row is solved in: the power of two at or below ‖T‖ when
+    0 < ‖T‖ < 1, else 1. Every criterion is homogeneous — with a = s a', T = s T', l = s l',
+    u = s u', the problem in a' is the same problem and φ(s a') = sᵖ φ(a') (p = 1 for linear and
+    min_max) has the same minimisers — so solving in units of s is exact (a power of two scales
+    without rounding), and the solvers' absolute floors (1e-14, the references' 1e-11) cannot
+    decide a row of 1e-9 N·mm: before this, such rows came back all-zero or 10⁴× off, ``optimal``."""
+    nT = np.linalg.norm(T, axis=1)
+    small = (nT > 0) & (nT < 1.0)
+    s = np.ones_like(nT)
+    s[small] = np.exp2(np.floor(np.log2(nT[small])))
+    return s
+
+
 def solve_recruitment(G: np.ndarray, T: np.ndarray, r: dict[str, Any], tol: float) -> RawSolution:
-    """All rows: G (N|1, 3, n) mm, T (N, 3) N·mm. Returns forces F = a / c (N)."""
+    """All rows: G (N|1, 3, n) mm, T (N, 3) N·mm. Returns forces F = a / c (N).
+
+    Rows are solved in units of :func:`torque_units` (grouped by unit; one group for torques of
+    1 N·mm or more), then scaled back: the answer to a torque is its direction's answer at unit
+    scale, whatever its magnitude."""
     N, n = T.shape[0], G.shape[2]
     crit, p, c = r["criterion"], r["p"], r["c"]
-    w, l, u, axw = r["criterion_weights"], r["a_lower"], r["a_upper"], r["axis_weights"]
     H = G / c[None, None, :]  # activation units: H a = G F
+    A = np.full((N, n), np.nan)
+    cert = np.full(N, np.nan)
+    status = _filled(N, "optimal")
+    labels = _filled(N, f"active_set:{crit}")
+    n_ref = 0
+    s = torque_units(T)
+    for unit in np.unique(s):
+        rows = np.flatnonzero(s == unit)
+        Hr = H if H.shape[0] == 1 else H[rows]
+        Ar, cr, sr, lr, nr = _solve_rows(Hr, T[rows] / unit, r, tol, unit, cap=UNIT_CAP)
+        # A row that reaches the cap (an activation of UNIT_CAP per unit of torque: no eye model
+        # needs that) is solved again without it; below it, the cap is inactive and the answer exact.
+        capped = np.flatnonzero(np.any(Ar >= UNIT_CAP * (1.0 - 1e-9), axis=1))
+        if capped.size and np.any(r["a_upper"] / unit > UNIT_CAP):
+            Hc = Hr if Hr.shape[0] == 1 else Hr[capped]
+            Ar[capped], cr[capped], sr[capped], lr[capped], nc = _solve_rows(Hc, T[rows[capped]] / unit, r, tol, unit)
+            nr += nc
+        A[rows], cert[rows], status[rows], labels[rows] = Ar * unit, cr, sr, lr
+        n_ref += nr
+    F = A / c[None, :]
+    value = _criterion_value(crit, p, A, r["criterion_weights"])
+    return RawSolution(forces=F, status=status, backend=labels, certificate=cert, n_reference=n_ref,
+                       extra={"activation": A, "criterion_value": value, "criterion": crit})
+
+
+def _solve_rows(H: np.ndarray, T: np.ndarray, r: dict[str, Any], tol: float, unit: float, cap: float = np.inf):
+    """Rows in units of ``unit`` (H (N|1, 3, n), T (N, 3) already divided by it; the bounds are
+    divided here, the upper ones capped at ``cap`` — the solvers' own tolerances are relative to
+    the box, which a unit of 1e-9 N·mm would make 1e9 wide). Returns (a (N, n) in those units,
+    certificate, status, backend, n_reference)."""
+    N, n = T.shape[0], H.shape[2]
+    crit, p = r["criterion"], r["p"]
+    w, axw = r["criterion_weights"], r["axis_weights"]
+    l, u = r["a_lower"] / unit, np.minimum(r["a_upper"] / unit, np.maximum(cap, r["a_lower"] / unit))
     scale = 1.0 + np.linalg.norm(T, axis=1)
     tol_abs = tol * scale
     A = np.full((N, n), np.nan)
@@ -198,10 +252,7 @@ def solve_recruitment(G: np.ndarray, T: np.ndarray, r: dict[str, Any], tol: floa
                     A[i], cert[i] = ap, c2
                     labels[i] = labels[i] + "+newton"
         status[i] = ("optimal" if att else "unattainable") if cert[i] <= CERTIFY_TOL * 100 else "solver_error"
-    F = A / c[None, :]
-    value = _criterion_value(crit, p, A, w)
-    return RawSolution(forces=F, status=status, backend=labels, certificate=cert, n_reference=n_ref,
-                       extra={"activation": A, "criterion_value": value, "criterion": crit})
+    return A, cert, status, labels, n_ref
 
 
 def _criterion_value(crit: str, p: float, A: np.ndarray, w: np.ndarray) -> np.ndarray:
@@ -280,7 +331,7 @@ def _unattainable(H, T, rows, w, l, u, axw, tol, tol_abs, A, cert) -> np.ndarray
     g = np.einsum("Nik,Ni->Nk", Hc, d)
     gscale = np.linalg.norm(Hc, axis=1) * np.linalg.norm(d, axis=1)[:, None]
     span = u - l
-    inside = (X > l + 1e-9 * (1 + span)) & (X < u - 1e-9 * (1 + span))
+    inside = (X > l + 1e-9 * (1 + np.minimum(span, 1.0))) & (X < u - 1e-9 * (1 + np.minimum(span, 1.0)))
     und = (span > 0) & ((np.abs(g) <= 1e-9 * np.maximum(gscale, 1e-300)) | inside)
     k = und.sum(axis=1)
     # At most two undetermined columns, independent: the Gram determinant test.
@@ -296,7 +347,7 @@ def _unattainable(H, T, rows, w, l, u, axw, tol, tol_abs, A, cert) -> np.ndarray
     gs = 1.0 + np.max(np.linalg.norm(Hc, axis=1), axis=1) * np.linalg.norm(d, axis=1)
     v = np.maximum.reduce([np.max(np.where(und, np.abs(g), 0.0), axis=1), np.max(np.where(at_l, -g, 0.0), axis=1),
                            np.max(np.where(at_u, g, 0.0), axis=1)]) / gs
-    box = np.max(np.maximum(l - X, 0) + np.maximum(X - u, 0), axis=1) / (1.0 + np.max(u))
+    box = np.max(np.maximum(l - X, 0) + np.maximum(X - u, 0), axis=1) / (1.0 + min(float(np.max(u)), 1.0))
     good = unique & (v <= CERTIFY_TOL) & (box <= CERTIFY_TOL)
     acc = rows[cand[good]]
     A[acc] = X[good]
@@ -314,8 +365,8 @@ def _row_certificate(crit, p, H, T, x, w, l, u, axw, attainable, tol) -> float:
         g = H.T @ d
         gs = 1.0 + float(np.linalg.norm(H, axis=0).max() * np.linalg.norm(d))
         span = u - l
-        at_l = (x - l <= 1e-9 * (1 + span)) & (span > 0)
-        at_u = (u - x <= 1e-9 * (1 + span)) & ~at_l & (span > 0)
+        at_l = (x - l <= 1e-9 * (1 + np.minimum(span, 1.0))) & (span > 0)
+        at_u = (u - x <= 1e-9 * (1 + np.minimum(span, 1.0))) & ~at_l & (span > 0)
         free = ~at_l & ~at_u & (span > 0)
         v = max(float(np.max(np.abs(g[free]), initial=0.0)), float(np.max(-g[at_l], initial=0.0)),
                 float(np.max(g[at_u], initial=0.0))) / gs
