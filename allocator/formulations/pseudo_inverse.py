@@ -30,9 +30,29 @@ from .._bounds import UPPER_DEFAULT_DOC, upper_bounds
 from .._model import EyeModel
 from .._options import FORCE_LIMIT_N, PER_MUSCLE, OptionSpec, muscle_list, parse_bool, parse_choice, parse_float, per_muscle
 from .._problem import AllocationProblem
+from .._certify import torque_rounding, torque_tolerance
 from ._base import TOLERANCE_SPEC, RawSolution, Strategy, torque_scale
 
 __all__ = ["PseudoInverse"]
+
+
+def _check_consistent(A: np.ndarray, alpha: np.ndarray, off: np.ndarray, model: EyeModel) -> None:
+    """Refuse constraint rows no force satisfies (A F = α with the switched-off muscles at 0): the
+    least-squares answer to contradictory rows satisfies none of them (``LR = 1`` and ``LR = 0``
+    gave LR = 0.5, status ``optimal``). Names the first row that contradicts the ones before it."""
+    if A.shape[0] == 0:
+        return
+    Aon = np.where(off[None, :], 0.0, A)
+    for k in range(1, A.shape[0] + 1):
+        x, *_ = np.linalg.lstsq(Aon[:k], alpha[:k], rcond=None)
+        resid = float(np.linalg.norm(Aon[:k] @ x - alpha[:k]))
+        scale = float(np.abs(alpha[:k]).max(initial=0.0)) + float(np.abs(Aon[:k]).max(initial=0.0)) * float(np.abs(x).max(initial=0.0))
+        if resid > 1e-9 * max(scale, 1e-300):
+            why = " (with the muscles switched off by group/muscles_off at 0)" if off.any() else ""
+            raise OptionError(
+                "options.A",
+                f"constraint rows are inconsistent: row {k - 1} (alpha {alpha[k - 1]:g} N) contradicts the rows "
+                f"before it{why}; no force satisfies A F = alpha (least-squares residual {resid:.3g} N)")
 
 
 class PseudoInverse(Strategy):
@@ -95,6 +115,7 @@ class PseudoInverse(Strategy):
             raise OptionError("options.alpha", "given without A")
         A_all = np.vstack(rows) if rows else np.zeros((0, n))
         alpha_all = np.concatenate(alphas) if alphas else np.zeros(0)
+        _check_consistent(A_all, alpha_all, off0, model)
         return {
             "off": off0,
             "A": A_all,
@@ -128,7 +149,7 @@ class PseudoInverse(Strategy):
         res = np.linalg.norm(T - produced, axis=1)
         status = np.full(N, "optimal", dtype=object)
         status[(F > resolved["upper"][None, :] + tol).any(axis=1)] = "above_maximum"
-        status[res > tol * torque_scale(T)] = "unattainable"
+        status[res > torque_tolerance(torque_scale(T), tol, torque_rounding(G, F))] = "unattainable"
         status[(F < -tol).any(axis=1)] = "negative_tension"
         constraint_res = np.abs(F @ A.T - alpha[None, :]).max(axis=1) if A.shape[0] else np.zeros(N)
         return RawSolution(

@@ -162,6 +162,13 @@ CASES: list[Bad] = [
       "options.A", "at most 6 (one per muscle)"),
     J("A_alpha_mismatch", A, {"torque": T, "strategy": "pseudo_inverse", "options": {"A": [{"SR": 1}], "alpha": [0, 1]}},
       422, IN, "options.alpha", "alpha"),
+    # Contradictory constraint rows (LR = 0 and LR = 1): no force satisfies them (was 200 with LR = 0.5).
+    J("A_rows_inconsistent", A, {"torque": T, "strategy": "pseudo_inverse",
+                                 "options": {"A": [{"LR": 1}, {"LR": 1}], "alpha": [0, 1]}},
+      422, IN, "options.A", "inconsistent", "row 1"),
+    J("A_row_on_a_switched_off_muscle", B, {"torques": [T], "strategy": "pseudo_inverse",
+                                            "options": {"A": [{"IR": 1}], "alpha": [0.2], "group": "elevation"}},
+      422, IN, "options.A", "inconsistent", "switched off"),
     J("unknown_eye", A, {"torque": T, "eye": "both"}, 422, V, "eye", "must be one of"),
     J("unknown_model", A, {"torque": T, "model": "listing"}, 422, V, "model", "must be one of", "'miller_demer'"),
     J("model_wrong_type", A, {"torque": T, "model": 3}, 422, V, "model", "bundled model name", "eye-model object"),

@@ -144,3 +144,26 @@ def test_batch_equals_single(model, rng):
                      group="depression", redistribute=True)
         np.testing.assert_allclose(s.forces, b.forces[i], atol=1e-12)
         assert s.status == b.status[i]
+
+
+# ------------------------------------------------------------------ contradictory constraint rows (issue 21)
+@pytest.mark.parametrize("opts, words", [
+    ({"A": [{"LR": 1}, {"LR": 1}], "alpha": [0, 1]}, "row 1"),
+    ({"A": [{"LR": 1, "MR": 1}, {"LR": 2, "MR": 2}], "alpha": [0.1, 0.3]}, "row 1"),
+    ({"A": [{"SR": 1}, {"LR": 1}, {"SR": 1, "LR": 1}], "alpha": [0.1, 0.1, 0.5]}, "row 2"),
+    ({"A": [{"IR": 1}], "alpha": [0.2], "group": "elevation"}, "switched off"),
+    ({"A": [{"LR": 1}], "alpha": [0.2], "muscles_off": ["LR"]}, "switched off"),
+])
+def test_inconsistent_constraint_rows_are_refused_naming_the_row(opts, words):
+    from allocator import OptionError, allocate
+
+    with pytest.raises(OptionError) as e:
+        allocate([0.0, 0.0, 1.0], strategy="pseudo_inverse", **opts)
+    assert e.value.field == "options.A" and "inconsistent" in str(e.value) and words in str(e.value)
+
+
+def test_consistent_repeated_rows_still_hold_exactly():
+    from allocator import allocate
+
+    r = allocate([0.0, 0.0, 1.0], strategy="pseudo_inverse", A=[{"LR": 1}, {"LR": 2}], alpha=[0.3, 0.6])
+    assert abs(r.forces[0] - 0.3) < 1e-12  # A F = α holds exactly (F in N, LR-equivalent)
