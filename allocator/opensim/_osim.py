@@ -176,8 +176,12 @@ class _Doc:
         if fs is not None:
             objs = fs.find("objects")
             for f in (objs if objs is not None else fs):
-                if f.get("name"):
-                    out[f.get("name")] = f
+                name = f.get("name")
+                if name in out:
+                    # Which of the two was meant cannot be told; OpenSim itself refuses such a model.
+                    raise ModelError(f"muscles.{name}", "is defined twice in the model's ForceSet")
+                if name:
+                    out[name] = f
         return out
 
     def plugins(self) -> list[str]:
@@ -312,6 +316,9 @@ def read_osim(path: str | Path, eye: str = "right", *, muscle_names: Mapping[str
         props = {}
         for tag in ("max_isometric_force", "optimal_fiber_length", "tendon_slack_length"):
             props[tag] = float(_floats(el.find(tag), 1, f"muscles.{fname}.{tag}")[0])
+        if not props["max_isometric_force"] > 0:  # λ and the default upper bound divide by it
+            raise ModelError(f"muscles.{fname}.max_isometric_force",
+                             f"must be > 0 N, got {props['max_isometric_force']:g}")
         raw[ours] = {"name": fname, "points": points, "wrap": wraps[0], **props}
 
     # The eye body: the insertions' body; its joint from ground.

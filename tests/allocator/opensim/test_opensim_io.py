@@ -292,3 +292,30 @@ def test_opensim_exports_are_what_they_claim():
         obj = getattr(ao, name)
         assert getattr(obj, "__module__", "allocator.opensim").startswith("allocator.opensim"), name
     assert callable(EyeModel.from_osim) and "opensim_sphere" in __import__("allocator.model").model.WRAPS
+
+
+# ------------------------------------------------------------------ refused silently before (issue 21)
+@pytest.mark.parametrize("value, nth", [("0", 0), ("0.0", 1), ("-1.2", 2), ("0", 3)])
+def test_a_non_positive_max_isometric_force_is_a_model_error_naming_the_muscle(tmp_path, value, nth):
+    text = UPAT.read_text()
+    found = [m.start() for m in re.finditer(r"<max_isometric_force>[^<]*</max_isometric_force>", text)]
+    s = found[nth]
+    e = text.index("</max_isometric_force>", s) + len("</max_isometric_force>")
+    p = tmp_path / "zero.osim"
+    p.write_text(text[:s] + f"<max_isometric_force>{value}</max_isometric_force>" + text[e:])
+    with pytest.raises(ModelError, match=r"max_isometric_force.*must be > 0 N") as exc:
+        _load(p)
+    muscle = re.findall(r'Muscle name="([^"]+)"', text[:s])[-1]
+    assert f"muscles.{muscle}.max_isometric_force" in str(exc.value)
+
+
+@pytest.mark.parametrize("name", ["r_Lateral_Rectus", "r_Medial_Rectus"])
+def test_a_muscle_defined_twice_is_a_model_error(tmp_path, name):
+    text = UPAT.read_text()
+    s = text.index(f'<Millard2012EquilibriumMuscle name="{name}">')
+    e = text.index("</Millard2012EquilibriumMuscle>", s) + len("</Millard2012EquilibriumMuscle>")
+    p = tmp_path / "twice.osim"
+    p.write_text(text[:e] + "\n" + text[s:e] + text[e:])
+    with pytest.raises(ModelError, match="defined twice") as exc:
+        _load(p)
+    assert f"muscles.{name}" in str(exc.value)
