@@ -252,7 +252,7 @@ def lp_rows(criterion: str, H: np.ndarray, T: np.ndarray, w: np.ndarray, l: np.n
     (optimal vertices that are not one point: the tie-break is the caller's)."""
     if H.ndim == 2:
         H = H[:, :, None]
-    ft = ftol * (1.0 + float(np.max(u)))
+    ft = ftol * (1.0 + min(float(np.max(u)), 1.0))  # not the (capped) box of a tiny torque's units
     fast = _linear_fast if criterion == "linear" else _min_max_fast
     full = _linear if criterion == "linear" else _min_max
     a, val, found = fast(H, T, w, l, u, ft)

@@ -41,6 +41,7 @@ from .._problem import AllocationProblem
 from ._base import TOLERANCE_SPEC, RawSolution, Strategy
 from ._qp_engine import solve_exact
 from ._qp_problem import BoundedQP, Tolerances
+from ._recruitment_highs import ENUMERATE_MAX, highs_rows
 from ._recruitment_lp import lp_rows
 from ._recruitment_poly import polynomial_kkt, polynomial_kkt_with, polynomial_rows, primal_polish
 from ._recruitment_reference import cvxpy_available, reference_row
@@ -217,7 +218,7 @@ def _solve_rows(H: np.ndarray, T: np.ndarray, r: dict[str, Any], tol: float, uni
     A = np.full((N, n), np.nan)
     cert = np.full(N, np.nan)
     status = _filled(N, "optimal")
-    labels = _filled(N, f"active_set:{crit}")
+    labels = _filled(N, f"active_set:{crit}" + ("+highs" if crit != "polynomial" and n > ENUMERATE_MAX else ""))
     open_rows = np.ones(N, dtype=bool)
     polished: list[int] = []
     if r["backend"] == "active_set":
@@ -266,7 +267,7 @@ def _criterion_value(crit: str, p: float, A: np.ndarray, w: np.ndarray) -> np.nd
 def _batched(crit, p, H, T, w, l, u, tol, tol_abs, A, cert, polished: list) -> np.ndarray:
     """The batched exact path on every row; fills A, cert for certified rows, returns that mask
     (``polished`` collects the rows finished by the per-row primal polish)."""
-    N = T.shape[0]
+    N, n = T.shape[0], H.shape[2]
     shared = H.shape[0] == 1
     ok = np.zeros(N, dtype=bool)
     step = _CHUNK[crit]
@@ -297,6 +298,12 @@ def _batched(crit, p, H, T, w, l, u, tol, tol_abs, A, cert, polished: list) -> n
                 if kc <= CERTIFY_TOL:
                     a[j], good[j], cert[s + j] = ap, True, kc
                     polished.append(s + j)
+        elif n > ENUMERATE_MAX:
+            # Polynomial in the muscle count: HiGHS per row, certified by LP duality.
+            Hh = H if shared else H[s:e]
+            a, val, cr, good = highs_rows(crit, Hh, T[s:e], w, l, u, tol_abs[s:e])
+            good &= cr <= CERTIFY_TOL
+            cert[s:e][good] = cr[good]
         else:
             a, val, cr, amb = lp_rows(crit, Hc, Tc, w, l, u)
             a = a.T
