@@ -133,13 +133,83 @@ def primitives_table(magnitude: float = 1.0) -> str:
     return "\n".join(rows)
 
 
+def _inline(k: int) -> EyeModel:
+    """k muscles: the six bundled ones repeated, each copy's points moved 0.3 mm (issue 21's attack)."""
+    d = EyeModel.default().to_dict()
+    out = []
+    for j in range(k):
+        m = dict(d["muscles"][j % 6])
+        m["name"] = f"M{j}"
+        shift = 0.3 * (j // 6)
+        m["origin_mm"] = [c + shift for c in m["origin_mm"]]
+        m["insertion_mm"] = [c + 0.5 * shift for c in m["insertion_mm"]]
+        out.append(m)
+    d.update(muscles=out, name=f"inline{k}", muscle_set="custom")
+    return EyeModel.from_dict(d)
+
+
+def lp_paths(rows: int = 200, counts=(6, 7, 12, 16), log=print) -> dict:
+    """The LP criteria's two exact paths side by side on the same rows (activation units):
+    the vertex enumeration (``lp_rows``, six muscles) and HiGHS per row (``highs_rows``), per row;
+    then ``allocate_batch`` per row and its peak traced memory for each muscle count (HiGHS beyond
+    six). Returns {"six": {criterion: {enumerate_us, highs_us, ratio}}, "counts": [...]}."""
+    import tracemalloc
+
+    from allocator.formulations._recruitment_highs import highs_rows
+    from allocator.formulations._recruitment_lp import lp_rows
+
+    model = EyeModel.default()
+    gz, H, T = _workload(model, rows)
+    one, zero = np.ones(6), np.zeros(6)
+    six = {}
+    for crit in ("min_max", "linear"):
+        lp_rows(crit, np.transpose(H[:20], (1, 2, 0)), T[:20].T, one, zero, one)  # warm
+        t0 = time.perf_counter()
+        lp_rows(crit, np.ascontiguousarray(np.transpose(H, (1, 2, 0))), np.ascontiguousarray(T.T), one, zero, one)
+        te = (time.perf_counter() - t0) / rows
+        n_h = min(rows, 100)
+        t0 = time.perf_counter()
+        highs_rows(crit, H[:n_h], T[:n_h], one, zero, one, np.full(n_h, 1e-9 * (1 + np.linalg.norm(T[:n_h], axis=1)).max()))
+        th = (time.perf_counter() - t0) / n_h
+        six[crit] = {"enumerate_us": te * 1e6, "highs_us": th * 1e6, "ratio": th / te}
+        log(f"six muscles {crit}: enumeration {te * 1e6:.0f} µs/row, HiGHS {th * 1e6:.0f} µs/row: "
+            f"enumeration {th / te:.1f}× faster")
+    counts_out = []
+    for k in counts:
+        m = _inline(k)
+        rng = np.random.default_rng(k)
+        g = rng.uniform(-25, 25, size=(20, 2))
+        c = m.lam / m.max_force
+        Hk = m.moment_matrix(g) / c[None, None, :]
+        Tk = np.einsum("Nij,Nj->Ni", Hk, rng.uniform(0, 0.6, size=(20, k)) * (rng.uniform(size=(20, k)) < 0.5))
+        for crit in ("min_max", "linear"):
+            allocate_batch(Tk[:2], gazes=g[:2], strategy="recruitment", model=m, criterion=crit)
+            tracemalloc.start()
+            t0 = time.perf_counter()
+            r = allocate_batch(Tk, gazes=g, strategy="recruitment", model=m, criterion=crit)
+            dt = (time.perf_counter() - t0) / Tk.shape[0]
+            peak = tracemalloc.get_traced_memory()[1]
+            tracemalloc.stop()
+            row = {"muscles": k, "criterion": crit, "ms_per_row": dt * 1e3, "peak_MB_20_rows": peak / 2**20,
+                   "backend": sorted(set(r.backend)), "statuses": sorted(set(r.status))}
+            counts_out.append(row)
+            log(f"{k} muscles {crit}: {dt * 1e3:.1f} ms/row, peak traced {peak / 2**20:.1f} MB for 20 rows, "
+                f"{row['backend']} {row['statuses']}")
+    return {"six": six, "counts": counts_out}
+
+
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(prog="python -m benchmarks.recruitment", description=__doc__.splitlines()[0])
     ap.add_argument("--n", type=int, default=20_000, help="batched requests (default 2·10⁴)")
     ap.add_argument("--calls", type=int, default=200, help="cvxpy calls timed per criterion")
     ap.add_argument("--quick", action="store_true", help="N = 2000, 50 calls")
     ap.add_argument("--table", action="store_true", help="print docs/criteria.md's primitive-motion table and stop")
+    ap.add_argument("--muscles", action="store_true",
+                    help="the LP criteria: enumeration vs HiGHS at six muscles, and 7–16-muscle inline models")
     a = ap.parse_args(argv)
+    if a.muscles:
+        lp_paths(rows=100 if a.quick else 1000)
+        return
     if a.table:
         print(primitives_table())
         return

@@ -92,20 +92,22 @@ def highs_rows(criterion: str, H: np.ndarray, T: np.ndarray, w: np.ndarray, l: n
     cert = np.full(N, np.inf)
     for i in range(N):
         Hi = H[0] if H.shape[0] == 1 else H[i]
+        if not np.any(T[i]) and not np.any(l):
+            A[i], val[i], cert[i] = 0.0, 0.0, 0.0  # T = 0 with l = 0: a = 0 exactly
+            continue
         lp = _lp(criterion, Hi, T[i], w, l, u)
         if lp is None:
             continue  # infeasible (T unattainable): the caller's least-residual path
         value, x, dual_cert = lp
         a = _tie_break(criterion, Hi, T[i], w, l, u, value)
         if a is None:
-            a = x
+            continue  # HiGHS's vertex alone need not be the least-norm point: the reference decides
         a = np.clip(a, l, u)
         phi = float(w @ a) if criterion == "linear" else float(np.max(w * a))
         excess = max(phi - value, 0.0) / max(abs(value), 1e-300)
         resid = float(np.linalg.norm(Hi @ a - T[i]))
         rounding = 8 * (n + 3) * np.finfo(float).eps * float(np.linalg.norm(np.abs(Hi) @ np.abs(a)))
         torque = 0.0 if resid <= torque_tol[i] + rounding else np.inf
-        A[i], val[i] = a, phi
-        cert[i] = max(dual_cert, excess, torque)
+        A[i], val[i], cert[i] = a, phi, max(dual_cert, excess, torque)
     solved = np.isfinite(cert)
     return A, val, cert, solved
