@@ -7,6 +7,7 @@ import argparse
 import importlib
 import os
 import sys
+import warnings
 from collections.abc import Sequence
 
 from .. import AllocatorError
@@ -36,11 +37,19 @@ def build_parser() -> argparse.ArgumentParser:
 EXIT_BROKEN_PIPE = 141
 
 
+def _one_line_warning(message, category, filename, lineno, file=None, line=None) -> None:
+    print(f"eye-alloc: warning: {message}", file=sys.stderr if file is None else file)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
-        code = int(args.func(args) or 0)
+        with warnings.catch_warnings():
+            # A warning is one line on stderr ("eye-alloc: warning: …"), without the source line
+            # and file path Python's default format adds.
+            warnings.showwarning = _one_line_warning
+            code = int(args.func(args) or 0)
         sys.stdout.flush()
         return code
     except AllocatorError as exc:
@@ -52,6 +61,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         devnull = os.open(os.devnull, os.O_WRONLY)
         os.dup2(devnull, sys.stdout.fileno())
         return EXIT_BROKEN_PIPE
+    except OSError as exc:
+        # A file the command cannot read or write (compare --out /proc/forbidden): one line, status 2.
+        where = f": {exc.filename}" if exc.filename else ""
+        print(f"eye-alloc: error: {exc.strerror or exc}{where}", file=sys.stderr)
+        return 2
 
 
 if __name__ == "__main__":  # pragma: no cover

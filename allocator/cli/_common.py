@@ -37,12 +37,40 @@ def add_gaze_argument(p: argparse.ArgumentParser) -> None:
 
 
 def load_model(name: str | None, eye: str | None):
+    """The model ``--model`` names. A bare bundled name (``upat``, ``volkmann``…) is the bundled model
+    even when a file of that name exists in the working directory (a warning says so: write it as a
+    path, ``./upat``, to use the file); anything else is a path — ``.osim`` an OpenSim model, other
+    files the JSON schema. Every failure is a :class:`ModelError` naming ``--model`` (one line)."""
+    import warnings
     from pathlib import Path
 
+    from .._errors import ModelError
+    from .._model import bundled_models
     from ..model import EyeModel, resolve_model
 
-    if name is not None and name.lower().endswith(".osim"):
-        return resolve_model(EyeModel.from_osim(name, eye=eye or "right"), eye)
-    if name is not None and (name.endswith(".json") or Path(name).exists()):
+    if name is None:
+        return resolve_model(name, eye)
+    path = Path(name)
+    if name in bundled_models():
+        if path.exists():
+            warnings.warn(f"--model {name}: the bundled model {name!r} is used, not the file {str(path.resolve())!r} "
+                          f"in the working directory (pass ./{name} to use the file)", ModelShadowWarning, stacklevel=2)
+        return resolve_model(name, eye)
+    if path.is_dir():
+        raise ModelError("--model", f"{name!r} is a directory; expected a bundled name ({', '.join(bundled_models())}), "
+                                    "a JSON model file or an .osim file")
+    if not (name.lower().endswith((".osim", ".json")) or path.exists()):
+        return resolve_model(name, eye)  # an unknown bundled name: the library's error lists the choices
+    try:
+        if name.lower().endswith(".osim"):
+            return resolve_model(EyeModel.from_osim(name, eye=eye or "right"), eye)
         return resolve_model(EyeModel.from_file(name), eye)
-    return resolve_model(name, eye)
+    except UnicodeDecodeError as exc:
+        raise ModelError("--model", f"{name!r} is not UTF-8 text ({exc.reason} at byte {exc.start}); "
+                                    "expected a JSON model or an .osim file") from None
+    except OSError as exc:
+        raise ModelError("--model", f"cannot read {name!r}: {exc.strerror or exc}") from None
+
+
+class ModelShadowWarning(UserWarning):
+    """A bundled model name that is also a file in the working directory (the bundled model is used)."""
