@@ -71,7 +71,10 @@ def qp_row(req: FastRequest, scalars: dict[str, Any], tol: float) -> tuple[list[
     (F N, certificate ‖r‖/(1 + ‖T‖) N·mm) or None (unattainable or hard: the batched engine)."""
     T = req.torque
     scale = 1.0 + math.sqrt(T[0] ** 2 + T[1] ** 2 + T[2] ** 2)
-    out = kernel_row(req, scalars, scalars["_l_array"], scalars["_u_array"], qp_target(req, scalars, tol), tol * scale)
+    # Accepted: the batched engine's torque tolerance, tol·‖T‖ plus the rounding of G l
+    # (allocator._certify.torque_tolerance; scale-aware, not tol·(1 + ‖T‖)).
+    target = qp_target(req, scalars, tol)
+    out = kernel_row(req, scalars, scalars["_l_array"], scalars["_u_array"], target, target)
     if not out:
         return None
     F, rn = out

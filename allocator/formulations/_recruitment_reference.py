@@ -35,7 +35,7 @@ __all__ = ["reference_row", "cvxpy_available"]
 
 _LOCK = threading.Lock()
 _CACHE: dict[tuple, Any] = {}
-_SETTINGS = {"tol_feas": 1e-11, "tol_gap_abs": 1e-11, "tol_gap_rel": 1e-11, "max_iter": 400}
+_SETTINGS = {"tol_feas": 1e-11, "tol_gap_abs": 1e-11, "tol_gap_rel": 1e-11, "max_iter": 400, "warm_start": False}
 _SLACK = 1e-10
 
 
@@ -132,7 +132,7 @@ def reference_row(
         d = axis_weights * (tau - T)
         g = H.T @ d
         gscale = np.linalg.norm(H, axis=0) * np.linalg.norm(d)
-        inside = (x0 > l + 1e-12 * (1 + u - l)) & (x0 < u - 1e-12 * (1 + u - l))
+        inside = (x0 > l + 1e-12 * (1 + np.minimum(u - l, 1.0))) & (x0 < u - 1e-12 * (1 + np.minimum(u - l, 1.0)))
         R = var & ((np.abs(g) <= 1e-9 * np.maximum(gscale, 1e-300)) | inside)
         x = np.where(R, x0, np.where(g > 0, l, u))
         x[~var] = l[~var]

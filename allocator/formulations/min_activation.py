@@ -24,7 +24,7 @@ from typing import Any
 
 import numpy as np
 
-from .._certify import safe_norm
+from .._certify import safe_norm, torque_rounding, torque_tolerance
 from .._model import EyeModel
 from .._options import OptionSpec, parse_bool, parse_choice
 from .._problem import AllocationProblem
@@ -81,7 +81,7 @@ class MinActivation(Strategy):
         # The answer's own torque decides, as for every strategy: an "optimal" support must produce
         # T within the tolerance, an unattainable one the least-residual torque τ*.
         produced = np.einsum("Nik,Nk->Ni", Gb, F)
-        off = safe_norm(produced - target, axis=1) > tol * (1.0 + safe_norm(target, axis=1))
+        off = safe_norm(produced - target, axis=1) > torque_tolerance(safe_norm(target, axis=1), tol, torque_rounding(Gb, F))
         failed |= off
         status = np.where(attainable, "optimal", "unattainable").astype(object)
         status[failed] = "solver_error"
@@ -176,7 +176,7 @@ def _enumerate(G, target, resolved, tol, model: EyeModel):
             if len(S) == 0:
                 unique[:] = True
                 res = np.linalg.norm(np.einsum("Nik,Nk->Ni", Gb[rows], F) - target[rows], axis=1)
-                ok = res <= tol_abs[rows]
+                ok = res <= tol_abs[rows] + torque_rounding(Gb[rows], F)
             elif len(S) <= 3:
                 Gs = (G if G.shape[0] == 1 else G[rows])[..., Sl]
                 x, uq = _small_support(Gs, target[rows] - off_torque)
@@ -188,7 +188,7 @@ def _enumerate(G, target, resolved, tol, model: EyeModel):
                 # tolerance 1e-6) would otherwise be accepted and returned as all zeros.
                 F = np.clip(F, l, u)
                 res = np.linalg.norm(np.einsum("Nik,Nk->Ni", Gb[rows], F) - target[rows], axis=1)
-                ok = unique & inside & (res <= tol_abs[rows])
+                ok = unique & inside & (res <= tol_abs[rows] + torque_rounding(Gb[rows], F))
             general = np.flatnonzero(~unique)
             if general.size:
                 sub = rows[general]
@@ -314,7 +314,7 @@ def _enumerate_one(request: FastRequest, scalars: dict[str, Any], tol: float):
     mandatory = tuple(i for i in range(n) if l[i] > tol)
     optional = [i for i in range(n) if i not in mandatory]
     tn = math.sqrt(dot3(target, target))
-    tol_abs = tol * (1.0 + tn)
+    tol_abs = tol * tn  # scale-aware, as allocator._certify.torque_tolerance (rounding added below)
     best_F, best_obj, sets = None, math.inf, []
     sup = _Supports(cols)
     any_l = scalars["_any_l"]
@@ -342,7 +342,8 @@ def _enumerate_one(request: FastRequest, scalars: dict[str, Any], tol: float):
                         p[2] += c[2] * xi
                 resid = math.sqrt((p[0] - target[0]) ** 2 + (p[1] - target[1]) ** 2 + (p[2] - target[2]) ** 2)
                 # Outside S, F = l = the restricted upper bound: within the bounds by construction.
-                ok = resid <= tol_abs and all(l[i] - tol <= F[i] <= u[i] + tol for i in S)
+                rnd = 8 * (n + 3) * EPS * sum(abs(F[i]) * sup.norm[i] for i in range(n))
+                ok = resid <= tol_abs + rnd and all(l[i] - tol <= F[i] <= u[i] + tol for i in S)
                 if not ok:
                     continue
                 for i in S:
