@@ -44,9 +44,8 @@ def load_model(name: str | None, eye: str | None):
     import warnings
     from pathlib import Path
 
-    from .._errors import ModelError
-    from .._model import bundled_models
-    from ..model import EyeModel, resolve_model
+    from .. import ModelError
+    from ..model import EyeModel, bundled_models, resolve_model
 
     if name is None:
         return resolve_model(name, eye)

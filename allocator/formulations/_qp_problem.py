@@ -105,7 +105,8 @@ class BoundedQP:
         not depend on its magnitude)."""
         rounding = 0.0
         if np.any(self.lower):
-            rounding = 100 * np.finfo(float).eps * (np.sqrt(np.sum(self.G * self.G, axis=1)) @ np.abs(self.lower))
+            # (N|1, n) column norms times (n,) or (N, n) lower bounds, summed per row.
+            rounding = 100 * np.finfo(float).eps * np.sum(np.sqrt(np.sum(self.G * self.G, axis=1)) * np.abs(self.lower), axis=-1)
         return torque_tolerance(self.torque_scale - 1.0, self.tolerances.torque_rel, rounding)
 
     def G_row(self, i: int) -> np.ndarray:

@@ -94,11 +94,17 @@ def _private_imports(path: Path, package: str | None) -> list[str]:
     return out
 
 
+#: Benchmarks whose subject is an engine's internal tier (the bounded-QP engine's tiers and problem
+#: sets, recruitment's two exact LP paths side by side): they time private solvers on purpose.
+INTERNAL_BENCHMARKS = {"benchmarks/qp_sets.py", "benchmarks/qp_tiers.py", "benchmarks/recruitment.py"}
+
+
 def test_no_package_imports_private_allocator_names():
     found = []
     for top in ("service", "benchmarks", "tools", "docker"):
         for path in sorted((ROOT / top).rglob("*.py")):
-            found += _private_imports(path, None)
+            if str(path.relative_to(ROOT)) not in INTERNAL_BENCHMARKS:
+                found += _private_imports(path, None)
     for path in sorted((ROOT / "allocator" / "cli").rglob("*.py")):
         found += _private_imports(path, "allocator.cli")
     assert not found, "private allocator imports:\n" + "\n".join(found)

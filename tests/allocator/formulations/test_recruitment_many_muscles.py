@@ -58,7 +58,7 @@ def test_many_muscles_agree_with_an_independent_solve(k, criterion):
     w = np.linspace(0.8, 1.4, k)
     r = allocate_batch(T, gazes=gz, strategy="recruitment", model=m, criterion=criterion, weights=w.tolist())
     assert (r.status == "optimal").all() and r.n_reference == 0
-    assert set(r.backend) == {f"active_set:{criterion}+highs"}
+    assert set(r.backend) == {f"exact:{criterion}+highs"}
     assert np.all(r.certificate <= 1e-7)
     A = r.extra["activation"]
     for i in range(5):
@@ -84,4 +84,4 @@ def test_unattainable_rows_of_a_many_muscle_model_are_results(criterion):
 def test_six_muscles_keep_the_enumeration():
     assert ENUMERATE_MAX == 6
     r = allocate_batch([[0.0, 0.0, 3.0]], strategy="recruitment", criterion="min_max")
-    assert r.backend[0] == "active_set:min_max" and r.status[0] == "optimal"
+    assert r.backend[0] == "exact:min_max" and r.status[0] == "optimal"
