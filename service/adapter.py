@@ -24,6 +24,7 @@ from pydantic import BaseModel
 
 import allocator
 from allocator import AllocatorError, EyeModel, ModelError
+from allocator.dynamics.hold import hold as hold_gaze
 from allocator.groups import group_off_muscles
 from allocator.model import resolve_model
 from allocator.solvers import ALL_BACKENDS
@@ -38,6 +39,8 @@ __all__ = [
     "allocate_one",
     "allocate_one_json",
     "allocate_many_json",
+    "allocate_block",
+    "hold_one",
     "compare",
     "compare_json",
     "dumps",
@@ -240,6 +243,42 @@ def allocate_many_json(req: Any, default_model: str) -> bytes:
     b = _batch(req.torques, req.strategy, req.options, model_for(req.model, req.eye, default_model),
                req.gaze, req.gazes, req.gazes_deg)
     return dumps(checked(batch_arrays(b, req.options), req))
+
+
+def allocate_block(req: Any, default_model: str) -> dict[str, Any]:
+    """/v1/stream: one sample or block (a validated batch request) → the answer's arrays (checked for
+    non-finite numbers): ``muscles``, ``tensions`` (N), ``residual_torque`` (N·mm), ``residual_norm``, ``status``."""
+    b = _batch(req.torques, req.strategy, req.options, model_for(req.model, req.eye, default_model),
+               req.gaze, req.gazes, req.gazes_deg)
+    return checked({
+        "muscles": list(b.muscles),
+        "tensions": b.tensions,
+        "residual_torque": b.residual,
+        "residual_norm": b.residual_norm,
+        "status": [str(s) for s in b.status.tolist()],
+    }, req)
+
+
+def hold_one(req: Any, default_model: str) -> dict[str, Any]:
+    """POST /v1/hold: validated request → :class:`~service.schemas.hold.HoldResponse` fields."""
+    def switch(v: Any) -> Any:
+        # Objects carry only what the client set, so the library applies its own defaults.
+        return v.model_dump(exclude_unset=True) if isinstance(v, BaseModel) else v
+
+    with inline_model_fields(req.model):
+        r = hold_gaze(
+            _gaze(req.gaze),
+            strategy=req.strategy,
+            model=model_for(req.model, req.eye, default_model),
+            physiology=switch(req.physiology),
+            tissue=switch(req.tissue),
+            **_options(req.options),
+        )
+    d = r.to_dict()
+    d.pop("rotation_matrix")
+    d["allocation"] = _allocation(r.allocation)
+    d["allocation"]["options"] = _options(req.options)
+    return d
 
 
 def batch_arrays(b: allocator.BatchResult, options: BaseModel) -> dict[str, Any]:

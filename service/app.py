@@ -110,6 +110,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         app.include_router(router, dependencies=[Depends(require_token), Depends(require_json_body)])
     # WebSocket: the token is checked in the handshake by the route itself (see routers/stream.py).
     app.include_router(stream.router)
+    app.include_router(stream.fallback)  # any other WebSocket path: 403 with the error body
     install_error_handlers(app)
     # Each add_middleware wraps the previous ones: the last added runs first.
     app.add_middleware(BodyLimitMiddleware, limit=settings.body_limit_bytes)

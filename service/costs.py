@@ -3,16 +3,16 @@
 Every check here is O(1) in the body (it reads lengths and a few option values, never the rows), so
 a request over a limit is refused before the service spends time proportional to what it sent.
 
-The estimate is CPU seconds on one core::
+The solve's price is the strategy's own declaration (:meth:`allocator.formulations.Strategy.cost`:
+CPU seconds and peak memory from rows, muscles and its options; this module names no strategy, and
+a plug-in strategy registered at run time is priced by its own). The service adds what it spends
+itself — the JSON of the request and of the answer, per row — and then:
 
-    cost = FIXED_S + rows × per_row_s(strategy, method, backend) × muscle_factor(strategy, m)
-
-with ``per_row_s`` measured on this project's 2-core reference machine for the bundled six-muscle
-models (a batch's per-row time, about twice the median, so the estimate errs high) and
-``muscle_factor`` the growth with the muscle count m of an inline model: (m/6)² for the QPs and the
-pseudo-inverse, 2^(m−6) for min_activation's exact search (the subsets it may visit). The request is
-refused when cost > COST_BUDGET_S; below :data:`INLINE_S` it is solved on the event loop (a thread or
-process hop would cost more than the solve), above it in a killable solver process.
+* refuses (422 ``over_cost_budget``) a request estimated above COST_BUDGET_S CPU seconds or above
+  MEMORY_BUDGET_BYTES of memory, naming the limit and how many rows would fit;
+* solves on the event loop only what is estimated at most :data:`INLINE_S` and
+  :data:`INLINE_BYTES` (a thread or process hop would cost more than the solve), everything else in
+  a killable solver process whose address space is capped (:mod:`service.solver_pool`).
 """
 
 from __future__ import annotations
@@ -20,58 +20,58 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
+from allocator import AllocatorError
+from allocator.formulations import DEFAULT_STRATEGY, STRATEGIES, Strategy
+
 from .errors import BatchTooLarge, InputError
 
-__all__ = ["Cost", "estimate", "INLINE_S", "FIXED_S", "PER_ROW_S", "OverBudget"]
+__all__ = ["Estimate", "estimate", "INLINE_S", "INLINE_BYTES", "OverBudget", "service_bytes"]
 
-#: Fixed cost of one request's library call (option resolution, G, diagnostics), s.
-FIXED_S = 1.5e-3
-#: Estimated cost below which a request is solved on the event loop, s.
+#: Estimated CPU time below which a request is solved on the event loop, s.
 INLINE_S = 4e-3
-#: Per-row cost by (strategy, method or backend), s, six muscles.
-PER_ROW_S: dict[tuple[str, str], float] = {
-    ("pseudo_inverse", "*"): 1e-5,
-    ("nonnegative_qp", "auto"): 3e-5,
-    ("nonnegative_qp", "active_set"): 3e-5,  # the former name of dual_newton
-    ("nonnegative_qp", "dual_newton"): 3e-5,
-    ("nonnegative_qp", "daqp"): 4e-4,
-    ("nonnegative_qp", "quadprog"): 4e-4,
-    ("nonnegative_qp", "cvxpy"): 5e-3,
-    ("nonnegative_qp", "*"): 3e-3,  # the other qpsolvers backends (osqp, clarabel, ...)
-    ("min_activation", "enumerate"): 3e-4,
-    ("min_activation", "auto"): 3e-4,
-    ("min_activation", "milp"): 7e-2,
-    # Batched paths 8–35 µs/row measured (benchmarks/recruitment.py); high exponents send some rows to
-    # the per-row reference, so the estimate errs well above the median.
-    ("recruitment", "auto"): 2e-4,
-    ("recruitment", "active_set"): 2e-4,
-    ("recruitment", "cvxpy"): 5e-3,
-}
-#: /v1/hold: a solve plus the physiology curves and the tissue torque, per request.
+#: Estimated memory below which a request may be solved on the event loop, bytes.
+INLINE_BYTES = 16 << 20
+#: The service's own CPU per row: JSON parse, validation, serialisation of the answer, s.
+SERVICE_ROW_S = 1e-5
+#: /v1/hold: the physiology curves and the tissue torque around one solve, s.
 HOLD_EXTRA_S = 3e-3
-#: Muscle count of the bundled models (the reference of PER_ROW_S).
-REFERENCE_MUSCLES = 6
-#: min_activation's enumeration is used up to this many muscles (allocator.formulations.min_activation).
-ENUMERATE_MAX_MUSCLES = 10
+#: Muscle count when a request names a bundled model (every bundled model has the six).
+BUNDLED_MUSCLES = 6
 
 
 class OverBudget(InputError):
-    """The request's estimated CPU time is above COST_BUDGET_S (422 ``over_cost_budget``)."""
+    """The request's estimate is above COST_BUDGET_S or MEMORY_BUDGET_BYTES (422 ``over_cost_budget``)."""
 
     error = "over_cost_budget"
 
 
 @dataclass(frozen=True)
-class Cost:
-    """An estimate: ``seconds`` of CPU, for ``rows`` rows on an ``muscles``-muscle model."""
+class Estimate:
+    """A request's estimate: ``seconds`` of CPU and ``peak_bytes`` of memory for ``rows`` rows on an
+    ``muscles``-muscle model (the strategies' declarations plus the service's own JSON work)."""
 
     seconds: float
+    peak_bytes: int
     rows: int
     muscles: int
 
     @property
     def inline(self) -> bool:
-        return self.seconds <= INLINE_S
+        return self.seconds <= INLINE_S and self.peak_bytes <= INLINE_BYTES
+
+
+# The former name of the estimate (kept for callers that annotate with it).
+Cost = Estimate
+
+
+def service_bytes(kind: str, rows: int, muscles: int, entries: int = 1) -> int:
+    """The service's own memory per request: the parsed and validated request (Python floats, ~0.5 KB
+    per row with a gaze) and the answer's JSON (~25 bytes per number; a compare answer is per-row
+    objects, ~20 numbers and names per muscle per entry)."""
+    request = rows * 600
+    if kind == "compare":
+        return request + rows * entries * (40 * muscles + 400) * 25
+    return request + rows * (5 * muscles + 12) * 25 * 2
 
 
 def _len(v: Any) -> int:
@@ -82,33 +82,37 @@ def _muscles(body: dict[str, Any]) -> int:
     model = body.get("model")
     if isinstance(model, dict):
         return max(1, _len(model.get("muscles")))
-    return REFERENCE_MUSCLES
+    return BUNDLED_MUSCLES
 
 
-def _per_row(strategy: Any, options: Any, muscles: int) -> float:
-    opts = options if isinstance(options, dict) else {}
-    strategy = strategy if isinstance(strategy, str) else "nonnegative_qp"
-    if strategy == "min_activation":
-        method = opts.get("method", "auto")
-        if method == "auto":
-            method = "enumerate" if muscles <= ENUMERATE_MAX_MUSCLES else "milp"
-        base = PER_ROW_S.get((strategy, method if isinstance(method, str) else "auto"), PER_ROW_S[(strategy, "milp")])
-        factor = 2.0 ** max(0, muscles - REFERENCE_MUSCLES)
-        if opts.get("all_sets") is True:
-            factor *= 2.0  # every minimal set, not the first: the whole level is visited
-        return base * factor
-    key = opts.get("backend", "auto") if strategy in ("nonnegative_qp", "recruitment") else "*"
-    base = PER_ROW_S.get((strategy, key if isinstance(key, str) else "*"), PER_ROW_S.get((strategy, "*"), 3e-3))
-    return base * max(1.0, (muscles / REFERENCE_MUSCLES) ** 2)
+def strategy_cost(name: Any, options: Any, rows: int, muscles: int) -> tuple[float, int]:
+    """(CPU s, peak bytes) of one strategy's solve from its own declaration. Options the strategy would
+    refuse are priced as its defaults (validation then refuses them); an unknown strategy costs the
+    base class's conservative default (validation refuses it too)."""
+    cls = STRATEGIES.get(DEFAULT_STRATEGY if name is None else name) if isinstance(name, (str, type(None))) else None
+    if cls is None:
+        c = Strategy.cost(Strategy.__new__(Strategy), rows, muscles)  # the base's default reads no option
+        return float(c.cpu_s), int(c.peak_bytes)
+    try:
+        strategy = cls(**(options if isinstance(options, dict) else {}))
+    except (AllocatorError, TypeError, ValueError):
+        strategy = cls()
+    try:
+        c = strategy.cost(rows, muscles)
+    except (AllocatorError, TypeError, ValueError):
+        c = cls().cost(rows, muscles)
+    return float(c.cpu_s), int(c.peak_bytes)
 
 
-def estimate(kind: str, body: Any, *, batch_limit: int, budget_s: float,
-             limit_name: str = "COST_BUDGET_S per request") -> Cost:
+def estimate(kind: str, body: Any, *, batch_limit: int, budget_s: float, memory_budget_bytes: int | None = None,
+             limit_name: str = "COST_BUDGET_S per request",
+             memory_limit_name: str = "MEMORY_BUDGET_BYTES per request") -> Estimate:
     """The cost of a parsed request body of route ``kind`` (allocate, batch, compare, hold); raises
     :class:`~service.errors.BatchTooLarge` over BATCH_LIMIT rows and :class:`OverBudget` over
-    ``budget_s``. A body of the wrong shape costs the minimum: validation will say what is wrong."""
+    ``budget_s`` or ``memory_budget_bytes``. A body of the wrong shape costs the minimum: validation
+    will say what is wrong."""
     if not isinstance(body, dict):
-        return Cost(FIXED_S, 1, REFERENCE_MUSCLES)
+        return Estimate(*strategy_cost(None, None, 1, BUNDLED_MUSCLES), 1, BUNDLED_MUSCLES)
     m = _muscles(body)
     if kind in ("batch", "compare"):
         rows = max(1, _len(body.get("torques")))
@@ -122,20 +126,69 @@ def estimate(kind: str, body: Any, *, batch_limit: int, budget_s: float,
     if kind == "compare":
         entries = body.get("strategies")
         if not isinstance(entries, list) or not entries:
-            entries = [{"strategy": s} for s in ("pseudo_inverse", "nonnegative_qp", "min_activation")]
-        per_row = sum(_per_row(e.get("strategy"), e.get("options"), m) for e in entries if isinstance(e, dict))
+            entries = [{"strategy": s} for s in STRATEGIES]
+        entries = [e if isinstance(e, dict) else {} for e in entries]
+        # One batch per entry, one after the other: times add; each entry's peak is freed before the
+        # next, but the answers are kept (counted in service_bytes).
+        costs = [strategy_cost(e.get("strategy"), e.get("options"), rows, m) for e in entries]
+        solve_s = sum(c[0] for c in costs)
+        solve_b = max(c[1] for c in costs)
+        n_entries = len(entries)
     else:
-        per_row = _per_row(body.get("strategy"), body.get("options"), m)
-    seconds = FIXED_S + rows * per_row + (HOLD_EXTRA_S if kind == "hold" else 0.0)
+        solve_s, solve_b = strategy_cost(body.get("strategy"), body.get("options"), rows, m)
+        n_entries = 1
+    seconds = solve_s + rows * SERVICE_ROW_S * n_entries + (HOLD_EXTRA_S if kind == "hold" else 0.0)
+    peak = solve_b + service_bytes(kind, rows, m, n_entries)
+    what = f"{rows} row{'s' if rows != 1 else ''}" + (f" on a {m}-muscle model" if m != BUNDLED_MUSCLES else "")
     if seconds > budget_s:
-        what = f"{rows} row{'s' if rows != 1 else ''}" + (f" on a {m}-muscle model" if m != REFERENCE_MUSCLES else "")
-        fit = int(max(0.0, budget_s - FIXED_S) // per_row) if per_row > 0 else rows
-        hint = (f"send at most {fit} rows per request with these options" if fit >= 1
-                else "use another method or strategy, or fewer muscles")
         raise OverBudget(
             "body",
-            f"the request is estimated at {seconds:.3g} CPU s ({what}, {per_row * 1e3:.3g} ms per row); this server "
-            f"accepts at most {budget_s:g} s ({limit_name}); {hint}",
+            f"the request is estimated at {seconds:.3g} CPU s ({what}); this server accepts at most {budget_s:g} s "
+            f"({limit_name}); {_hint(kind, body, rows, m, lambda r: _seconds(kind, body, r, m) <= budget_s)}",
             kind="over_cost_budget",
         )
-    return Cost(seconds, rows, m)
+    if memory_budget_bytes is not None and peak > memory_budget_bytes:
+        raise OverBudget(
+            "body",
+            f"the request is estimated to need {peak / 2**20:.4g} MiB of memory ({what}); this server accepts at "
+            f"most {memory_budget_bytes / 2**20:.4g} MiB ({memory_limit_name}); "
+            f"{_hint(kind, body, rows, m, lambda r: _bytes(kind, body, r, m) <= memory_budget_bytes)}",
+            kind="over_cost_budget",
+        )
+    return Estimate(seconds, peak, rows, m)
+
+
+def _entries(kind: str, body: dict[str, Any]) -> list[dict[str, Any]]:
+    if kind != "compare":
+        return [body]
+    e = body.get("strategies")
+    if not isinstance(e, list) or not e:
+        return [{"strategy": s} for s in STRATEGIES]
+    return [x if isinstance(x, dict) else {} for x in e]
+
+
+def _seconds(kind: str, body: dict[str, Any], rows: int, m: int) -> float:
+    es = _entries(kind, body)
+    return (sum(strategy_cost(e.get("strategy"), e.get("options"), rows, m)[0] for e in es)
+            + rows * SERVICE_ROW_S * len(es) + (HOLD_EXTRA_S if kind == "hold" else 0.0))
+
+
+def _bytes(kind: str, body: dict[str, Any], rows: int, m: int) -> int:
+    es = _entries(kind, body)
+    return (max(strategy_cost(e.get("strategy"), e.get("options"), rows, m)[1] for e in es)
+            + service_bytes(kind, rows, m, len(es)))
+
+
+def _hint(kind: str, body: dict[str, Any], rows: int, m: int, fits: Any) -> str:
+    """How many rows would fit (bisection over the declarations: they grow with rows), or what else to do."""
+    lo, hi = 0, rows
+    if kind in ("batch", "compare") and rows > 1:
+        while lo < hi:
+            mid = (lo + hi + 1) // 2
+            if fits(mid):
+                lo = mid
+            else:
+                hi = mid - 1
+    if lo >= 1:
+        return f"send at most {lo} rows per request with these options"
+    return "use another method, criterion or strategy, or a model with fewer muscles"

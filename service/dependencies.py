@@ -16,15 +16,18 @@ import anyio.to_thread
 from fastapi import Depends, Request
 from fastapi.security import HTTPAuthorizationCredentials, HTTPBearer
 
-from .costs import Cost
-from .errors import ServerBusy, SolveTimeout, Unauthorized, UnsupportedMediaType
+from .costs import Estimate
+from .errors import OverMemoryLimit, ServerBusy, SolveTimeout, Unauthorized, UnsupportedMediaType
 from .settings import Settings
-from .solver_pool import POOL, SolveKilled, SolverPool
+from .solver_pool import POOL, SolveKilled, SolveOutOfMemory, SolverPool
 
 __all__ = [
     "SettingsDep",
     "SolverDep",
     "Solver",
+    "solver_for",
+    "busy",
+    "Reservation",
     "SolveSlots",
     "require_token",
     "token_accepted",
@@ -135,38 +138,80 @@ class Solver:
       directly on the event loop. It takes microseconds to a millisecond, less than a hop to a thread.
     * Anything longer: in a solver process (:mod:`service.solver_pool`), waited for in a thread. After
       ``SOLVE_TIMEOUT_S`` of solving the process is killed (the core is free within milliseconds) and
-      the request is answered 504. At most MAX_CONCURRENT_SOLVES of these run per worker; beyond that
-      a request is answered 503 with Retry-After at once, and /readyz says not ready.
+      the request is answered 504; a solve that needs more than ``memory_limit_bytes``
+      (SOLVER_MEMORY_LIMIT_BYTES) of address space stops with 422 ``over_memory_limit``. At most
+      MAX_CONCURRENT_SOLVES of these run per worker; beyond that a request is answered 503 with
+      Retry-After at once, and /readyz says not ready. ``reservation``: a slot taken before a large
+      body was parsed (:mod:`service.routing`); the solve takes it over and releases it.
     """
 
-    def __init__(self, timeout_s: float, slots: SolveSlots, cost: Cost | None = None,
-                 pool: SolverPool | None = None):
+    def __init__(self, timeout_s: float, slots: SolveSlots, cost: Estimate | None = None,
+                 pool: SolverPool | None = None, memory_limit_bytes: int | None = None,
+                 reservation: Reservation | None = None):
         self.timeout_s = timeout_s
         self.slots = slots
         self.cost = cost
         self.pool = pool if pool is not None else POOL
+        self.memory_limit_bytes = memory_limit_bytes
+        self.reservation = reservation
 
     async def __call__(self, fn: Callable[..., T], *args: Any) -> T:
+        res = self.reservation
         if self.cost is not None and self.cost.inline:
+            if res is not None:
+                res.release()
             return fn(*args)
-        if not self.slots.try_acquire():
-            raise ServerBusy(
-                f"all {self.slots.limit} solver processes of this worker are busy (MAX_CONCURRENT_SOLVES); "
-                "try again later"
-            )
+        if res is not None and res.held:
+            res.held = False  # this solve owns the slot now and releases it below
+        elif not self.slots.try_acquire():
+            raise busy(self.slots)
         try:
-            return await anyio.to_thread.run_sync(self.pool.run, fn, args, self.timeout_s)
+            return await anyio.to_thread.run_sync(self.pool.run, fn, args, self.timeout_s, self.memory_limit_bytes)
         except SolveKilled:
             raise SolveTimeout(
                 f"the solve took longer than {self.timeout_s:g} s (SOLVE_TIMEOUT_S) and was stopped; "
                 "send fewer rows or raise the limit"
             ) from None
+        except SolveOutOfMemory:
+            limit = self.memory_limit_bytes or 0
+            raise OverMemoryLimit(
+                "body", f"the solve needed more than {limit / 2**20:.4g} MiB of memory (SOLVER_MEMORY_LIMIT_BYTES) "
+                "and was stopped; send fewer rows, fewer muscles or another method", kind="over_memory_limit",
+            ) from None
         finally:
             self.slots.release()
 
 
+class Reservation:
+    """A solve slot taken for a request before its body is parsed; ``release`` frees it unless a
+    :class:`Solver` took it over (then the solve frees it)."""
+
+    def __init__(self, slots: SolveSlots) -> None:
+        self.slots = slots
+        self.held = True
+
+    def release(self) -> None:
+        if self.held:
+            self.held = False
+            self.slots.release()
+
+
+def busy(slots: SolveSlots) -> ServerBusy:
+    """The 503 of a request that finds every solver process of the worker busy."""
+    return ServerBusy(
+        f"all {slots.limit} solver processes of this worker are busy (MAX_CONCURRENT_SOLVES); try again later"
+    )
+
+
+def solver_for(request: Any, cost: Estimate | None, reservation: Reservation | None = None) -> Solver:
+    """The :class:`Solver` of a request of ``request.app`` with its estimate."""
+    settings = request.app.state.settings
+    return Solver(settings.solve_timeout_s, request.app.state.solve_slots, cost,
+                  memory_limit_bytes=settings.solver_memory_limit, reservation=reservation)
+
+
 async def get_solver(settings: SettingsDep, request: Request) -> Solver:
-    return Solver(settings.solve_timeout_s, request.app.state.solve_slots, getattr(request.state, "cost", None))
+    return solver_for(request, getattr(request.state, "cost", None), getattr(request.state, "reservation", None))
 
 
 SolverDep = Annotated[Solver, Depends(get_solver)]

@@ -28,6 +28,7 @@ __all__ = [
     "ServiceError",
     "InputError",
     "BatchTooLarge",
+    "OverMemoryLimit",
     "SolveTimeout",
     "ServerBusy",
     "Unauthorized",
@@ -72,6 +73,12 @@ class InputError(ServiceError):
 
 class BatchTooLarge(InputError):
     error = "batch_too_large"
+
+
+class OverMemoryLimit(InputError):
+    """A solve that needed more memory than SOLVER_MEMORY_LIMIT_BYTES (its estimate was too low): 422."""
+
+    error = "over_memory_limit"
 
 
 class SolveTimeout(ServiceError):

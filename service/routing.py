@@ -13,9 +13,13 @@ BATCH_LIMIT was validated completely before the limit was looked at. Routes of t
    schema and the error format are unchanged) and hand FastAPI the validated model, which it accepts
    as is.
 
-Bodies above :data:`INLINE_BODY_BYTES` go through 1–3 in a worker thread; small ones (every single
-allocation) stay on the loop, where a thread hop would cost more than the work. The estimate is put
-on ``request.state.cost`` for :class:`~service.dependencies.Solver`.
+Bodies above :data:`INLINE_BODY_BYTES` first take a solver slot (MAX_CONCURRENT_SOLVES): when every
+one is busy the request is answered 503 at once, before its parse and validation; then they go
+through 1–3 in a worker thread, one large body at a time per app (pydantic-core holds the GIL while
+it parses and validates, so two at once would starve the event loop twice as long), and are solved
+in a solver process. Small ones (every single allocation) stay on the loop, where a thread hop
+would cost more than the work. The estimate is put on ``request.state.cost`` for
+:class:`~service.dependencies.Solver`.
 """
 
 from __future__ import annotations
@@ -31,8 +35,8 @@ from fastapi.exceptions import RequestValidationError
 from fastapi.routing import APIRoute
 from pydantic_core import from_json
 
-from .costs import Cost, estimate
-from .dependencies import Solver, check_json_content_type, require_json_body, require_token
+from .costs import Estimate, estimate
+from .dependencies import Reservation, busy, check_json_content_type, require_json_body, require_token, solver_for
 
 __all__ = ["ValidatedJSONRoute", "validated_json_route", "INLINE_BODY_BYTES", "parse_json"]
 
@@ -83,6 +87,14 @@ def parse_json(body: bytes) -> Any:
         ) from None
 
 
+def _large_body_lock(app: Any) -> anyio.Lock:
+    """The app's lock that lets one large body at a time be parsed and validated."""
+    lock = getattr(app.state, "large_body_lock", None)
+    if lock is None:
+        lock = app.state.large_body_lock = anyio.Lock()
+    return lock
+
+
 class _ValidatedRequest(Request):
     """A request whose ``json()`` is the already validated body model."""
 
@@ -110,9 +122,10 @@ class ValidatedJSONRoute(APIRoute):
                         and inspect.iscoroutinefunction(self.endpoint)
                         and all(d.dependency in (require_token, require_json_body) for d in self.dependencies))
 
-    def _prepare(self, body: bytes, settings: Any) -> tuple[Any, Cost]:
+    def _prepare(self, body: bytes, settings: Any) -> tuple[Any, Estimate]:
         data = parse_json(body)
-        cost = estimate(self.cost_kind, data, batch_limit=settings.batch_limit, budget_s=settings.cost_budget_s)
+        cost = estimate(self.cost_kind, data, batch_limit=settings.batch_limit, budget_s=settings.cost_budget_s,
+                        memory_budget_bytes=settings.memory_budget_bytes)
         assert self.body_field is not None
         value, errors = self.body_field.validate(data, {}, loc=("body",))
         if errors:
@@ -128,18 +141,33 @@ class ValidatedJSONRoute(APIRoute):
             if not body:  # FastAPI answers "the request body is required"
                 return await handler(request)
             settings = request.app.state.settings
+            reservation = None
             if len(body) <= INLINE_BODY_BYTES:
                 value, cost = self._prepare(body, settings)
             else:
-                value, cost = await anyio.to_thread.run_sync(self._prepare, body, settings)
+                slots = request.app.state.solve_slots
+                if not slots.try_acquire():
+                    raise busy(slots)  # before spending anything on the body
+                reservation = Reservation(slots)
+                try:
+                    async with _large_body_lock(request.app):
+                        value, cost = await anyio.to_thread.run_sync(self._prepare, body, settings)
+                except BaseException:
+                    reservation.release()
+                    raise
             request.state.cost = cost
-            if self._direct:
-                solver = Solver(settings.solve_timeout_s, request.app.state.solve_slots, cost)
-                return await self.endpoint(request=value, settings=settings, solve=solver)
-            out = _ValidatedRequest(request.scope, request.receive)
-            out._body = body
-            out.validated = value
-            return await handler(out)
+            request.state.reservation = reservation
+            try:
+                if self._direct:
+                    solver = solver_for(request, cost, reservation)
+                    return await self.endpoint(request=value, settings=settings, solve=solver)
+                out = _ValidatedRequest(request.scope, request.receive)
+                out._body = body
+                out.validated = value
+                return await handler(out)
+            finally:
+                if reservation is not None:
+                    reservation.release()  # no-op when the solve took it over
 
         return route_handler
 

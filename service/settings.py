@@ -16,7 +16,7 @@ from pydantic_settings import BaseSettings, NoDecode, SettingsConfigDict
 from allocator import bundled_models
 
 __all__ = ["Settings", "DEFAULT_BODY_LIMIT_BYTES", "DEFAULT_BATCH_LIMIT", "DEFAULT_COST_BUDGET_S",
-           "DEFAULT_MAX_CONCURRENT_SOLVES"]
+           "DEFAULT_MAX_CONCURRENT_SOLVES", "DEFAULT_MEMORY_BUDGET_BYTES"]
 
 #: 16 MiB: room for a full default batch (100 000 torques with a per-row gaze is about 9 MB of JSON).
 DEFAULT_BODY_LIMIT_BYTES = 16 * 1024 * 1024
@@ -24,6 +24,8 @@ DEFAULT_BATCH_LIMIT = 100_000
 #: Default COST_BUDGET_S: one request may be estimated at most this many CPU seconds (the default
 #: SOLVE_TIMEOUT_S), e.g. 100 000 rows of min_activation by enumeration, or about 600 rows by MILP.
 DEFAULT_COST_BUDGET_S = 30.0
+#: Default MEMORY_BUDGET_BYTES: the largest estimated peak memory of one request (1 GiB).
+DEFAULT_MEMORY_BUDGET_BYTES = 1 << 30
 #: Default MAX_CONCURRENT_SOLVES: the machine's cores (at least 2), so long solves use every core.
 DEFAULT_MAX_CONCURRENT_SOLVES = max(2, os.cpu_count() or 2)
 #: Hard ceiling for BATCH_LIMIT: beyond it one request's arrays stop fitting comfortably in memory.
@@ -64,12 +66,31 @@ class Settings(BaseSettings):
         "backend and muscle count; see docs/reliability.md). A request estimated above it is answered 422 "
         "`over_cost_budget` before anything is solved.",
     )
+    memory_budget_bytes: int = Field(
+        DEFAULT_MEMORY_BUDGET_BYTES, ge=16 << 20, le=1 << 40,
+        description="Largest estimated peak memory of one request, bytes (the strategy's declared memory for its rows, "
+        "muscles and options plus the request's and answer's JSON; see docs/reliability.md). A request estimated "
+        "above it is answered 422 `over_cost_budget` before anything is solved.",
+    )
+    solver_memory_limit_bytes: int | None = Field(
+        None, ge=64 << 20, le=1 << 40,
+        description="Address space a solver process may add to its start-up size for one solve, bytes (RLIMIT_AS); "
+        "a solve that needs more stops with a 422 `over_memory_limit` answer instead of exhausting the host. "
+        "Default: twice MEMORY_BUDGET_BYTES plus 256 MiB (estimates err high; allocators reserve more than they use).",
+    )
     max_concurrent_solves: int = Field(
         DEFAULT_MAX_CONCURRENT_SOLVES, ge=1, le=64,
         description="Solves longer than a few milliseconds run in killable solver processes; at most this many "
         "per worker at once. A request finding them all busy is answered 503 (Retry-After) and /readyz says not "
         "ready.",
     )
+
+    @property
+    def solver_memory_limit(self) -> int:
+        """SOLVER_MEMORY_LIMIT_BYTES, or its default from MEMORY_BUDGET_BYTES."""
+        if self.solver_memory_limit_bytes is not None:
+            return self.solver_memory_limit_bytes
+        return 2 * self.memory_budget_bytes + (256 << 20)
 
     @field_validator("api_token", mode="before")
     @classmethod

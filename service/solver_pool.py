@@ -6,6 +6,14 @@ long solve is sent to an idle solver process (``multiprocessing`` forkserver chi
 library already imported), and on timeout that process gets SIGKILL, which frees the core at once,
 and is replaced by a fresh one on the next request.
 
+Memory: each job carries a cap on the process's address space (``RLIMIT_AS``, set to its size after
+start-up plus the job's limit, SOLVER_MEMORY_LIMIT_BYTES), so a solve that needs more than its
+estimate fails with ``MemoryError`` inside its own process — answered as a clean error
+(:class:`SolveOutOfMemory`) — instead of driving the host into the OOM killer. A process whose
+resident set grew by more than :data:`RECYCLE_BYTES` during a job (numpy's and glibc's freed memory
+is not always returned to the system) or that ran out of memory is replaced, so the server's memory
+returns to where it was after a big request.
+
 Solver processes are shared by every app in the OS process (one uvicorn worker has one app; tests
 create many) and are daemonic, so they end with their parent. Their standard output goes to
 /dev/null: some native solvers (HiGHS) print progress to file descriptor 1, which is the server's
@@ -25,19 +33,26 @@ from collections.abc import Callable
 from multiprocessing.connection import Connection
 from typing import Any
 
-__all__ = ["SolverPool", "SolveKilled", "WorkerCrashed", "POOL"]
+__all__ = ["SolverPool", "SolveKilled", "SolveOutOfMemory", "WorkerCrashed", "POOL", "RECYCLE_BYTES"]
 
 log = logging.getLogger("service.solver_pool")
 
 #: Modules imported once by the forkserver, so that a new solver process starts in milliseconds
 #: (``service._preload`` also loads the compiled kernels there: every child inherits them).
-PRELOAD = ["numpy", "scipy.optimize", "allocator", "service.adapter", "service.routers.hold", "service._preload"]
+PRELOAD = ["numpy", "scipy.optimize", "allocator", "service.adapter", "service._preload"]
 #: Idle solver processes kept for reuse.
 MAX_IDLE = 4
+#: A solver process whose resident set grew by more than this during one job is replaced, bytes.
+RECYCLE_BYTES = 64 << 20
 
 
 class SolveKilled(Exception):
     """The solve ran past its deadline and its process was killed."""
+
+
+class SolveOutOfMemory(Exception):
+    """The solve hit its process's address-space cap (``MemoryError``); the process was replaced.
+    ``args[0]`` is the cap, bytes."""
 
 
 class WorkerCrashed(RuntimeError):
@@ -53,8 +68,36 @@ def _rebuild(cls: type[BaseException], args: tuple[Any, ...], state: dict[str, A
     return exc
 
 
+def _status_bytes(key: str) -> int:
+    """A ``/proc/self/status`` size (VmRSS, VmSize) in bytes; 0 where there is no /proc."""
+    try:
+        with open("/proc/self/status") as f:
+            for line in f:
+                if line.startswith(key + ":"):
+                    return int(line.split()[1]) * 1024
+    except OSError:
+        pass
+    return 0
+
+
+def _cap_address_space(base: int, limit: int | None) -> None:
+    """Soft RLIMIT_AS = the size after start-up + ``limit`` (no cap for ``None``); the hard limit is left
+    alone, so the next job may raise the soft one again."""
+    try:
+        import resource
+
+        _soft, hard = resource.getrlimit(resource.RLIMIT_AS)
+        want = resource.RLIM_INFINITY if limit is None else base + limit
+        if hard != resource.RLIM_INFINITY and (want == resource.RLIM_INFINITY or want > hard):
+            want = hard
+        resource.setrlimit(resource.RLIMIT_AS, (want, hard))
+    except (ImportError, ValueError, OSError):  # not Linux/Unix: no cap (the estimate still gates)
+        pass
+
+
 def _serve(conn: Connection) -> None:
-    """Solver process main loop: receive ``(fn, args)``, send back ``("ok", value)`` or the exception."""
+    """Solver process main loop: receive ``(fn, args, memory_limit)``, send back ``("ok", value, rss
+    growth)`` or the exception."""
     devnull = os.open(os.devnull, os.O_WRONLY)
     os.dup2(devnull, 1)
     try:
@@ -63,13 +106,18 @@ def _serve(conn: Connection) -> None:
         threadpool_limits(1)  # one core per solve: MAX_CONCURRENT_SOLVES of them share the machine
     except Exception:  # noqa: BLE001 - an optimisation only
         pass
+    base_size = _status_bytes("VmSize")
     while True:
         try:
-            fn, args = conn.recv()
+            fn, args, memory_limit = conn.recv()
         except (EOFError, OSError):
             return
+        rss0 = _status_bytes("VmRSS")
+        _cap_address_space(base_size, memory_limit)
         try:
             out: tuple[Any, ...] = ("ok", fn(*args))
+        except MemoryError:
+            out = ("memory",)
         except BaseException as exc:  # noqa: BLE001 - everything goes back to the parent
             try:
                 payload = (type(exc), exc.args, dict(exc.__dict__))
@@ -77,8 +125,9 @@ def _serve(conn: Connection) -> None:
                 out = ("raise", *payload)
             except Exception:  # noqa: BLE001
                 out = ("crash", "".join(traceback.format_exception(exc)))
+        _cap_address_space(base_size, None)  # sending a large answer must not fail on the cap
         try:
-            conn.send(out)
+            conn.send((*out, _status_bytes("VmRSS") - rss0))
         except (BrokenPipeError, OSError):
             return
 
@@ -103,8 +152,9 @@ class SolverPool:
         self._lock = threading.Lock()
         self._idle: list[_Worker] = []
         self._ctx: Any = None
-        #: Processes killed so far (a count for tests and logs).
+        #: Processes killed on timeout so far, and replaced after a job (a count for tests and logs).
         self.killed = 0
+        self.recycled = 0
 
     def _context(self) -> Any:
         with self._lock:
@@ -151,12 +201,14 @@ class SolverPool:
 
         threading.Thread(target=start, name="eye-alloc-solver-warm", daemon=True).start()
 
-    def run(self, fn: Callable[..., Any], args: tuple[Any, ...], timeout_s: float) -> Any:
+    def run(self, fn: Callable[..., Any], args: tuple[Any, ...], timeout_s: float,
+            memory_limit_bytes: int | None = None) -> Any:
         """``fn(*args)`` in a solver process; :class:`SolveKilled` after ``timeout_s`` seconds of solving
-        (the process is killed before this returns); the solve's own exception is re-raised here."""
+        (the process is killed before this returns); :class:`SolveOutOfMemory` when it needed more than
+        ``memory_limit_bytes`` above the process's start-up size; the solve's own exception is re-raised."""
         w = self._take()
         try:
-            w.conn.send((fn, args))
+            w.conn.send((fn, args, memory_limit_bytes))
             t0 = time.monotonic()
             if not w.conn.poll(timeout_s):
                 w.kill()
@@ -172,11 +224,21 @@ class SolverPool:
             if w.process.is_alive() and not w.conn.closed:
                 w.kill()
             raise
-        self._give_back(w)
+        grown = out[-1]
+        if out[0] == "memory" or grown > RECYCLE_BYTES:
+            # Its heap is fragmented or large (freed memory is not always returned): a fresh one.
+            log.info("solver process %s replaced (resident set grew %.0f MiB)", w.process.pid, grown / 2**20)
+            w.kill()
+            with self._lock:
+                self.recycled += 1
+        else:
+            self._give_back(w)
         if out[0] == "ok":
             return out[1]
+        if out[0] == "memory":
+            raise SolveOutOfMemory(memory_limit_bytes)
         if out[0] == "raise":
-            raise _rebuild(*out[1:])
+            raise _rebuild(*out[1:-1])
         raise WorkerCrashed(out[1])
 
     def shutdown(self) -> None:

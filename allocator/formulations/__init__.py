@@ -15,12 +15,14 @@ from typing import Any
 from .._errors import UnknownStrategyError
 from .._options import KINDS, OptionSpec
 from ._base import TOLERANCE_SPEC, RawSolution, Strategy
+from ._cost import Cost
 from .min_activation import MinActivation
 from .nonnegative_qp import NonnegativeQP
 from .pseudo_inverse import PseudoInverse
 from .recruitment import Recruitment
 
 __all__ = [
+    "Cost",
     "DEFAULT_STRATEGY",
     "KINDS",
     "OptionSpec",

@@ -15,9 +15,14 @@ from .._model import EyeModel
 from .._options import OptionSpec, parse_float
 from .._problem import AllocationProblem
 from .._result import BatchResult
+from ._cost import FIXED_BYTES, FIXED_S, Cost, result_bytes
 from ._diagnostics import row_diagnostics
 
-__all__ = ["Strategy", "RawSolution", "TOLERANCE_SPEC", "torque_scale"]
+__all__ = ["Strategy", "RawSolution", "TOLERANCE_SPEC", "torque_scale", "Cost"]
+
+#: The base class's conservative per-row price for a strategy that declares none: 1 ms per row at six
+#: muscles (30x the QP engine's), growing with n³ (a dense solve per row), and four result sizes of memory.
+DEFAULT_ROW_S = 1e-3
 
 #: The ``tolerance`` option every strategy declares (the base class reads it), in N.
 TOLERANCE_SPEC = OptionSpec(
@@ -78,6 +83,16 @@ class Strategy:
 
     def tolerance(self) -> float:
         return parse_float("options.tolerance", self.option("tolerance"), minimum=0.0, strict=True)
+
+    def cost(self, n_rows: int, n_muscles: int) -> Cost:
+        """Upper estimate of :meth:`run` on ``n_rows`` torques and an ``n_muscles``-muscle model with
+        these options: CPU seconds and peak memory (:mod:`._cost`). Read by the service's cost gate
+        before anything is validated, so it must not fail on options :meth:`resolve` would refuse
+        (price them as the defaults). This default is deliberately high — 1 ms per row at six muscles,
+        growing as n³ — so that a strategy that does not declare its own is not under-priced;
+        override it next to the algorithm."""
+        growth = max(1.0, (n_muscles / 6.0) ** 3)
+        return Cost(FIXED_S + n_rows * DEFAULT_ROW_S * growth, FIXED_BYTES + 4 * result_bytes(n_rows, n_muscles))
 
     # -- to implement ----------------------------------------------------------------------------
     def resolve(self, model: EyeModel) -> dict[str, Any]:

@@ -33,9 +33,19 @@ from itertools import combinations, product
 
 import numpy as np
 
-__all__ = ["lp_rows", "CRITERIA_LP"]
+__all__ = ["lp_rows", "lp_candidates", "CRITERIA_LP"]
 
 CRITERIA_LP = ("linear", "min_max")
+
+
+def lp_candidates(criterion: str, n: int) -> tuple[int, int]:
+    """(bases or free pairs, vertex candidates) the full enumeration visits per row on n muscles:
+    linear C(n, 3) and C(n, 3)·2ⁿ⁻³, min_max C(n, 2) and C(n, 2)·(3ⁿ⁻² − 2ⁿ⁻²) (exponential in n)."""
+    from math import comb
+
+    if criterion == "linear":
+        return comb(n, 3), comb(n, 3) * 2 ** max(0, n - 3)
+    return comb(n, 2), comb(n, 2) * (3 ** max(0, n - 2) - 2 ** max(0, n - 2))
 
 
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:

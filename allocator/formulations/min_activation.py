@@ -28,6 +28,7 @@ from .._model import EyeModel
 from .._options import OptionSpec, parse_bool, parse_choice
 from .._problem import AllocationProblem
 from ._base import TOLERANCE_SPEC, RawSolution, Strategy, torque_scale
+from ._cost import FIXED_BYTES, FIXED_S, Cost, result_bytes
 from ._qp_backends import DEFAULT_BACKEND
 from ._qp_engine import solve_exact
 from ._qp_problem import BoundedQP, Tolerances
@@ -38,6 +39,11 @@ __all__ = ["MinActivation"]
 
 METHODS = ("auto", "enumerate", "milp")
 ENUMERATE_MAX_MUSCLES = 10
+#: Cost constants (benchmarks/costs.py, rounded up): enumeration per row at six muscles, per engine call
+#: over one support, and the MILP per row, s.
+ENUMERATE_ROW_S = 2.5e-4
+ENUMERATE_CALL_S = 2.5e-3
+MILP_ROW_S = 7e-2
 
 
 class MinActivation(Strategy):
@@ -63,6 +69,29 @@ class MinActivation(Strategy):
         out["method"] = method
         out["backend"] = DEFAULT_BACKEND
         return out
+
+    def cost(self, n_rows: int, n_muscles: int) -> Cost:
+        """``enumerate`` visits supports by increasing size: up to Σ C(n, k) = 2ⁿ of them for a torque whose
+        least-residual face needs many muscles (an unattainable T), one vectorised engine call each, so
+        the price has a per-call term 2.5 ms × 2ⁿ above six muscles and a per-row term that grows as 3ⁿ⁻⁶
+        (benchmarks/costs.py: 0.19 ms per row at six muscles with a third of the rows unattainable;
+        1.2 s for two unattainable rows and 6.3 ms per row at nine). ``milp``: HiGHS branch and bound,
+        one MILP per row plus one per listed set (35 ms per row at six, measured under load), priced
+        as (n/6)³. ``all_sets`` visits the whole minimal level: twice the work."""
+        method = self.options.get("method", "auto")
+        if method not in METHODS or method == "auto":
+            method = "enumerate" if n_muscles <= ENUMERATE_MAX_MUSCLES else "milp"
+        extra = max(0, n_muscles - 6)
+        if method == "enumerate":
+            per_call = ENUMERATE_CALL_S * 2.0 ** n_muscles if extra else 0.0
+            cpu = per_call + n_rows * ENUMERATE_ROW_S * 3.0 ** extra
+            peak = n_rows * 600 * 2 ** n_muscles
+        else:
+            cpu = n_rows * MILP_ROW_S * max(1.0, (n_muscles / 6.0) ** 3)
+            peak = n_rows * 4096
+        if self.options.get("all_sets") is True:
+            cpu *= 2.0
+        return Cost(FIXED_S + cpu, FIXED_BYTES + peak + 3 * result_bytes(n_rows, n_muscles))
 
     def solve(self, problem: AllocationProblem, resolved: dict[str, Any]) -> RawSolution:
         tol = self.tolerance()

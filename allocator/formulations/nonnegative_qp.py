@@ -30,6 +30,7 @@ from .._model import EyeModel
 from .._options import FORCE_LIMIT_N, PER_MUSCLE, WEIGHT_MAX, WEIGHT_MIN, OptionSpec, axis_vector, parse_float, per_muscle
 from .._problem import AllocationProblem
 from ._base import TOLERANCE_SPEC, RawSolution, Strategy
+from ._cost import FIXED_BYTES, FIXED_S, Cost
 from ._qp_backends import ALIASES, DEFAULT_BACKEND, KNOWN_BACKENDS, canonical_backend
 from ._qp_problem import BoundedQP, Tolerances
 from ._qp_solve import solve_problem, statuses
@@ -70,6 +71,11 @@ def resolve_bounds(strategy: Strategy, model: EyeModel) -> dict[str, Any]:
     }
 
 
+#: CPU per row at six muscles by backend, s (benchmarks/costs.py, rounded up; the qpsolvers backends and
+#: cvxpy build one problem per row).
+QP_ROW_S = {"dual_newton": 3e-5, "daqp": 1.5e-3, "quadprog": 1.5e-3, "cvxpy": 1e-2, "*": 3e-3}
+
+
 class NonnegativeQP(Strategy):
     name = "nonnegative_qp"
     description = (
@@ -92,6 +98,18 @@ class NonnegativeQP(Strategy):
 
     def solve(self, problem: AllocationProblem, resolved: dict[str, Any]) -> RawSolution:
         return solve_qp_rows(problem.G, problem.torques, resolved, self.tolerance())
+
+    def cost(self, n_rows: int, n_muscles: int) -> Cost:
+        """Per row: the engine's dual Newton on a 3-D dual, O(n) per iteration and up to ~n active-set
+        changes, priced as (n/6)^2.5; the qpsolvers backends one call per row. Memory: the engine's
+        (N, n) and (N, n, n) work arrays (benchmarks/costs.py: 11 µs and 2.9 KB per row at six
+        muscles, 56 µs and 15 KB at twelve; the figures here err high)."""
+        backend = self.options.get("backend", DEFAULT_BACKEND)
+        backend = ALIASES.get(backend, backend) if isinstance(backend, str) else "*"
+        per_row = QP_ROW_S.get(backend, QP_ROW_S["*"])
+        growth = max(1.0, (n_muscles / 6.0) ** 2.5)
+        return Cost(FIXED_S + n_rows * per_row * growth,
+                    FIXED_BYTES + n_rows * (2000 + 120 * n_muscles * n_muscles))
 
 
 def bounded_qp(G: np.ndarray, T: np.ndarray, resolved: dict[str, Any], tol: float) -> BoundedQP:

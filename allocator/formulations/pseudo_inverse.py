@@ -31,6 +31,7 @@ from .._model import EyeModel
 from .._options import FORCE_LIMIT_N, PER_MUSCLE, OptionSpec, muscle_list, parse_bool, parse_choice, parse_float, per_muscle
 from .._problem import AllocationProblem
 from ._base import TOLERANCE_SPEC, RawSolution, Strategy, torque_scale
+from ._cost import FIXED_BYTES, FIXED_S, Cost, result_bytes
 
 __all__ = ["PseudoInverse"]
 
@@ -62,6 +63,13 @@ class PseudoInverse(Strategy):
                    kind="per_muscle", gt=0.0, le=FORCE_LIMIT_N, nullable=True),
         TOLERANCE_SPEC,
     )
+
+    def cost(self, n_rows: int, n_muscles: int) -> Cost:
+        """A closed form per row (a 3×3 or (3+k)×(3+k) solve, O(n²)); ``redistribute`` repeats it at most
+        n times. Memory: the result's arrays (benchmarks/costs.py: 2 µs and 0.6 KB per row at six muscles)."""
+        repeats = n_muscles if self.options.get("redistribute") is True else 1
+        growth = max(1.0, (n_muscles / 6.0) ** 2)
+        return Cost(FIXED_S + n_rows * 5e-6 * growth * repeats, FIXED_BYTES + 2 * result_bytes(n_rows, n_muscles))
 
     def resolve(self, model: EyeModel) -> dict[str, Any]:
         n = model.n_muscles

@@ -41,7 +41,8 @@ from .._problem import AllocationProblem
 from ._base import TOLERANCE_SPEC, RawSolution, Strategy
 from ._qp_engine import solve_exact
 from ._qp_problem import BoundedQP, Tolerances
-from ._recruitment_lp import lp_rows
+from ._cost import FIXED_BYTES, FIXED_S, Cost
+from ._recruitment_lp import lp_candidates, lp_rows
 from ._recruitment_poly import polynomial_kkt, polynomial_kkt_with, polynomial_rows, primal_polish
 from ._recruitment_reference import cvxpy_available, reference_row
 
@@ -57,6 +58,14 @@ CERTIFY_TOL = 1e-7
 _CHUNK = {"polynomial": 8192, "linear": 2048, "min_max": 1024}
 #: At most this many rows per chunk get the per-row primal polish (the rest go to the reference).
 _MAX_POLISH = 256
+#: Cost constants (:meth:`Recruitment.cost`; benchmarks/costs.py, under load, rounded up), s: the polynomial
+#: criterion per row and unit of p at six muscles; one cvxpy reference row; the LP criteria's dual-driven
+#: candidates per row and basis/pair; the enumeration's overhead per basis/pair and per candidate and row.
+POLY_ROW_S = 4e-4
+REFERENCE_ROW_S = 1e-2
+LP_FAST_S = 1.2e-5
+LP_GROUP_S = 1e-3
+LP_CANDIDATE_S = 2e-6
 
 OPTIONS = (
     OptionSpec("criterion", "string", "polynomial",
@@ -144,6 +153,39 @@ class Recruitment(Strategy):
 
     def solve(self, problem: AllocationProblem, resolved: dict[str, Any]) -> RawSolution:
         return solve_recruitment(problem.G, problem.torques, resolved, self.tolerance())
+
+    def cost(self, n_rows: int, n_muscles: int) -> Cost:
+        """The price of today's algorithms, worst case (every row left to the slowest path):
+
+        * polynomial: Newton on the 3-D dual per row, a cvxpy reference solve for the rows it leaves
+          open (more of them at large p and tiny torques): 0.4 ms × p per row at six muscles, × (n/6)²;
+        * linear / min_max: the dual-driven candidates, then the full vertex enumeration of
+          :mod:`._recruitment_lp` for the rows they leave open (unattainable torques): C(n, 3)·2ⁿ⁻³ or
+          C(n, 2)·(3ⁿ⁻² − 2ⁿ⁻²) candidates per row, every one kept until the tie-break
+          (``lp_candidates``): 2 µs and (n + 3) floats per candidate and row, per chunk of rows;
+          beyond ~12 muscles that is minutes and gigabytes, which the service's budgets refuse;
+        * backend cvxpy: one reference solve per row (10 ms at six muscles).
+
+        Constants from benchmarks/costs.py (measured under load, rounded up). When the LPs move to
+        HiGHS above some muscle count, the linear/min_max branch becomes rows × (per-LP time) there:
+        update it here with the method."""
+        n = n_muscles
+        growth = max(1.0, (n / 6.0) ** 2)
+        opts = self.options
+        work = FIXED_BYTES + n_rows * (2000 + 120 * n * n)
+        if opts.get("backend", "active_set") == "cvxpy":
+            return Cost(FIXED_S + n_rows * REFERENCE_ROW_S * growth, work)
+        criterion = opts.get("criterion", "polynomial")
+        if criterion not in _CHUNK or criterion == "polynomial":
+            p = opts.get("p", 3.0)
+            p = float(p) if isinstance(p, (int, float)) and P_MIN < p <= P_MAX else P_MAX
+            return Cost(FIXED_S + n_rows * POLY_ROW_S * p * growth, work)
+        groups, cand = lp_candidates(criterion, n)
+        chunk = max(1, min(n_rows, _CHUNK[criterion]))
+        chunks = -(-n_rows // chunk)
+        cpu = FIXED_S + n_rows * LP_FAST_S * groups + chunks * (groups * LP_GROUP_S + cand * chunk * LP_CANDIDATE_S)
+        peak = work + int(cand * (n + 3) * chunk * 8 * 1.5)
+        return Cost(cpu, peak)
 
 
 def _filled(N: int, value: str) -> np.ndarray:

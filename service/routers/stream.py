@@ -27,14 +27,25 @@ Every block is validated as a batch request (the session config merged with the 
 rules, limits and messages are those of POST /v1/allocate/batch; a block may have at most
 :data:`STREAM_BLOCK_ROWS` rows and its estimated cost at most :data:`STREAM_BLOCK_S`. With
 API_TOKEN set, the handshake must carry ``Authorization: Bearer <API_TOKEN>``; otherwise the server
-refuses the handshake with a 401 and the usual error body.
+refuses the handshake with a 401 and the usual error body. A handshake from a browser page (an
+``Origin`` header) is accepted only from the server's own origin or one of CORS_ORIGINS (else 403
+with the error body): a token-less local server must not be usable by any web site the user visits.
+
+A block whose estimate is not cheap (:mod:`service.costs`) is solved in a killable solver process
+with the HTTP routes' SOLVE_TIMEOUT_S, MAX_CONCURRENT_SOLVES and memory cap (a timeout or a busy
+server is an error message, the stream goes on); cheap ones on the event loop. The handler yields to
+the event loop after every message, so a client that pipelines thousands of messages shares the
+loop with every other client.
 """
 
 from __future__ import annotations
 
+import asyncio
 import logging
+import math
 import uuid
 from typing import Any
+from urllib.parse import urlsplit
 
 import anyio.to_thread
 from fastapi import APIRouter, WebSocket, WebSocketDisconnect
@@ -46,13 +57,15 @@ from allocator import AllocatorError
 
 from .. import adapter
 from ..costs import estimate
-from ..dependencies import UNAUTHORIZED_MESSAGE, token_accepted
+from ..dependencies import UNAUTHORIZED_MESSAGE, solver_for, token_accepted
 from ..errors import InputError, ServiceError, error_body, validation_details
 from ..routing import INLINE_BODY_BYTES, parse_json
 
-__all__ = ["router", "STREAM_BLOCK_ROWS", "STREAM_BLOCK_S"]
+__all__ = ["router", "fallback", "STREAM_BLOCK_ROWS", "STREAM_BLOCK_S", "origin_allowed"]
 
 router = APIRouter(prefix="/v1", tags=["allocation"])
+#: Answers a WebSocket handshake on any other path (included after every other route).
+fallback = APIRouter()
 
 #: Most rows in one block message (a second of a 1 kHz tracker).
 STREAM_BLOCK_ROWS = 1000
@@ -65,12 +78,14 @@ log = logging.getLogger("service.errors")
 
 
 class _Session:
-    def __init__(self, default_model: str, batch_limit: int, batch: TypeAdapter) -> None:
+    def __init__(self, default_model: str, batch_limit: int, batch: TypeAdapter,
+                 memory_budget_bytes: int | None = None) -> None:
         self.batch = batch  # the app's batch request schema (generated from the strategy registry)
         self.config: dict[str, Any] = {}
         self.close_on_error = False
         self.default_model = default_model
         self.batch_limit = batch_limit
+        self.memory_budget_bytes = memory_budget_bytes
 
     def configure(self, msg: dict[str, Any]) -> dict[str, Any]:
         unknown = sorted(set(msg) - set(CONFIG_FIELDS) - {"type", "close_on_error", "id"})
@@ -81,6 +96,7 @@ class _Session:
         if not isinstance(policy, bool):
             raise InputError("close_on_error", "must be true or false")
         config = {k: msg[k] for k in CONFIG_FIELDS if k in msg}
+        # An inline model is read once here, not re-sent with every sample; its cost is the blocks'.
         # Validated now (with a stand-in torque), so a bad config is reported here, not on every sample.
         req = self._validate({**config, "torques": [[0.0, 0.0, 0.0]]})
         model = adapter.model_for(req.model, req.eye, self.default_model)
@@ -121,20 +137,9 @@ class _Session:
             raise InputError("body", "a message is a sample {torque, gaze}, a block {torques, gazes_deg}, "
                                      "{type: config, …} or {type: close}")
         cost = estimate("batch", data, batch_limit=self.batch_limit, budget_s=STREAM_BLOCK_S,
+                        memory_budget_bytes=self.memory_budget_bytes,
                         limit_name="per stream block; send smaller blocks or POST /v1/allocate/batch")
         return self._validate(data), cost
-
-    def solve(self, req: Any) -> dict[str, Any]:
-        b = adapter._batch(req.torques, req.strategy, req.options,
-                           adapter.model_for(req.model, req.eye, self.default_model),
-                           req.gaze, req.gazes, req.gazes_deg)
-        return adapter.checked({
-            "muscles": list(b.muscles),
-            "tensions": b.tensions,
-            "residual_torque": b.residual,
-            "residual_norm": b.residual_norm,
-            "status": [str(s) for s in b.status.tolist()],
-        }, req)
 
 
 def _batch_adapter(app: Any) -> TypeAdapter:
@@ -165,25 +170,67 @@ def _error(exc: Exception) -> dict[str, Any]:
     return error_body(exc.error, exc.message)
 
 
+def origin_allowed(origin: str | None, host: str | None, allowed: list[str]) -> bool:
+    """Whether a handshake's ``Origin`` may use the stream: none (not a browser), the server's own
+    (same host and port as the ``Host`` header), or one of CORS_ORIGINS."""
+    if origin is None:
+        return True
+    if origin in allowed or "*" in allowed:
+        return True
+    try:
+        netloc = urlsplit(origin).netloc
+    except ValueError:
+        return False
+    return bool(netloc) and host is not None and netloc.lower() == host.strip().lower()
+
+
+async def _deny(websocket: WebSocket, status: int, error: str, message: str,
+                headers: dict[str, str] | None = None) -> None:
+    """Refuse a handshake: the status and the usual error body where the server can send one (the
+    ASGI denial-response extension; uvicorn has it), else a close before accepting (HTTP 403)."""
+    if "websocket.http.response" in websocket.scope.get("extensions", {}):
+        await websocket.send_denial_response(JSONResponse(error_body(error, message), status_code=status,
+                                                          headers=headers))
+    else:
+        await websocket.close(code=1008, reason=f"{error}: {message}"[:120])
+
+
+def _message_id(msg: dict[str, Any]) -> Any:
+    """The message's ``id``, echoed in its answer: any JSON value but a non-finite number (JSON has none)."""
+    mid = msg.get("id")
+    if isinstance(mid, float) and not math.isfinite(mid):
+        raise InputError("id", "must be a finite number, a string or any other JSON value (NaN and numbers out of "
+                               "the float range cannot be echoed)")
+    return mid
+
+
+@fallback.websocket("/{path:path}", name="unknown_websocket")
+async def unknown_websocket(websocket: WebSocket, path: str) -> None:
+    """Any WebSocket path but /v1/stream: 403 with the error body, naming the one there is."""
+    await _deny(websocket, 403, "not_found", f"there is no WebSocket endpoint at /{path[:80]}; the stream is /v1/stream")
+
+
 @router.websocket("/stream", name="stream")
 async def stream(websocket: WebSocket) -> None:
     """The session loop: one answer per message, in order (see the module docstring)."""
     settings = websocket.app.state.settings
+    if not origin_allowed(websocket.headers.get("origin"), websocket.headers.get("host"), settings.cors_origins):
+        await _deny(websocket, 403, "forbidden_origin",
+                    f"a browser page from {websocket.headers.get('origin', '')[:80]!r} may not use this stream; allowed: "
+                    "the server's own origin and CORS_ORIGINS")
+        return
     if not token_accepted(settings, websocket.headers.get("authorization")):
-        # Refused in the handshake: a 401 with the usual error body where the server can send one
-        # (the ASGI denial-response extension; uvicorn has it), else a close before accepting (HTTP 403).
-        if "websocket.http.response" in websocket.scope.get("extensions", {}):
-            await websocket.send_denial_response(JSONResponse(
-                error_body("unauthorized", UNAUTHORIZED_MESSAGE), status_code=401,
-                headers={"WWW-Authenticate": "Bearer"}))
-        else:
-            await websocket.close(code=1008, reason="unauthorized: send 'Authorization: Bearer <API_TOKEN>'")
+        await _deny(websocket, 401, "unauthorized", UNAUTHORIZED_MESSAGE, {"WWW-Authenticate": "Bearer"})
         return
     await websocket.accept()
-    session = _Session(settings.default_model, settings.batch_limit, _batch_adapter(websocket.app))
+    session = _Session(settings.default_model, settings.batch_limit, _batch_adapter(websocket.app),
+                       settings.memory_budget_bytes)
     seq = -1
     try:
         while True:
+            # Queued frames are received (and small answers sent) without suspending: yield every
+            # message, so that a pipelining client shares the loop with every other one.
+            await asyncio.sleep(0)
             message = await websocket.receive()
             if message["type"] == "websocket.disconnect":
                 return
@@ -198,19 +245,20 @@ async def stream(websocket: WebSocket) -> None:
                     msg = parse_json(raw)
                 if not isinstance(msg, dict):
                     raise InputError("body", "a message must be a JSON object")
-                mid = msg.get("id")
+                mid = _message_id(msg)
                 kind = msg.get("type")
                 if kind == "close":
                     await websocket.close(code=1000)
                     return
                 if kind == "config":
-                    out = {"type": "config", "seq": seq, **session.configure(msg)}
+                    out = {"type": "config", "seq": seq, "id": mid, **session.configure(msg)}
                 elif kind not in (None, "sample", "block"):
                     raise InputError("type", f"unknown message type {str(kind)[:40]!r} (valid choices: config, "
                                              "sample, block, close)", ["config", "sample", "block", "close"])
                 else:
                     req, cost = session.block(msg)
-                    result = session.solve(req) if cost.inline else await anyio.to_thread.run_sync(session.solve, req)
+                    # Cheap blocks on the loop; the rest in a solver process, with the HTTP timeout and cap.
+                    result = await solver_for(websocket, cost)(adapter.allocate_block, req, settings.default_model)
                     if "torque" in msg:
                         names = result["muscles"]
                         out = {"type": "sample", "seq": seq, "id": mid,

@@ -45,7 +45,8 @@ class CompareFields(TargetFields):
         for e in v:
             if e.label is not None:
                 if e.label in seen:
-                    raise PydanticCustomError("duplicate_label", "label {label!r} is used twice", {"label": e.label})
+                    # PydanticCustomError fills {label} only (no format spec or conversion): quote it here.
+                    raise PydanticCustomError("duplicate_label", "label {label} is used twice", {"label": repr(e.label)})
                 seen.add(e.label)
         return v
 

@@ -43,6 +43,7 @@ def solves_in_this_process(monkeypatch):
     from service import costs
 
     monkeypatch.setattr(costs, "INLINE_S", math.inf)
+    monkeypatch.setattr(costs, "INLINE_BYTES", math.inf)
 
 
 @pytest.fixture(scope="module")

@@ -52,15 +52,92 @@ def test_over_the_limits_the_errors_name_them():
 def test_garbage_costs_the_minimum_and_is_left_to_validation(body):
     for kind in ("allocate", "batch", "compare", "hold"):
         c = cost(kind, body)
-        assert c.seconds > 0 and c.rows >= 1
+        assert c.seconds > 0 and c.peak_bytes > 0 and c.rows >= 1
 
 
-def test_every_registered_strategy_and_default_backend_is_priced():
-    """The default backend under its current name costs what its former name does, and each strategy of
-    the registry has an entry of its own (not the conservative fallback for unknown pairs)."""
+def test_every_registered_strategy_declares_its_own_cost():
+    """Each strategy of the registry prices itself (not the base class's conservative default), and the
+    default backend under its former name costs what it does under its current one."""
+    from allocator.formulations import STRATEGIES, Strategy, make_strategy
+
+    for name, cls in STRATEGIES.items():
+        assert cls.cost is not Strategy.cost, name
+        c = cls().cost(100, 6)
+        assert c.cpu_s > 0 and c.peak_bytes > 0, name
+    assert make_strategy("nonnegative_qp", {"backend": "active_set"}).cost(10, 6) == \
+        make_strategy("nonnegative_qp", {"backend": "dual_newton"}).cost(10, 6)
+
+
+def test_the_service_names_no_strategy():
+    """The gate, the solve runner and the routing read the declarations; none spells a strategy's name."""
+    from pathlib import Path
+
     from allocator.formulations import STRATEGIES
-    from service.costs import PER_ROW_S
 
-    assert PER_ROW_S[("nonnegative_qp", "dual_newton")] == PER_ROW_S[("nonnegative_qp", "active_set")]
-    for name in STRATEGIES:
-        assert any(k[0] == name for k in PER_ROW_S), name
+    root = Path(__file__).resolve().parents[2] / "service"
+    for f in ("costs.py", "dependencies.py", "routing.py", "solver_pool.py"):
+        text = (root / f).read_text()
+        for name in STRATEGIES:
+            assert f'"{name}"' not in text and f"'{name}'" not in text, (f, name)
+
+
+def inline(n):
+    return {"muscles": [{}] * n}
+
+
+def test_combinatorial_methods_are_priced_by_their_growth():
+    """min_activation's support enumeration (2ⁿ supports) and recruitment's vertex enumeration
+    (C(n, 2)·3ⁿ⁻², C(n, 3)·2ⁿ⁻³) grow exponentially with the muscle count, in time and memory."""
+    six = cost("allocate", {"torque": T, "strategy": "min_activation"})
+    nine = cost("allocate", {"torque": T, "strategy": "min_activation", "model": inline(9)})
+    assert six.inline and not nine.inline and nine.seconds > 100 * six.seconds
+    mm = [cost("batch", {"torques": [T] * 2, "strategy": "recruitment", "options": {"criterion": "min_max"},
+                         "model": inline(n)}) for n in (6, 8, 10, 12)]
+    assert all(b.seconds > 5 * a.seconds and b.peak_bytes > 5 * a.peak_bytes for a, b in zip(mm[1:], mm[2:]))
+    # The measured cases of issue 21: 2 rows of linear on 16 muscles (18 s, 1.4 GB), min_max on 13 (2.2 GB).
+    lin16 = cost("batch", {"torques": [T] * 2, "strategy": "recruitment", "options": {"criterion": "linear"},
+                           "model": inline(16)})
+    assert lin16.seconds > 10 and lin16.peak_bytes > 1 << 30
+
+
+def test_the_memory_budget_refuses_with_the_limit_named():
+    body = {"torques": [T] * 2, "strategy": "recruitment", "options": {"criterion": "min_max"}, "model": inline(13)}
+    with pytest.raises(OverBudget, match=r"MiB of memory.*MEMORY_BUDGET_BYTES") as info:
+        estimate("batch", body, batch_limit=10**9, budget_s=1e9, memory_budget_bytes=1 << 30)
+    assert info.value.status_code == 422
+    many = {"torques": [T] * 200_000, "strategy": "pseudo_inverse"}
+    with pytest.raises(OverBudget, match=r"send at most \d+ rows") as info:
+        estimate("batch", many, batch_limit=10**9, budget_s=1e9, memory_budget_bytes=64 << 20)
+    fit = int(info.value.message.split("send at most ")[1].split()[0])
+    assert 0 < fit < 200_000
+    estimate("batch", {**many, "torques": [T] * fit}, batch_limit=10**9, budget_s=1e9, memory_budget_bytes=64 << 20)
+
+
+def test_high_exponent_recruitment_compare_is_not_inline():
+    """Issue 21: eight recruitment entries with p ≈ 10 were priced at 3 ms and stalled the loop."""
+    entries = [{"strategy": "recruitment", "options": {"p": 10 - k / 100}} for k in range(8)]
+    assert not cost("compare", {"torques": [T], "strategies": entries}).inline
+    assert not cost("allocate", {"torque": T, "strategy": "recruitment", "options": {"p": 10}}).inline
+
+
+def test_a_plug_in_strategy_is_priced_by_its_own_declaration():
+    from allocator.formulations import Cost, register_strategy, unregister_strategy
+
+    from .toy_strategy import ToyMinNorm
+
+    class Priced(ToyMinNorm):
+        name = "toy_priced"
+
+        def cost(self, n_rows, n_muscles):
+            return Cost(0.5 * n_rows, 1000 * n_rows)
+
+    generic = cost("batch", {"torques": [T] * 10, "strategy": "toy_min_norm"})  # unknown here: the base default
+    register_strategy(Priced)
+    try:
+        c = cost("batch", {"torques": [T] * 10, "strategy": "toy_priced"})
+        assert c.seconds == pytest.approx(5.0, rel=0.01) and not c.inline
+        with pytest.raises(OverBudget, match="send at most 3 rows"):
+            cost("batch", {"torques": [T] * 10, "strategy": "toy_priced"}, budget=2.0)
+    finally:
+        unregister_strategy("toy_priced")
+    assert generic.seconds > 0 and not generic.inline

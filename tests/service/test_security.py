@@ -84,7 +84,7 @@ def test_cors_allows_only_the_configured_origins():
     assert r.status_code == 413 and r.headers["access-control-allow-origin"] == "http://lab.test"
 
 
-def test_no_traceback_or_path_in_a_500_whatever_the_exception_says(monkeypatch):
+def test_no_traceback_or_path_in_a_500_whatever_the_exception_says(monkeypatch, solves_in_this_process):
     def boom(*args, **kwargs):
         raise OSError(2, "No such file", "/work/main/allocator/data/secret.json")
 
