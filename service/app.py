@@ -26,6 +26,7 @@ from .errors import install_error_handlers
 from .middleware import BodyLimitMiddleware, InternalErrorMiddleware, TokenMiddleware
 from .routers import allocate, batch, compare, docs, health, hold, model, stream, strategies
 from .schemas.requests import RequestSchemas, request_schemas
+from ._memory import fix_mmap_threshold
 from .settings import Settings
 from .solver_pool import POOL
 
@@ -88,6 +89,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     """Build the service. ``settings`` default: read from the environment (see :class:`Settings`).
     The request schemas are generated from the library's strategy registry as it is now."""
     settings = settings if settings is not None else Settings()
+    fix_mmap_threshold()  # a big request's buffers go back to the system when freed (service._memory)
     schemas = request_schemas()
     app = FastAPI(
         lifespan=_lifespan,

@@ -35,6 +35,7 @@ from fastapi.exceptions import RequestValidationError
 from fastapi.routing import APIRoute
 from pydantic_core import from_json
 
+from ._memory import trim_heap
 from .costs import Estimate, estimate
 from .dependencies import Reservation, busy, check_json_content_type, require_json_body, require_token, solver_for
 
@@ -168,6 +169,9 @@ class ValidatedJSONRoute(APIRoute):
             finally:
                 if reservation is not None:
                     reservation.release()  # no-op when the solve took it over
+                    # The parsed body (Python lists, ~0.5 KB a row) is freed now; hand the pages back
+                    # to the system, so a big request leaves the server's memory where it was.
+                    await anyio.to_thread.run_sync(trim_heap)
 
         return route_handler
 

@@ -10,7 +10,7 @@ Memory: each job carries a cap on the process's address space (``RLIMIT_AS``, se
 start-up plus the job's limit, SOLVER_MEMORY_LIMIT_BYTES), so a solve that needs more than its
 estimate fails with ``MemoryError`` inside its own process — answered as a clean error
 (:class:`SolveOutOfMemory`) — instead of driving the host into the OOM killer. A process whose
-resident set grew by more than :data:`RECYCLE_BYTES` during a job (numpy's and glibc's freed memory
+resident set is more than :data:`RECYCLE_BYTES` above its start-up size after a job (numpy's and glibc's freed memory
 is not always returned to the system) or that ran out of memory is replaced, so the server's memory
 returns to where it was after a big request.
 
@@ -42,8 +42,8 @@ log = logging.getLogger("service.solver_pool")
 PRELOAD = ["numpy", "scipy.optimize", "allocator", "service.adapter", "service._preload"]
 #: Idle solver processes kept for reuse.
 MAX_IDLE = 4
-#: A solver process whose resident set grew by more than this during one job is replaced, bytes.
-RECYCLE_BYTES = 64 << 20
+#: A solver process whose resident set is more than this above its start-up size after a job is replaced, bytes.
+RECYCLE_BYTES = 48 << 20
 
 
 class SolveKilled(Exception):
@@ -106,13 +106,15 @@ def _serve(conn: Connection) -> None:
         threadpool_limits(1)  # one core per solve: MAX_CONCURRENT_SOLVES of them share the machine
     except Exception:  # noqa: BLE001 - an optimisation only
         pass
-    base_size = _status_bytes("VmSize")
+    from ._memory import fix_mmap_threshold
+
+    fix_mmap_threshold()
+    base_size, base_rss = _status_bytes("VmSize"), _status_bytes("VmRSS")
     while True:
         try:
             fn, args, memory_limit = conn.recv()
         except (EOFError, OSError):
             return
-        rss0 = _status_bytes("VmRSS")
         _cap_address_space(base_size, memory_limit)
         try:
             out: tuple[Any, ...] = ("ok", fn(*args))
@@ -127,9 +129,16 @@ def _serve(conn: Connection) -> None:
                 out = ("crash", "".join(traceback.format_exception(exc)))
         _cap_address_space(base_size, None)  # sending a large answer must not fail on the cap
         try:
-            conn.send((*out, _status_bytes("VmRSS") - rss0))
+            data = pickle.dumps(out)
+        except Exception:  # noqa: BLE001 - an answer that cannot be pickled is a crash report
+            data = pickle.dumps(("crash", "".join(traceback.format_exc())))
+        # Growth since start-up with the pickled answer held (the largest moment of the job's aftermath).
+        grown = _status_bytes("VmRSS") - base_rss
+        try:
+            conn.send_bytes(pickle.dumps(grown) + data)
         except (BrokenPipeError, OSError):
             return
+        del data, out
 
 
 class _Worker:
@@ -216,7 +225,14 @@ class SolverPool:
                     self.killed += 1
                 log.warning("solver process %s killed after %.3g s", w.process.pid, time.monotonic() - t0)
                 raise SolveKilled(timeout_s)
-            out = w.conn.recv()
+            raw = w.conn.recv_bytes()
+            # Two pickles back to back: the process's growth, then the answer.
+            import io
+
+            buf = io.BytesIO(raw)
+            grown = pickle.load(buf)
+            out = pickle.load(buf)
+            del raw, buf
         except (EOFError, OSError, BrokenPipeError) as exc:
             w.kill()
             raise WorkerCrashed(f"solver process {w.process.pid} died (exit code {w.process.exitcode})") from exc
@@ -224,7 +240,6 @@ class SolverPool:
             if w.process.is_alive() and not w.conn.closed:
                 w.kill()
             raise
-        grown = out[-1]
         if out[0] == "memory" or grown > RECYCLE_BYTES:
             # Its heap is fragmented or large (freed memory is not always returned): a fresh one.
             log.info("solver process %s replaced (resident set grew %.0f MiB)", w.process.pid, grown / 2**20)
@@ -238,7 +253,7 @@ class SolverPool:
         if out[0] == "memory":
             raise SolveOutOfMemory(memory_limit_bytes)
         if out[0] == "raise":
-            raise _rebuild(*out[1:-1])
+            raise _rebuild(*out[1:])
         raise WorkerCrashed(out[1])
 
     def shutdown(self) -> None:

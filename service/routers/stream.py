@@ -25,7 +25,8 @@ messages from 0. A bad message is answered ``{"type": "error", "seq": k, "id": â
 
 Every block is validated as a batch request (the session config merged with the block), so the
 rules, limits and messages are those of POST /v1/allocate/batch; a block may have at most
-:data:`STREAM_BLOCK_ROWS` rows and its estimated cost at most :data:`STREAM_BLOCK_S`. With
+:data:`STREAM_BLOCK_ROWS` rows, and its estimate is held to COST_BUDGET_S and MEMORY_BUDGET_BYTES as
+an HTTP request's. With
 API_TOKEN set, the handshake must carry ``Authorization: Bearer <API_TOKEN>``; otherwise the server
 refuses the handshake with a 401 and the usual error body. A handshake from a browser page (an
 ``Origin`` header) is accepted only from the server's own origin or one of CORS_ORIGINS (else 403
@@ -61,7 +62,7 @@ from ..dependencies import UNAUTHORIZED_MESSAGE, solver_for, token_accepted
 from ..errors import InputError, ServiceError, error_body, validation_details
 from ..routing import INLINE_BODY_BYTES, parse_json
 
-__all__ = ["router", "fallback", "STREAM_BLOCK_ROWS", "STREAM_BLOCK_S", "origin_allowed"]
+__all__ = ["router", "fallback", "STREAM_BLOCK_ROWS", "origin_allowed"]
 
 router = APIRouter(prefix="/v1", tags=["allocation"])
 #: Answers a WebSocket handshake on any other path (included after every other route).
@@ -69,8 +70,6 @@ fallback = APIRouter()
 
 #: Most rows in one block message (a second of a 1 kHz tracker).
 STREAM_BLOCK_ROWS = 1000
-#: Largest estimated CPU time of one block, s: a session shares its worker's event loop with others.
-STREAM_BLOCK_S = 0.25
 #: Fields a config message may set (those of a batch request that are not per row).
 CONFIG_FIELDS = ("strategy", "options", "model", "eye")
 
@@ -78,13 +77,14 @@ log = logging.getLogger("service.errors")
 
 
 class _Session:
-    def __init__(self, default_model: str, batch_limit: int, batch: TypeAdapter,
+    def __init__(self, default_model: str, batch_limit: int, batch: TypeAdapter, budget_s: float,
                  memory_budget_bytes: int | None = None) -> None:
         self.batch = batch  # the app's batch request schema (generated from the strategy registry)
         self.config: dict[str, Any] = {}
         self.close_on_error = False
         self.default_model = default_model
         self.batch_limit = batch_limit
+        self.budget_s = budget_s
         self.memory_budget_bytes = memory_budget_bytes
 
     def configure(self, msg: dict[str, Any]) -> dict[str, Any]:
@@ -136,9 +136,9 @@ class _Session:
         else:
             raise InputError("body", "a message is a sample {torque, gaze}, a block {torques, gazes_deg}, "
                                      "{type: config, â€¦} or {type: close}")
-        cost = estimate("batch", data, batch_limit=self.batch_limit, budget_s=STREAM_BLOCK_S,
+        cost = estimate("batch", data, batch_limit=self.batch_limit, budget_s=self.budget_s,
                         memory_budget_bytes=self.memory_budget_bytes,
-                        limit_name="per stream block; send smaller blocks or POST /v1/allocate/batch")
+                        limit_name="COST_BUDGET_S per stream block", memory_limit_name="MEMORY_BUDGET_BYTES per stream block")
         return self._validate(data), cost
 
 
@@ -224,7 +224,7 @@ async def stream(websocket: WebSocket) -> None:
         return
     await websocket.accept()
     session = _Session(settings.default_model, settings.batch_limit, _batch_adapter(websocket.app),
-                       settings.memory_budget_bytes)
+                       settings.cost_budget_s, settings.memory_budget_bytes)
     seq = -1
     try:
         while True:

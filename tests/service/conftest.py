@@ -90,7 +90,8 @@ def start_live_server(tmp_path: Path, app: str = "service.app:create_app", **env
     log_path = tmp_path / f"uvicorn-{port}.log"
     full_env = {**os.environ, "API_TOKEN": TOKEN, "PYTHONUNBUFFERED": "1", **env}
     for name in ("HOST", "PORT", "WORKERS", "BATCH_LIMIT", "BODY_LIMIT_BYTES", "DEFAULT_MODEL", "CORS_ORIGINS",
-                 "SOLVE_TIMEOUT_S", "COST_BUDGET_S", "MAX_CONCURRENT_SOLVES"):
+                 "SOLVE_TIMEOUT_S", "COST_BUDGET_S", "MAX_CONCURRENT_SOLVES", "MEMORY_BUDGET_BYTES",
+                 "SOLVER_MEMORY_LIMIT_BYTES"):
         if name not in env:
             full_env.pop(name, None)
     log = log_path.open("wb")

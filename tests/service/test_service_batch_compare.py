@@ -138,3 +138,10 @@ def test_compare_rejects_duplicate_labels_and_bad_entries(client):
     assert r.status_code == 422 and r.json()["detail"][0]["field"] == "strategies[0].options.redistribute"
     r = client.post("/v1/compare", json={"torques": [[1, 0, 0]] * 17})
     assert r.status_code == 422 and "at most 16" in r.json()["message"]
+
+
+def test_a_duplicated_compare_label_is_named_in_the_message(client):
+    r = client.post("/v1/compare", json={"torques": [[1, 0, 0]], "strategies": [
+        {"strategy": "pseudo_inverse", "label": "a"}, {"strategy": "nonnegative_qp", "label": "a"}]})
+    assert r.status_code == 422
+    assert "label 'a' is used twice" in r.json()["message"] and "{" not in r.json()["message"]

@@ -111,3 +111,58 @@ def test_a_block_over_the_row_limit_is_refused_with_the_limit():
         assert err["error"] == "over_cost_budget", err
         ws.send_json({"torques": [[0.1, 0, 0]] * 3})
         assert ws.receive_json()["status"] == ["optimal"] * 3
+
+
+def test_a_browser_page_from_another_origin_is_refused_with_403(live_server):
+    host = live_server.url.removeprefix("http://")
+    with pytest.raises(InvalidStatus) as info:
+        connect(_ws_url(live_server), additional_headers={**live_server.headers, "Origin": "http://evil.test"},
+                open_timeout=30)
+    r = info.value.response
+    assert r.status_code == 403
+    body = json.loads(r.body)
+    assert body["error"] == "forbidden_origin" and "CORS_ORIGINS" in body["message"] and body["detail"] == []
+    # The server's own page (same host and port) and a client without Origin (not a browser) are served.
+    for extra in ({"Origin": f"http://{host}"}, {}):
+        with connect(_ws_url(live_server), additional_headers={**live_server.headers, **extra}, open_timeout=30) as ws:
+            ws.send(json.dumps({"torque": [1, 0, 0]}))
+            assert _recv(ws)["type"] == "sample"
+
+
+def test_an_origin_in_cors_origins_may_stream():
+    from service.routers.stream import origin_allowed
+
+    assert origin_allowed("http://lab.test", "127.0.0.1:8000", ["http://lab.test"])
+    assert not origin_allowed("http://lab.test.evil", "127.0.0.1:8000", ["http://lab.test"])
+    assert not origin_allowed("null", "127.0.0.1:8000", [])
+    assert origin_allowed("http://127.0.0.1:8000", "127.0.0.1:8000", [])
+    assert not origin_allowed("http://127.0.0.1:8001", "127.0.0.1:8000", [])
+    c = make_client(cors_origins=["http://lab.test"])
+    with c.websocket_connect("/v1/stream", headers={"Origin": "http://lab.test"}) as ws:
+        ws.send_text(json.dumps({"torque": [1, 0, 0]}))
+        assert json.loads(ws.receive_text())["type"] == "sample"
+
+
+def test_an_unknown_websocket_path_is_refused_with_the_error_body(live_server):
+    with pytest.raises(InvalidStatus) as info:
+        connect(live_server.url.replace("http://", "ws://") + "/v1/nope", additional_headers=live_server.headers,
+                open_timeout=30)
+    r = info.value.response
+    assert r.status_code == 403
+    body = json.loads(r.body)
+    assert body["error"] == "not_found" and "/v1/stream" in body["message"]
+
+
+def test_a_non_finite_id_is_refused_and_the_config_answer_echoes_its_id():
+    c = make_client()
+    with c.websocket_connect("/v1/stream") as ws:
+        ws.send_text(json.dumps({"type": "config", "strategy": "pseudo_inverse", "id": "cfg-1"}))
+        cfg = json.loads(ws.receive_text())
+        assert cfg["type"] == "config" and cfg["id"] == "cfg-1"
+        for raw in ('{"torque": [1, 0, 0], "id": NaN}', '{"torque": [1, 0, 0], "id": 1e400}',
+                    '{"torque": [1, 0, 0], "id": -Infinity}'):
+            ws.send_text(raw)
+            err = json.loads(ws.receive_text())
+            assert err["type"] == "error" and err["id"] is None and err["message"].startswith("id: must be a finite")
+        ws.send_text('{"torque": [1, 0, 0], "id": 1e300}')
+        assert json.loads(ws.receive_text())["id"] == 1e300

@@ -1,0 +1,261 @@
+"""Issue 21's event-loop stalls and memory growth, reproduced against a real uvicorn on 127.0.0.1.
+
+Each attack is the measured one at a bounded size. The assertions are structural, so that they hold
+on a loaded machine: the solve ran in a solver process (the server's main thread spent little CPU,
+its children the rest — CPU time, not wall time), the 503s for requests over capacity came back
+before the accepted ones were parsed, the stream handler let /healthz through while frames were
+queued, memory came back. /healthz is also polled throughout, against a generous bound (a stall of
+the kind measured — seconds — fails it; machine load alone does not). Raw timings are in
+tools/load.py and docs/reliability.md.
+"""
+
+from __future__ import annotations
+
+import json
+import threading
+import time
+from concurrent.futures import ThreadPoolExecutor
+
+import httpx
+import psutil
+import pytest
+from websockets.sync.client import connect
+
+from benchmarks.costs import model_of
+
+from .conftest import start_live_server
+
+#: /healthz latency bound under attack in these tests, s: generous (the goal, 0.3 s, is measured by
+#: tools/load.py); the stalls of issue 21 were 1.5–13 s.
+HEALTHZ_BOUND_S = 2.0
+T = [0.0, 0.0, 3.0]
+
+
+@pytest.fixture(scope="module")
+def server(tmp_path_factory):
+    s = start_live_server(tmp_path_factory.mktemp("rel"), MAX_CONCURRENT_SOLVES="2", COST_BUDGET_S="5")
+    with httpx.Client(base_url=s.url, headers=s.headers, timeout=120) as c:
+        # A solve in a solver process first, so that the baselines below include a warm one.
+        assert c.post("/v1/allocate/batch", json={"torques": [T] * 3000}).status_code == 200
+    yield s
+    s.stop()
+
+
+class Healthz:
+    """Polls /healthz every 50 ms in a thread; ``worst`` is the slowest answer, ``times`` when each came."""
+
+    def __init__(self, url: str):
+        self.url, self.worst, self.times, self.failures = url, 0.0, [], 0
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, daemon=True)
+
+    def _run(self) -> None:
+        with httpx.Client(timeout=30) as c:
+            while not self._stop.is_set():
+                t0 = time.monotonic()
+                try:
+                    ok = c.get(self.url + "/healthz").status_code == 200
+                except httpx.HTTPError:
+                    ok = False
+                t1 = time.monotonic()
+                self.failures += not ok
+                self.worst = max(self.worst, t1 - t0)
+                self.times.append(t1)
+                self._stop.wait(0.05)
+
+    def __enter__(self) -> Healthz:
+        self._thread.start()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self._stop.set()
+        self._thread.join(timeout=60)
+
+
+def _cpu(server) -> tuple[float, float]:
+    """(CPU s of the server's main thread — its event loop —, CPU s of its child processes, living ones)."""
+    p = psutil.Process(server.process.pid)
+    main = next(t for t in p.threads() if t.id == p.pid)
+    kids = 0.0
+    for c in p.children(recursive=True):
+        try:
+            t = c.cpu_times()
+            kids += t.user + t.system
+        except psutil.NoSuchProcess:
+            pass
+    return main.user_time + main.system_time, kids
+
+
+def _rss(server) -> int:
+    p = psutil.Process(server.process.pid)
+    total = p.memory_info().rss
+    for c in p.children(recursive=True):
+        try:
+            total += c.memory_info().rss
+        except psutil.NoSuchProcess:
+            pass
+    return total
+
+
+def _post_all(server, bodies: list[tuple[str, dict]], workers: int) -> list[tuple[int, dict, float]]:
+    def one(pb):
+        path, body = pb
+        with httpx.Client(base_url=server.url, headers=server.headers, timeout=300) as c:
+            r = c.post(path, json=body)
+            return r.status_code, r.json(), time.monotonic()
+
+    with ThreadPoolExecutor(workers) as ex:
+        return list(ex.map(one, bodies))
+
+
+def _check_errors(results):
+    for code, body, _ in results:
+        assert code in (200, 422, 503), (code, body)
+        if code != 200:
+            assert set(body) >= {"error", "message", "detail"}, body
+
+
+def test_compare_with_eight_high_exponent_recruitment_entries_runs_in_a_solver_process(server):
+    entries = [{"strategy": "recruitment", "options": {"p": 10 - k / 100}} for k in range(8)]
+    body = {"torques": [[0, 0, 3], [1, 0, 0], [0, 2, 0]], "strategies": entries}
+    main0, kids0 = _cpu(server)
+    with Healthz(server.url) as hz:
+        results = _post_all(server, [("/v1/compare", body)] * 2, 2)
+    main1, kids1 = _cpu(server)
+    _check_errors(results)
+    assert [r[0] for r in results].count(200) >= 1
+    assert (kids1 - kids0) > (main1 - main0), (kids1 - kids0, main1 - main0)
+    assert hz.failures == 0 and hz.worst < HEALTHZ_BOUND_S, hz.worst
+
+
+def test_parallel_recruitment_allocates_left_eye_do_not_stall_the_loop(server):
+    body = {"torque": T, "strategy": "recruitment", "options": {"p": 10}, "eye": "left"}
+    main0, _ = _cpu(server)
+    with Healthz(server.url) as hz:
+        results = _post_all(server, [("/v1/allocate", body)] * 32, 32)
+    main1, _ = _cpu(server)
+    _check_errors(results)
+    codes = [r[0] for r in results]
+    assert codes.count(200) >= 2 and set(codes) <= {200, 503}
+    assert hz.failures == 0 and hz.worst < HEALTHZ_BOUND_S, hz.worst
+    # 32 requests of ~0.5 KB: the loop's own work is parsing, answering and a 503 each, not solving.
+    assert main1 - main0 < 1.5
+
+
+@pytest.mark.parametrize("n, options, words", [
+    (12, {"criterion": "min_max"}, "COST_BUDGET_S"),
+    (16, {"criterion": "linear"}, "MEMORY_BUDGET_BYTES|COST_BUDGET_S"),
+    (13, {"criterion": "min_max"}, "MEMORY_BUDGET_BYTES|COST_BUDGET_S"),
+])
+def test_inline_models_whose_enumeration_explodes_are_refused_before_solving(server, n, options, words):
+    import re
+
+    model = model_of(n)
+    body = {"torque": [0, 0, 300], "strategy": "recruitment", "options": options, "model": model}
+    with httpx.Client(base_url=server.url, headers=server.headers, timeout=60) as c:
+        t0 = time.monotonic()
+        r = c.post("/v1/allocate", json=body)
+        assert r.status_code == 422 and r.json()["error"] == "over_cost_budget", r.text
+        assert re.search(words, r.json()["message"])
+        assert time.monotonic() - t0 < 30  # refused, not solved (the solve would take 10 s to minutes)
+    ws_url = server.url.replace("http://", "ws://") + "/v1/stream"
+    with connect(ws_url, additional_headers=server.headers, open_timeout=30) as ws:
+        ws.send(json.dumps({"type": "config", "strategy": "recruitment", "options": options, "model": model}))
+        assert json.loads(ws.recv(timeout=60))["type"] == "config"
+        ws.send(json.dumps({"torque": [0, 0, 300]}))
+        err = json.loads(ws.recv(timeout=60))
+        assert err["type"] == "error" and err["error"] == "over_cost_budget" and "per stream block" in err["message"]
+
+
+def test_min_activation_on_nine_muscles_runs_in_a_solver_process(server):
+    body = {"torques": [[0, 0, 300], [300, 100, -50]], "strategy": "min_activation", "model": model_of(9)}
+    main0, kids0 = _cpu(server)
+    with Healthz(server.url) as hz:
+        (code, out, _), = _post_all(server, [("/v1/allocate/batch", body)], 1)
+    main1, kids1 = _cpu(server)
+    assert code == 200 and out["status"] == ["unattainable", "unattainable"], out
+    assert kids1 - kids0 > main1 - main0
+    assert hz.failures == 0 and hz.worst < HEALTHZ_BOUND_S, hz.worst
+
+
+def test_a_stream_block_that_is_not_cheap_goes_to_a_solver_process(server):
+    ws_url = server.url.replace("http://", "ws://") + "/v1/stream"
+    main0, kids0 = _cpu(server)
+    with connect(ws_url, additional_headers=server.headers, open_timeout=30) as ws:
+        ws.send(json.dumps({"type": "config", "strategy": "min_activation", "model": model_of(9)}))
+        assert json.loads(ws.recv(timeout=60))["type"] == "config"
+        ws.send(json.dumps({"torques": [[0, 0, 300], [300, 100, -50]], "id": 1}))
+        out = json.loads(ws.recv(timeout=120))
+    main1, kids1 = _cpu(server)
+    assert out["type"] == "block" and out["status"] == ["unattainable", "unattainable"], out
+    assert kids1 - kids0 > main1 - main0
+
+
+def test_a_pipelining_websocket_shares_the_loop(server):
+    """Issue 21: 10 000 pipelined samples starved /healthz for 3.3 s. Here 3 000: /healthz must be
+    answered several times *while* the stream's answers are still coming (the handler yields)."""
+    n = 3000
+    ws_url = server.url.replace("http://", "ws://") + "/v1/stream"
+    with connect(ws_url, additional_headers=server.headers, open_timeout=30, max_queue=None) as ws, \
+            Healthz(server.url) as hz:
+        msg = json.dumps({"torque": [0.5, 0.1, 1.0], "gaze": [10, 5]})
+
+        def send_all():
+            for _ in range(n):
+                ws.send(msg)
+
+        sender = threading.Thread(target=send_all)
+        sender.start()
+        first = None
+        for i in range(n):
+            a = json.loads(ws.recv(timeout=120))
+            assert a["type"] == "sample", a
+            if i == 0:
+                first = time.monotonic()
+        last = time.monotonic()
+        sender.join()
+    during = [t for t in hz.times if first <= t <= last]
+    assert hz.failures == 0 and hz.worst < HEALTHZ_BOUND_S, hz.worst
+    assert last - first < 0.5 or len(during) >= 2, (last - first, len(during))
+
+
+def test_big_batches_over_capacity_get_503_before_their_parse_and_memory_comes_back(server):
+    """Four concurrent 100 000-row batches on two solver slots: two are answered 503 before the
+    others are parsed; the loop keeps answering; the server's memory returns to within 100 MB."""
+    import numpy as np
+
+    rows = np.random.default_rng(3).uniform(-2, 2, size=(100_000, 3)).round(6).tolist()
+    body = {"torques": rows}
+    rss0 = _rss(server)
+    with Healthz(server.url) as hz:
+        t0 = time.monotonic()
+        results = _post_all(server, [("/v1/allocate/batch", body)] * 4, 4)
+    _check_errors(results)
+    codes = [r[0] for r in results]
+    assert codes.count(200) >= 1 and codes.count(503) >= 1, codes
+    first_200 = min(t for c, _, t in results if c == 200)
+    assert all(t < first_200 for c, _, t in results if c == 503)
+    assert hz.failures == 0 and hz.worst < HEALTHZ_BOUND_S, hz.worst
+    assert t0 > 0
+    time.sleep(1.0)
+    grown = _rss(server) - rss0
+    assert grown < 100 * 2**20, f"{grown / 2**20:.0f} MiB"
+
+
+def test_a_solve_over_the_address_space_cap_is_a_clean_error(tmp_path):
+    """An estimate that is wrong (here: the budget set far above the cap) ends in a 422 naming the cap,
+    and the server goes on serving, instead of an OOM kill."""
+    s = start_live_server(tmp_path, SOLVER_MEMORY_LIMIT_BYTES=str(64 << 20), MEMORY_BUDGET_BYTES=str(1 << 40),
+                          COST_BUDGET_S="3600")
+    try:
+        with httpx.Client(base_url=s.url, headers=s.headers, timeout=300) as c:
+            body = {"torques": [[0, 0, 300], [300, 100, -50]] * 5, "strategy": "recruitment",
+                    "options": {"criterion": "min_max"}, "model": model_of(10)}
+            r = c.post("/v1/allocate/batch", json=body)
+            assert r.status_code == 422, r.text
+            assert r.json()["error"] == "over_memory_limit" and "SOLVER_MEMORY_LIMIT_BYTES" in r.json()["message"]
+            ok = c.post("/v1/allocate/batch", json={"torques": [T] * 2000})
+            assert ok.status_code == 200 and c.get("/healthz").status_code == 200
+    finally:
+        assert s.stop() == 0
+    assert "Traceback" not in s.log()
