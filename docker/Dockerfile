@@ -36,6 +36,14 @@ RUN /opt/venv/bin/pip install -q --no-deps -c requirements.lock . \
  && rm -f /opt/venv/lib/python3*/site-packages/scs/_scs_mkl*.so \
  && /opt/venv/bin/python -m compileall -q -j 0 /opt/venv/lib >/dev/null \
  && /opt/venv/bin/python -c "import allocator, service.app, uvicorn, distributed, scs, pyarrow.parquet"
+# The engine's numba kernels, compiled here into the installed package's own __pycache__ (numba's
+# index is keyed on each source's content hash, the Python version and the CPU, so it stays valid in
+# the runtime stage's copy). At start-up the package is not writable for the runtime user (any uid,
+# read-only root filesystem or not), so each process copies these files (about 0.5 MB, milliseconds)
+# into a writable private cache directory — ~/.cache or /tmp (a tmpfs) — and loads them from there
+# (allocator/_compiled.py, docs/container.md). On a CPU unlike the build machine's numba compiles them
+# once into that copy; with nothing writable at all, in memory in each process.
+RUN /opt/venv/bin/python -m allocator.solvers
 
 FROM ${BASE_IMAGE} AS runtime
 ARG UID=10001
@@ -50,22 +58,19 @@ ENV PATH=/opt/venv/bin:$PATH \
     OMP_NUM_THREADS=1 \
     OPENBLAS_NUM_THREADS=1 \
     MKL_NUM_THREADS=1 \
-    MPLCONFIGDIR=/tmp/matplotlib \
-    NUMBA_CACHE_DIR=/opt/numba-cache
+    MPLCONFIGDIR=/tmp/matplotlib
 RUN groupadd --gid ${UID} app \
  && useradd --uid ${UID} --gid app --create-home --home-dir /home/app --shell /usr/sbin/nologin app
 COPY --from=build /opt/venv /opt/venv
 COPY docker/serve.py /app/serve.py
-RUN install -d -o ${UID} -g ${UID} /opt/numba-cache
 WORKDIR /home/app
-# Numeric user so that runAsNonRoot-style checks can verify it without reading /etc/passwd.
+# Numeric user so that runAsNonRoot-style checks can verify it without reading /etc/passwd. Any other
+# uid works too (OpenShift's arbitrary uids, `--user 43210:0`): nothing needs to be owned by it.
 USER ${UID}:${UID}
-# The engine's numba kernels, compiled here, in this stage and as the runtime user, into
-# NUMBA_CACHE_DIR: numba keys its cache on the installed sources' paths and timestamps, and loads it
-# only from a directory it may write, so a container start then loads them (well under a second)
-# instead of compiling them (about 10 s per worker). On a CPU unlike the build machine's numba
-# compiles them again into that directory once.
-RUN python -c "from allocator.solvers import warm_up; print(f'kernels compiled in {warm_up():.1f} s')"
+# The build-time kernel cache loads in this stage, as the runtime user, from a copy (no compile):
+# a check that the copy path works before the image is tagged.
+RUN python -c "from allocator.solvers import kernel_report as k, warm_up as w; w(); r = k(); print(r); assert ' 0 compiled' in r, r" \
+ && rm -rf /home/app/.cache
 EXPOSE 8000
 # Python rather than curl: the slim base has no curl, and this adds nothing to the image.
 HEALTHCHECK --interval=30s --timeout=5s --start-period=20s --retries=3 \

@@ -17,7 +17,9 @@
 #
 # Checks: /healthz, the image's HEALTHCHECK command, /readyz, one POST /v1/allocate, one bad request (422),
 # the server process (PID 1) runs as non-root and is uvicorn itself, and it exits 0 within 10 s of
-# SIGTERM. Prints build time and image size, removes the container (and the image it built), and
+# SIGTERM; then, hardened (--read-only --tmpfs /tmp --user 43210:0 --cap-drop ALL
+# --security-opt no-new-privileges): /healthz, the kernels loaded from the build-time cache, a batch
+# equal to the library's answer, and `eye-alloc compare` writing into a mounted volume. Prints build time and image size, removes the container (and the image it built), and
 # ends with "N passed, N failed"; the exit status is 1 when anything failed.
 set -uo pipefail
 
@@ -175,8 +177,8 @@ assert body["status"] == "optimal" and body["residual_norm"] < 1e-6, body
     bad "POST /v1/allocate -> 200, optimal, six non-negative forces by muscle (got: ${reply:0:400})"
   fi
 
-  # The compiled kernels came from the image's build-time cache (NUMBA_CACHE_DIR), not a compile at
-  # start-up: each worker logs how long loading them took (a compile takes about 10 s).
+  # The compiled kernels came from the image's build-time cache (copied to a writable directory), not
+  # a compile at start-up: each worker logs how long loading them took (a compile takes about 10 s).
   loads=$("$ENGINE" logs "$container" 2>&1 | sed -n 's/.*compiled kernels ready in \([0-9.]*\) s.*/\1/p')
   if [ -n "$loads" ] && python3 -c 'import sys; t = [float(x) for x in sys.argv[1].split()]; sys.exit(0 if max(t) < 5 else 1)' "$loads"; then
     ok "compiled kernels loaded from the image's cache at start-up: $(echo $loads) s"
@@ -226,6 +228,79 @@ else
   bad "container still running before the SIGTERM test"
   "$ENGINE" logs --tail 40 "$container" 2>&1 | sed 's/^/  | /'
 fi
+
+# --- hardened: read-only root filesystem, an arbitrary uid, no capabilities ---------------------
+# What a platform team runs (Kubernetes readOnlyRootFilesystem + runAsUser, OpenShift's arbitrary
+# uids, docker/compose.yaml's hardening): the kernels must load from the image's build-time cache
+# through a copy in the tmpfs, not compile and not fail.
+hard_uid=43210
+hardening=(--read-only --tmpfs /tmp --user "$hard_uid:0" --cap-drop ALL --security-opt no-new-privileges)
+"$ENGINE" rm -f "$container" >/dev/null 2>&1 || true
+log "run $IMAGE hardened (${hardening[*]}) on $base"
+if "$ENGINE" run -d --name "$container" -p "127.0.0.1:$port:8000" "${hardening[@]}" "$IMAGE" >/dev/null 2>"$errfile"; then
+  ready=0
+  for _ in $(seq 1 "$READY_S"); do
+    reply=$(http GET "$base/healthz")
+    case "$reply" in 200\ *) ready=1; break ;; esac
+    [ "$("$ENGINE" inspect --format '{{.State.Running}}' "$container" 2>/dev/null)" = true ] || break
+    sleep 1
+  done
+  if [ "$ready" = 1 ]; then
+    ok "hardened (read-only, uid $hard_uid:0, no capabilities): GET /healthz -> 200"
+  else
+    bad "hardened (read-only, uid $hard_uid:0, no capabilities): GET /healthz -> 200 within ${READY_S} s (last: $reply)"
+    "$ENGINE" logs --tail 40 "$container" 2>&1 | sed 's/^/  | /'
+  fi
+  # Each worker says where its kernels came from: the build-time cache copied to the tmpfs, none compiled.
+  lines=$("$ENGINE" logs "$container" 2>&1 | grep 'compiled kernels ready in')
+  if [ -n "$lines" ] && ! grep -qv ' 0 compiled; build-time cache copied to /tmp/' <<<"$lines"; then
+    ok "hardened: kernels loaded from the build-time cache copied to /tmp, none compiled"
+  else
+    bad "hardened: kernels loaded from the build-time cache copied to /tmp, none compiled (got: '${lines}')"
+  fi
+  sed 's/^.*compiled kernels ready/  | compiled kernels ready/' <<<"$lines"
+  if [ "$ready" = 1 ]; then
+    # A batch over HTTP equals the library's own answer, computed in the same hardened container.
+    body='{"torques": [[1.0, 0.0, 0.0], [0.0, 0.0, 10.0], [0.0, 2.0, -3.0], [0.0, 0.0, 100.0]],
+           "gazes_deg": [[0.0, 0.0], [15.0, -5.0], [-20.0, 10.0], [0.0, 0.0]]}'
+    reply=$(http POST "$base/v1/allocate/batch" "$body")
+    expected=$("$ENGINE" exec "$container" python -c '
+import json, sys
+import allocator
+b = json.loads(sys.argv[1])
+r = allocator.allocate_batch(b["torques"], gazes=b["gazes_deg"])
+print(json.dumps({"forces": r.tensions.tolist(), "status": list(r.status)}))' "$body" 2>&1)
+    if [ "${reply%% *}" = 200 ] && python3 -c '
+import json, math, sys
+got, want = json.loads(sys.argv[1]), json.loads(sys.argv[2])
+assert got["status"] == want["status"], (got["status"], want["status"])
+for g, w in zip(got["forces"], want["forces"], strict=True):
+    for a, b in zip(g, w, strict=True):
+        assert math.isclose(a, b, rel_tol=1e-5, abs_tol=1e-9), (g, w)
+' "${reply#* }" "$expected"; then
+      ok "hardened: POST /v1/allocate/batch (4 rows, one unattainable) equals allocator.allocate_batch"
+    else
+      bad "hardened: POST /v1/allocate/batch equals allocator.allocate_batch (got: ${reply:0:300}; library: ${expected:0:300})"
+    fi
+  fi
+  "$ENGINE" rm -f "$container" >/dev/null 2>&1 || true
+else
+  sed 's/^/  | /' "$errfile"
+  bad "hardened container starts"
+fi
+
+# `eye-alloc compare` as the same arbitrary uid, read-only, writing into a mounted volume.
+outdir=$(mktemp -d)
+chmod 0777 "$outdir"
+if "$ENGINE" run --rm "${hardening[@]}" -v "$outdir:/out:Z" "$IMAGE" \
+    eye-alloc compare --suite primitives --out /out/primitives -q >"$errfile" 2>&1 \
+  && [ -s "$outdir/primitives/results.csv" ] && [ -s "$outdir/primitives/manifest.json" ]; then
+  ok "hardened: eye-alloc compare writes results.csv and manifest.json into a mounted volume"
+else
+  bad "hardened: eye-alloc compare writes into a mounted volume"
+  tail -20 "$errfile" | sed 's/^/  | /'
+fi
+rm -rf "$outdir" 2>/dev/null || "$ENGINE" unshare rm -rf "$outdir" 2>/dev/null || true
 
 log "image size: $((size / 1000000)) MB"
 summary

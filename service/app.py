@@ -19,7 +19,7 @@ from fastapi import APIRouter, Depends, FastAPI
 from fastapi.middleware.cors import CORSMiddleware
 
 import allocator
-from allocator.solvers import warm_up
+from allocator.solvers import kernel_report, warm_up
 
 from .dependencies import SolveSlots, require_json_body, require_token
 from .errors import install_error_handlers
@@ -79,8 +79,10 @@ async def _lifespan(app: FastAPI) -> AsyncIterator[None]:
     POOL.warm_in_background()
     # The compiled kernels loaded (or, on a machine's first start, compiled) before the first request:
     # awaited, so that no request pays for it; in a thread, so that the event loop is free meanwhile.
+    # Where they came from (loaded from which cache, compiled, or in memory on a read-only install
+    # with nowhere to write: allocator._compiled.cache_plan) is part of the line.
     seconds = await asyncio.to_thread(warm_up)
-    log.info("compiled kernels ready in %.2f s", seconds)
+    log.info("compiled kernels ready in %.2f s (%s)", seconds, kernel_report())
     yield
 
 
