@@ -14,6 +14,8 @@ $(STAMP): pyproject.toml requirements.lock
 	test -x $(BIN)/python || $(PY) -m venv $(VENV)
 	$(BIN)/python -m pip install -q --disable-pip-version-check -U pip
 	$(BIN)/python -m pip install -q --disable-pip-version-check -c requirements.lock -e '.[test]'
+	# The engine's numba kernels compiled now (10-30 s, said on the terminal), not on first use.
+	$(BIN)/python -m allocator.solvers
 	touch $(STAMP)
 
 install: $(STAMP)

@@ -33,18 +33,31 @@ from ._errors import (
 from ._groups import GROUPS
 from ._model import EyeModel, bundled_models
 from ._result import STATUSES, AllocationResult, BatchResult
-from .comparison import AttainableSet, Comparison, attainable_margins, attainable_set, compare
-from .dynamics import (
-    LoadedAllocation,
-    SimulationResult,
-    Trajectory,
-    allocate_with_physiology,
-    gaze_profile,
-    hold,
-    primitive_motion,
-    simulate,
-)
-from .reproduction import reproduce
+
+#: Names served by the feature packages, imported on first use (PEP 562) so that ``import allocator``
+#: costs what allocating needs: each brings many modules (and scipy where it is used).
+_LAZY = {
+    "comparison": ("AttainableSet", "Comparison", "attainable_margins", "attainable_set", "compare"),
+    "dynamics": ("LoadedAllocation", "SimulationResult", "Trajectory", "allocate_with_physiology", "gaze_profile",
+                 "hold", "primitive_motion", "simulate"),
+    "reproduction": ("reproduce",),
+}
+_LAZY_NAMES = {name: package for package, names in _LAZY.items() for name in names}
+
+
+def __getattr__(name: str):
+    package = _LAZY_NAMES.get(name)
+    if package is None:
+        raise AttributeError(f"module 'allocator' has no attribute {name!r}")
+    import importlib
+
+    value = getattr(importlib.import_module(f".{package}", __name__), name)
+    globals()[name] = value  # the next lookup is an ordinary one
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_LAZY_NAMES))
 
 __version__ = "0.1.0"
 

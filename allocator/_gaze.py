@@ -23,7 +23,6 @@ import math
 from typing import Any
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from ._errors import GazeError
 from ._limits import GAZE_LIMIT_DEG, GAZE_LIMIT_REASON
@@ -160,6 +159,8 @@ def _one_matrix(g: dict[str, Any] | None, eye: str) -> np.ndarray:
     if "horizontal_deg" in g:
         return np.array(listing_rotation_tuple(g["horizontal_deg"], g["vertical_deg"], eye == "left")).reshape(3, 3)
     if "rotation_vector_deg" in g:
+        from scipy.spatial.transform import Rotation  # here: scipy.spatial costs 0.3 s at import
+
         return Rotation.from_rotvec(g["rotation_vector_deg"], degrees=True).as_matrix()
     return np.asarray(g["matrix"], dtype=float)
 

@@ -20,7 +20,8 @@ from ._errors import ModelError, UnknownMuscleError
 from ._gaze import gaze_rotations
 from ._geometry import MusclePaths, muscle_paths
 from ._wrap_opensim import opensim_sphere_paths
-from .opensim._joint import EyeJoint
+from ._joint import EyeJoint
+from ._osim import osim_model_data
 
 __all__ = ["EyeModel", "HUMAN_MUSCLES", "WRAPS", "bundled_models"]
 
@@ -170,9 +171,9 @@ class EyeModel:
         """Read an OpenSim 3.x or 4.x model file (see :func:`allocator.opensim.read_osim`): the six muscles
         of ``eye`` (UPAT names such as ``r_Lateral_Rectus`` by default; ``muscle_names`` maps our names
         ``LR, MR, SR, IR, SO, IO`` to the file's), in the head frame of docs/model-and-frame.md, mm."""
-        from .opensim import read_osim
-
-        return read_osim(path, eye=eye, muscle_names=muscle_names, wrap=wrap)
+        if wrap not in WRAPS:  # before reading the file: the cheaper error first
+            raise ModelError("wrap", f"unknown wrap {wrap!r}", choices=WRAPS)
+        return cls.from_dict(osim_model_data(path, eye, muscle_names=muscle_names, wrap=wrap))
 
     @classmethod
     def from_file(cls, path: str | Path) -> EyeModel:

@@ -42,9 +42,6 @@ from ._problem import TORQUE_LIMIT_NMM
 from ._result import AllocationResult
 from ._sym3 import cofactors
 from ._result import BOUND_CODES
-from .formulations._diagnostics import one_row as _diagnostics_one_row
-from .formulations._qp_kernel import CONVERGED, OUTSIDE
-from .formulations._qp_kernel import newton_one as _kernel_one
 
 __all__ = ["allocate_one", "SMALL_STRATEGIES"]
 
@@ -123,6 +120,21 @@ def moment_columns(geo: _Geometry, R: tuple[float, ...]) -> tuple[list[float], l
     return gx, gy, gz
 
 
+_KERNELS: tuple | None = None
+
+
+def _kernels() -> tuple:
+    """(the row kernel's ``newton_one``, its ``CONVERGED`` and ``OUTSIDE`` codes, the diagnostics'
+    ``one_row``), imported on first use rather than with the package: they bring numba (0.2 s of
+    ``import allocator``). Bound once: an import statement per call would cost microseconds here."""
+    global _KERNELS
+    if _KERNELS is None:
+        from .formulations import _diagnostics, _qp_kernel
+
+        _KERNELS = (_qp_kernel.newton_one, _qp_kernel.CONVERGED, _qp_kernel.OUTSIDE, _diagnostics.one_row)
+    return _KERNELS
+
+
 def _sym(C, rx, ry, rz):
     c00, c01, c02, c11, c12, c22 = C
     return (c00 * rx + c01 * ry + c02 * rz, c01 * rx + c11 * ry + c12 * rz, c02 * rx + c12 * ry + c22 * rz)
@@ -134,6 +146,7 @@ def newton_one(gx, gy, gz, T, res: dict, l, u, target: float, accept: float):
     ‖r‖) when ‖GF − T‖ ≤ ``target`` (N·mm); False when T is proven farther than ``accept`` from the
     attainable set; None when the row needs the batched engine (a singular start, the iteration
     limit). ``l``, ``u`` (n,) N float arrays; the weights are ``res``'s."""
+    _kernel_one, CONVERGED, OUTSIDE, _ = _kernels()
     G = np.array((gx, gy, gz))[:, :, None]  # (3, n, 1), the kernels' component-major layout
     G.flags.writeable = False  # the kernel's one compiled signature takes read-only inputs
     F, rn, code = _kernel_one(G, T, res["_w_array"], l, u, target, accept)
@@ -340,7 +353,7 @@ def _result(strategy, model, geo, gaze, cols, T, F, status, backend, certificate
     Ta = np.array([T], dtype=np.float64)
     for arr in (Gc, Fa, Ta):
         arr.flags.writeable = False  # the kernel's one compiled signature takes read-only inputs
-    d = _diagnostics_one_row(Gc, Fa, Ta, geo.lam_array, res["_w_array"], res["_l_array"], res["_u_array"], tol)
+    d = _kernels()[3](Gc, Fa, Ta, geo.lam_array, res["_w_array"], res["_l_array"], res["_u_array"], tol)
     produced = d.produced
     if status is None:
         status = _pinv_status(T, F, tuple(produced.tolist()), res, tol)

@@ -81,6 +81,7 @@ async def _lifespan(app: FastAPI) -> AsyncIterator[None]:
     # awaited, so that no request pays for it; in a thread, so that the event loop is free meanwhile.
     # Where they came from (loaded from which cache, compiled, or in memory on a read-only install
     # with nowhere to write: allocator._compiled.cache_plan) is part of the line.
+    log.info("loading the compiled kernels (a first start on this machine compiles them: 10-30 s)")
     seconds = await asyncio.to_thread(warm_up)
     log.info("compiled kernels ready in %.2f s (%s)", seconds, kernel_report())
     yield

@@ -24,8 +24,6 @@ from itertools import combinations, product
 from typing import Any
 
 import numpy as np
-from scipy.optimize import lsq_linear
-from scipy.spatial import ConvexHull
 
 from .._api import resolve_model
 from .._errors import OptionError
@@ -95,6 +93,8 @@ def _full_rank(G: np.ndarray, l: np.ndarray, u: np.ndarray) -> np.ndarray:
 def _distance_outside(G: np.ndarray, T: np.ndarray, l: np.ndarray, u: np.ndarray) -> float:
     """Euclidean distance (N·mm) from T (3,) to {G F : l ≤ F ≤ u} (bounded least squares, BVLS).
     Muscles pinned by l = u are moved to the right-hand side (lsq_linear needs l < u)."""
+    from scipy.optimize import lsq_linear  # here: scipy.optimize costs 0.1 s at import
+
     free = u > l
     rhs = T - G[:, ~free] @ l[~free]
     if not free.any():
@@ -226,6 +226,8 @@ def attainable_set(
         # No interior (e.g. most muscles pinned): report the extreme corners, no faces, zero volume.
         verts = np.unique(np.round(P, 12), axis=0)
         return AttainableSet(m.muscles, G, l, u, verts, (), nu, off, 0.0, G @ ((l + u) / 2))
+    from scipy.spatial import ConvexHull  # here: scipy.spatial costs 0.3 s at import
+
     hull = ConvexHull(P)
     verts = P[hull.vertices]
     # One facet per distinct normal (several generator pairs can share a plane).

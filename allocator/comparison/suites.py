@@ -18,7 +18,6 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from .._api import resolve_model
 from .._errors import OptionError
@@ -130,6 +129,8 @@ def gaze_grid_requests(
     H, V = np.meshgrid(axis, axis, indexing="ij")
     gazes = np.column_stack([H.ravel(), V.ravel()])
     R, _ = gaze_rotations(gazes, m.eye, "gazes")
+    from scipy.spatial.transform import Rotation  # here: scipy.spatial costs 0.3 s at import
+
     T = K * Rotation.from_matrix(R).as_rotvec()
     labels = tuple(f"h={h:+g},v={v:+g}" for h, v in gazes)
     return RequestSet(T, gazes, labels, {

@@ -19,7 +19,6 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from .._api import resolve_model
 from .._bounds import upper_bounds, upper_source
@@ -111,6 +110,8 @@ class LoadedAllocation:
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready; per-muscle values keyed by muscle name; units in the key names' docs above."""
+        from scipy.spatial.transform import Rotation  # here: scipy.spatial costs 0.3 s at import
+
         by = lambda a: {m: (None if not np.isfinite(v) else float(v)) for m, v in zip(self.muscles, a)}  # noqa: E731
         return {
             "muscles": list(self.muscles),

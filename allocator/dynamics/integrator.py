@@ -18,7 +18,6 @@ angles and no drift.
 from __future__ import annotations
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from .units import N_MM_PER_KG_MM2_S2
 
@@ -38,5 +37,7 @@ def step(
     w0 = np.asarray(omega, dtype=float)
     w1 = (w0 + dt_s * np.asarray(torque_held_n_mm, dtype=float) / i_c) / (1.0 + viscous_n_mm_s_per_rad * dt_s / i_c)
     # Left-multiplication: ω is a head-frame (spatial) angular velocity.
+    from scipy.spatial.transform import Rotation  # here: scipy.spatial costs 0.3 s at import
+
     r1 = Rotation.from_rotvec(0.5 * (w0 + w1) * dt_s) * rotation
     return r1, w1

@@ -25,7 +25,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from .._api import resolve_model
 from .._errors import OptionError
@@ -242,6 +241,8 @@ def simulate(
     i_c = N_MM_PER_KG_MM2_S2 * inertia
     N, n = trajectory.n_steps, m.n_muscles
     dts = trajectory.dt
+
+    from scipy.spatial.transform import Rotation  # here: scipy.spatial costs 0.3 s at import
 
     rots = [Rotation.from_matrix(trajectory.rotation0)]
     omega = np.zeros((N + 1, 3))

@@ -23,7 +23,6 @@ from dataclasses import asdict, dataclass
 from typing import Any
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from .._errors import OptionError
 from .units import N_PER_GF
@@ -103,6 +102,8 @@ def _preset(name: Any, radius: float, field: str) -> TissueParameters:
 
 def elastic_torque(params: TissueParameters, rotations: np.ndarray) -> np.ndarray:
     """``−k φ`` (N, 3) N·mm for rotation matrices (N, 3, 3); φ the rotation vector from primary position."""
+    from scipy.spatial.transform import Rotation  # here: scipy.spatial costs 0.3 s at import
+
     phi = Rotation.from_matrix(np.asarray(rotations, dtype=float)).as_rotvec()
     return -params.elastic_n_mm_per_rad * phi
 

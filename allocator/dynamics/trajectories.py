@@ -37,11 +37,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from scipy.interpolate import CubicHermiteSpline, PchipInterpolator
-from scipy.spatial.transform import Rotation, RotationSpline
+
+if TYPE_CHECKING:  # scipy.interpolate and scipy.spatial are imported where used: 0.3 s at import
+    from scipy.interpolate import CubicHermiteSpline
 
 from .._errors import GazeError, OptionError
 from .._gaze import gaze_rotations
@@ -162,6 +163,8 @@ def primitive_motion(
         if angle_deg > 60:
             raise OptionError("angle_deg", "must be at most 60 degrees (beyond the oculomotor range)")
         alpha = 2.0 * np.radians(angle_deg) / duration_s**2
+    from scipy.spatial.transform import Rotation
+
     acc = np.tile(alpha * axis, (times.size - 1, 1))
     planned = Rotation.from_rotvec(np.outer(0.5 * alpha * times**2, axis)).as_matrix()
     return Trajectory(
@@ -236,6 +239,8 @@ def space_angular_velocity(rotvec_rad: np.ndarray, rate_rad_s: np.ndarray) -> np
 def _pchip_at_rest(t_key: np.ndarray, y: np.ndarray) -> CubicHermiteSpline:
     """Fritsch–Carlson slopes inside, zero slopes at both ends: monotone between keys, flat where
     two keys are equal, at rest at the ends (see the module docstring)."""
+    from scipy.interpolate import CubicHermiteSpline, PchipInterpolator
+
     slopes = PchipInterpolator(t_key, y, axis=0).derivative()(t_key)
     slopes[0] = 0.0
     slopes[-1] = 0.0
@@ -262,6 +267,8 @@ def gaze_profile(times_s: Any, gazes: Any, *, dt_s: float = 1e-3, eye: str = "ri
     span = t_key[-1] - t_key[0]
     n = max(1, int(np.floor(span / dt_s + 1e-9)))
     times = t_key[0] + dt_s * np.arange(n + 1)
+    from scipy.spatial.transform import Rotation, RotationSpline
+
     if interpolation == "spline":
         spline = RotationSpline(t_key, Rotation.from_matrix(rot))
         planned = spline(times)

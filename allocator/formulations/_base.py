@@ -15,7 +15,6 @@ from .._model import EyeModel
 from .._options import OptionSpec, parse_float
 from .._problem import AllocationProblem
 from .._result import BatchResult
-from ._diagnostics import row_diagnostics
 
 __all__ = ["Strategy", "RawSolution", "TOLERANCE_SPEC", "torque_scale"]
 
@@ -104,6 +103,8 @@ def finalise(
 ) -> BatchResult:
     """The :class:`BatchResult` of ``raw``: its forces, statuses and certificates with every diagnostic
     (:mod:`._diagnostics`, one compiled pass over the rows)."""
+    from ._diagnostics import row_diagnostics  # compiled (numba): imported on first use
+
     model = problem.model
     F = np.ascontiguousarray(raw.forces, dtype=float)
     tol = strategy.tolerance()

@@ -34,7 +34,6 @@ import numpy as np
 
 from .._certify import THRESHOLDS, safe_norm
 from ._qp_dual import CHUNK, RowGeometry, SharedGeometry, newton_rows
-from ._qp_kernel import CONVERGED, newton_kernel
 from ._qp_problem import BoundedQP, QPSolution
 from ._qp_zonotope import Zonotope, certify_unattainable
 
@@ -74,6 +73,8 @@ def solve_exact(qp: BoundedQP, *, max_iter: int = 40) -> QPSolution:
     allin = rows.size == N
     Tk = T if allin else T[rows]
     Gk = G if (shared or allin) else G[rows]
+    from ._qp_kernel import CONVERGED  # the kernels bring numba: imported on first solve, not with the package
+
     F, res, code = _kernel_rows(Gk, Tk, qp, target if allin else target[rows], tol_abs if allin else tol_abs[rows],
                                 max_iter, not shared)
     good = code == CONVERGED
@@ -107,6 +108,8 @@ def newton_target(qp: BoundedQP, scale: np.ndarray) -> np.ndarray:
 def _kernel_rows(G, T, qp: BoundedQP, target, accept, max_iter: int, detect_outside: bool):
     """The compiled kernel over the rows, in threads of ≥ MIN_CHUNK rows when ``ALLOCATOR_THREADS``
     allows (the kernel releases the GIL)."""
+    from ._qp_kernel import newton_kernel
+
     w, l, u = qp.weights, qp.lower, qp.upper
     N = T.shape[0]
     workers = min(worker_count(), max(1, N // MIN_CHUNK))

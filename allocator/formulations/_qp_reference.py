@@ -12,7 +12,6 @@ from __future__ import annotations
 import warnings
 
 import numpy as np
-from scipy.optimize import lsq_linear
 
 from ._qp_problem import BoundedQP
 from ._qp_two_phase import two_phase
@@ -56,6 +55,8 @@ class Reference:
         return best
 
     def least_residual(self, G, T, a, l, u):
+        from scipy.optimize import lsq_linear  # here, not at import: scipy.optimize costs 0.1 s
+
         sa = np.sqrt(a)
         res = lsq_linear(sa[:, None] * G, sa * T, bounds=(l, u), method="bvls", tol=1e-15, max_iter=1000)
         self.used.append("bvls")

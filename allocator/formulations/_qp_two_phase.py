@@ -19,7 +19,6 @@ from __future__ import annotations
 from typing import Protocol
 
 import numpy as np
-from scipy.linalg import orth
 
 from .._certify import THRESHOLDS, near_bounds, phase1_violation, safe_norm
 
@@ -97,6 +96,8 @@ def two_phase(p: Primitives, G: np.ndarray, T: np.ndarray, w: np.ndarray, l: np.
         if xr is not None:
             F[R] = xr
             return F, False
+    from scipy.linalg import orth  # here: scipy.linalg costs 0.2 s at import
+
     Q = orth(GR, rcond=1e-10)
     xr = _effort(p, Q.T @ GR, Q.T @ rhs, w[R], l[R], u[R])
     if xr is not None:

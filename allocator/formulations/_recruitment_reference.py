@@ -26,7 +26,6 @@ from functools import lru_cache
 from typing import Any
 
 import numpy as np
-from scipy.linalg import orth
 
 from ._qp_problem import BoundedQP, Tolerances
 from ._qp_reference import reference_row as qp_reference_row
@@ -88,6 +87,8 @@ def _phase2(name, p, H, rhs, w, l, u, floor=0.0):
     ``floor``: for ``min_max``, the largest wᵢxᵢ of the muscles fixed outside H — the maximum over
     every muscle is max(φ*, floor), and the tie-break's cap is that."""
     import cvxpy as cp
+
+    from scipy.linalg import orth  # here: scipy.linalg costs 0.2 s at import
 
     Q = orth(H, rcond=1e-10)
     k, r = H.shape[1], Q.shape[1]

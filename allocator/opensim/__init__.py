@@ -11,7 +11,7 @@
 """
 
 from ._compare import comparison_storages, fick_from_rotations, motion_requests
-from ._joint import EyeJoint
+from .._joint import EyeJoint
 from ._osim import UPAT_MUSCLE_NAMES, OsimPluginWarning, muscle_names_for, read_osim, strip_plugins
 from ._static_optimization import static_optimization
 from ._storage import Motion, Storage, read_motion, read_storage, simulation_storage, write_storage
@@ -34,3 +34,10 @@ __all__ = [
     "strip_plugins",
     "write_storage",
 ]
+
+# The joint and the .osim reader live below the model (allocator._joint, allocator._osim: the model
+# needs them, and nothing above it); they are OpenSim's interface all the same, and named so (httpx's
+# way: an export says the public module it belongs to).
+for _name in ("EyeJoint", "OsimPluginWarning", "muscle_names_for", "strip_plugins"):
+    globals()[_name].__module__ = __name__
+del _name

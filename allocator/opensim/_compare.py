@@ -19,7 +19,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from .._errors import GazeError
 from .._gaze import listing_rotation_matrices
@@ -33,6 +32,8 @@ _MIRROR = np.diag([-1.0, 1.0, 1.0])
 def fick_from_rotations(rotations: np.ndarray, eye: str = "right", listing_tol_deg: float = 1e-6) -> np.ndarray:
     """Fick ``[horizontal_deg, vertical_deg]`` (N, 2) of the lines of sight of rotations (N, 3, 3), checking
     that each orientation is the Listing's-law one for its line of sight (angle between them ≤ tol, deg)."""
+    from scipy.spatial.transform import Rotation  # here: scipy.spatial costs 0.3 s at import
+
     R = np.asarray(rotations, dtype=float)
     Rr = _MIRROR @ R @ _MIRROR if eye == "left" else R
     d = Rr[:, :, 1]  # R ŷ
@@ -50,6 +51,8 @@ def fick_from_rotations(rotations: np.ndarray, eye: str = "right", listing_tol_d
 
 def motion_requests(motion: Motion, model: Any, *, stiffness: float = 2.225, listing_tol_deg: float = 1e-6) -> Any:
     """A :class:`~allocator.comparison.RequestSet` of holding torques ``K φ`` along ``motion`` (module doc)."""
+    from scipy.spatial.transform import Rotation
+
     from ..comparison.requests import RequestSet
 
     gazes = fick_from_rotations(motion.rotations, model.eye, listing_tol_deg)

@@ -19,7 +19,6 @@ from itertools import combinations
 from typing import Any
 
 import numpy as np
-from scipy.optimize import nnls
 
 from .._api import allocate
 from .._groups import group_off_muscles
@@ -77,6 +76,8 @@ def table4_group(model: EyeModel, motion: str, torque_n_mm: float = 1.0) -> dict
 
 def group_torque_angle(G: np.ndarray, d: np.ndarray) -> tuple[np.ndarray, float, float]:
     """NNLS of ``G x ≈ d``: (x ≥ 0, residual norm, angle in degrees between G x and d; 180 if G x = 0)."""
+    from scipy.optimize import nnls  # here: scipy.optimize costs 0.2 s at import
+
     x, res = nnls(G, d)
     p = G @ x
     pn = np.linalg.norm(p)

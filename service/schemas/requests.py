@@ -21,7 +21,8 @@ from allocator.formulations import DEFAULT_STRATEGY, STRATEGIES, Strategy
 
 from .allocate import AllocateFields
 from .batch import BatchFields
-from .common import RequestModel, generated, tagged_union
+from . import common
+from .common import GENERATED, RequestModel, generated, tagged_union
 from .compare import MAX_COMPARE_STRATEGIES, CompareEntryFields, CompareFields
 from .hold import HoldFields
 from .options import options_model
@@ -97,3 +98,24 @@ def _build(classes: tuple[type[Strategy], ...]) -> RequestSchemas:
         )),
     ))
     return RequestSchemas(strategies=names, default=default, allocate=allocate, batch=batch, compare=compare, hold=hold)
+
+
+def rebuild_generated(name: str, state: dict[str, Any], strategies: tuple[type, ...] = ()) -> RequestModel:
+    """A generated request (class ``name``, pydantic ``state``) rebuilt in a solver process: when the
+    process has not generated its schemas yet, the sender's strategies are registered and they are
+    (:data:`service.schemas.common.REBUILDER`)."""
+    if name not in GENERATED:  # a fresh solver process: generate the sender's request schemas once
+        from allocator.formulations import register_strategy
+
+        for s in strategies:
+            if STRATEGIES.get(s.name) is not s:
+                register_strategy(s, replace=True)
+        request_schemas()
+    cls = GENERATED[name]
+    obj = cls.__new__(cls)
+    obj.__setstate__(state)
+    return obj
+
+
+# Registered here, below the classes' base: the generated classes pickle through this function.
+common.REBUILDER = rebuild_generated

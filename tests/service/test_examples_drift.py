@@ -1,5 +1,5 @@
 """The response examples in openapi/examples/*.json are what the app returns today: one generator
-(``service.examples.generate``, what ``make openapi`` runs) is run again and its output compared with
+(``service.examples_generator.generate``, what ``make openapi`` runs) is run again and its output compared with
 the checked-in files, with one tolerance, leaving out what depends on the machine (timings, the
 backends installed here)."""
 
@@ -10,7 +10,7 @@ import math
 
 import pytest
 
-from service import examples
+from service import examples, examples_generator
 
 #: The one tolerance: the files hold 6 significant digits; anything beyond round-off is drift.
 REL, ABS = 1e-5, 1e-9
@@ -33,7 +33,7 @@ def _close(a, b, path="$"):
 
 @pytest.fixture(scope="module")
 def regenerated(client):
-    return examples.generate(client.app)
+    return examples_generator.generate(client.app)
 
 
 def test_every_endpoint_has_its_examples_file():
@@ -49,7 +49,7 @@ def test_every_endpoint_has_its_examples_file():
 @pytest.mark.parametrize("name", list(examples.ENDPOINTS))
 def test_examples_have_not_drifted(regenerated, name):
     stored = json.loads((examples.EXAMPLES_DIR / f"{name}.json").read_text(encoding="utf-8"))
-    _close(examples.machine_independent(name, stored), examples.machine_independent(name, regenerated[name]), name)
+    _close(examples_generator.machine_independent(name, stored), examples_generator.machine_independent(name, regenerated[name]), name)
 
 
 def test_the_drift_check_can_fail(regenerated):
@@ -59,17 +59,17 @@ def test_the_drift_check_can_fail(regenerated):
     muscle = bumped[key]["muscles"][1]
     bumped[key]["forces"][muscle] *= 1.001
     with pytest.raises(AssertionError, match="forces"):
-        _close(bumped, examples.machine_independent("allocate", regenerated["allocate"]), "allocate")
+        _close(bumped, examples_generator.machine_independent("allocate", regenerated["allocate"]), "allocate")
 
 
 def test_machine_dependent_fields_are_left_out():
-    got = examples.machine_independent("strategies", examples.load_responses("strategies"))
+    got = examples_generator.machine_independent("strategies", examples.load_responses("strategies"))
     body = got["strategies"]
     assert "backends" not in body
     for s in body["strategies"]:
         for o in s["options"]:
             assert o["name"] != "backend" or "choices" not in o
-    alloc = examples.machine_independent("allocate", examples.load_responses("allocate"))
+    alloc = examples_generator.machine_independent("allocate", examples.load_responses("allocate"))
     assert all("solve_time_ms" not in v for v in alloc.values())
     # the files themselves hold one fixed timing, so that regenerating does not churn them
     assert {v["solve_time_ms"] for v in examples.load_responses("allocate").values()} == {examples.FIXED_SOLVE_TIME_MS}

@@ -53,3 +53,31 @@ def test_describe_names_every_variable_on_one_line(monkeypatch):
     assert "WORKERS='0' is invalid: expected an integer from 1 to 64" in text
     assert "DEFAULT_MODEL='nope' is invalid: unknown model 'nope'; bundled models:" in text
     assert accepted(Settings, "body_limit_bytes") == "an integer ≥ 1024"
+
+
+def test_a_busy_port_is_one_line_and_exit_1_before_any_warm_up():
+    """``make serve`` with the port taken: said at once, before the app (and the kernels' warm-up)
+    starts; uvicorn alone would report it only after its start-up has run."""
+    import socket
+
+    with socket.socket() as holder:
+        holder.bind(("127.0.0.1", 0))
+        holder.listen()
+        port = holder.getsockname()[1]
+        p = _run(HOST="127.0.0.1", PORT=str(port), WORKERS="1")
+    assert p.returncode == 1, p.stderr
+    lines = p.stderr.strip().splitlines()
+    assert lines == [f"service: port {port} on 127.0.0.1 is already in use (another server?); set PORT to a free one"]
+    assert "compiled kernels" not in p.stderr + p.stdout
+
+
+def test_the_port_check_passes_a_free_port_and_names_a_bad_host():
+    import socket
+
+    from service.__main__ import port_problem
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        free = s.getsockname()[1]
+    assert port_problem("127.0.0.1", free) is None
+    assert "is not an address" in port_problem("no-such-host.invalid", free)

@@ -14,9 +14,8 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
-from .._errors import ModelError
+from ._errors import ModelError
 
 __all__ = ["EyeJoint"]
 
@@ -82,6 +81,8 @@ class EyeJoint:
     def rotations(self, q_rad: np.ndarray) -> np.ndarray:
         """Globe rotations (N, 3, 3), head frame, for coordinate values ``q_rad`` (N, k) rad in
         :attr:`coordinates` order."""
+        from scipy.spatial.transform import Rotation  # here: scipy.spatial costs 0.3 s at import
+
         q = np.atleast_2d(np.asarray(q_rad, dtype=float))
         out = np.broadcast_to(np.eye(3), (q.shape[0], 3, 3)).copy()
         for k, a in enumerate(self.axes):
@@ -90,6 +91,8 @@ class EyeJoint:
 
     def velocity_axes(self, q_rad: np.ndarray) -> np.ndarray:
         """Angular velocity (head frame) per unit rate of each coordinate: (N, k, 3)."""
+        from scipy.spatial.transform import Rotation
+
         q = np.atleast_2d(np.asarray(q_rad, dtype=float))
         acc = np.broadcast_to(np.eye(3), (q.shape[0], 3, 3)).copy()
         out = np.empty((q.shape[0], len(self.axes), 3))
