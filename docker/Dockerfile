@@ -43,7 +43,9 @@ RUN /opt/venv/bin/pip install -q --no-deps -c requirements.lock . \
 # into a writable private cache directory — ~/.cache or /tmp (a tmpfs) — and loads them from there
 # (allocator/_compiled.py, docs/container.md). On a CPU unlike the build machine's numba compiles them
 # once into that copy; with nothing writable at all, in memory in each process.
-RUN /opt/venv/bin/python -m allocator.solvers
+# From / rather than /src: `python -m` puts the working directory first on sys.path, and the kernels
+# must be compiled for the installed package, not for the sources beside it.
+RUN cd / && /opt/venv/bin/python -m allocator.solvers
 
 FROM ${BASE_IMAGE} AS runtime
 ARG UID=10001

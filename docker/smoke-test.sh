@@ -269,14 +269,15 @@ import json, sys
 import allocator
 b = json.loads(sys.argv[1])
 r = allocator.allocate_batch(b["torques"], gazes=b["gazes_deg"])
-print(json.dumps({"forces": r.tensions.tolist(), "status": list(r.status)}))' "$body" 2>&1)
+print(json.dumps({"tensions": r.tensions.tolist(), "forces": r.forces.tolist(), "status": list(r.status)}))' "$body" 2>&1)
     if [ "${reply%% *}" = 200 ] && python3 -c '
 import json, math, sys
 got, want = json.loads(sys.argv[1]), json.loads(sys.argv[2])
 assert got["status"] == want["status"], (got["status"], want["status"])
-for g, w in zip(got["forces"], want["forces"], strict=True):
-    for a, b in zip(g, w, strict=True):
-        assert math.isclose(a, b, rel_tol=1e-5, abs_tol=1e-9), (g, w)
+for key in ("tensions", "forces"):
+    for g, w in zip(got[key], want[key], strict=True):
+        for a, b in zip(g, w, strict=True):
+            assert math.isclose(a, b, rel_tol=1e-9, abs_tol=1e-12), (key, g, w)
 ' "${reply#* }" "$expected"; then
       ok "hardened: POST /v1/allocate/batch (4 rows, one unattainable) equals allocator.allocate_batch"
     else
