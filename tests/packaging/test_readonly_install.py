@@ -119,18 +119,24 @@ def _same_answers(out: dict) -> None:
     np.testing.assert_allclose(out["http"]["forces"], want.forces, rtol=1e-9, atol=1e-12)
 
 
+# Both cases compile (in memory; at install time) and the first also builds the wheel: 10-30 s of CPU
+# each on a quiet machine, minutes on a loaded one.
+@pytest.mark.timeout(1200)
 def test_nothing_writable_compiles_in_memory_with_a_warning_and_answers_the_same(install):
     out = _run_read_only(install, tmp_writable=False)
     _same_answers(out)
     assert "in memory, not cached" in out["report"] and out["report"].startswith("0 loaded from cache"), out["report"]
-    # One warning says why and what to do; the service's start-up line says what happened.
-    warnings = [line for line in out["stderr"].splitlines() if "cannot be cached" in line]
-    assert len(warnings) == 1 and "NUMBA_CACHE_DIR" in warnings[0], out["stderr"][-2000:]
-    assert "is read-only" in warnings[0] and "no writable cache directory" in warnings[0]
+    # One warning per process (this one, and the service's solver processes started beside it) says
+    # why and what to do; the service's start-up line says what happened.
+    warnings = {line for line in out["stderr"].splitlines() if "cannot be cached" in line}
+    assert len(warnings) == 1, out["stderr"][-3000:]
+    (warning,) = warnings
+    assert "NUMBA_CACHE_DIR" in warning and "is read-only" in warning and "no writable cache directory" in warning
     assert "compiled kernels ready in" in out["stderr"]
     assert not list(install.rglob("*.nbi")), "nothing may be written into the read-only install"
 
 
+@pytest.mark.timeout(1200)
 def test_the_install_time_cache_is_copied_to_tmp_and_loaded_without_compiling(install):
     # The install step (writable, as for make install or the image build) compiles the kernels into
     # the installed package; then the install is read-only and only a fresh /tmp is writable.
