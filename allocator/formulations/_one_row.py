@@ -17,12 +17,23 @@ from typing import Any
 
 import numpy as np
 
-from ._qp_kernel import CONVERGED, OUTSIDE
-from ._qp_kernel import newton_one as _kernel_one
 
 __all__ = ["FastRequest", "kernel_row", "qp_row", "dot3", "cross3", "EPS"]
 
 EPS = float(np.finfo(float).eps)
+
+_KERNEL: tuple | None = None
+
+
+def _bind_kernel() -> tuple:
+    """(``newton_one``, ``CONVERGED``, ``OUTSIDE``) of :mod:`._qp_kernel`, imported on first use rather
+    than with the package (they bring numba: 0.2 s of ``import allocator``), bound once because an
+    import statement per call would cost micro-seconds on the one-request path."""
+    global _KERNEL
+    from . import _qp_kernel
+
+    _KERNEL = (_qp_kernel.newton_one, _qp_kernel.CONVERGED, _qp_kernel.OUTSIDE)
+    return _KERNEL
 
 
 class FastRequest:
@@ -49,7 +60,8 @@ def kernel_row(req: FastRequest, scalars: dict[str, Any], lower: np.ndarray, upp
     engine (a singular start, the iteration limit). ``lower``, ``upper`` (n,) N read-only float64."""
     G = np.array((req.gx, req.gy, req.gz))[:, :, None]  # (3, n, 1), the kernels' component-major layout
     G.flags.writeable = False  # the kernel's one compiled signature takes read-only inputs
-    F, rn, code = _kernel_one(G, req.torque, scalars["_w_array"], lower, upper, target, accept)
+    newton_one, CONVERGED, OUTSIDE = _KERNEL or _bind_kernel()
+    F, rn, code = newton_one(G, req.torque, scalars["_w_array"], lower, upper, target, accept)
     if code == CONVERGED:
         return F.tolist(), rn
     return False if code == OUTSIDE else None

@@ -27,7 +27,6 @@ from concurrent.futures import ThreadPoolExecutor
 import numpy as np
 
 from .._certify import THRESHOLDS
-from ._qp_kernel import CONVERGED, UNATTAINABLE, newton_kernel
 from ._qp_problem import BoundedQP, QPSolution
 from ._qp_zonotope import certify_unattainable
 
@@ -54,6 +53,8 @@ def solve_exact(qp: BoundedQP, *, max_iter: int = 40) -> QPSolution:
     # (A vectorised facet-margin pre-test for one shared G, letting proven-unattainable rows skip
     # Newton, was measured to cost more than it saved: 2.4 vs 1.0 µs/row on attainable rows, 3.9 vs
     # 2.8 with 10 % unattainable, 100 000 rows, same process.)
+    from ._qp_kernel import CONVERGED, UNATTAINABLE  # the kernels bring numba: imported on first solve
+
     F, res, code = _kernel_rows(G, T, qp, target, tol_abs, max_iter)
     conv = code == CONVERGED
     if conv.all():  # the common case: every row answered, no gather or scatter
@@ -98,6 +99,8 @@ def newton_target(qp: BoundedQP, scale: np.ndarray) -> np.ndarray:
 def _kernel_rows(G, T, qp: BoundedQP, target, accept, max_iter: int):
     """The compiled kernel over the rows (separation tests and facet projection on), in threads of
     ≥ MIN_CHUNK rows when ``ALLOCATOR_THREADS`` allows (the kernel releases the GIL)."""
+    from ._qp_kernel import newton_kernel
+
     w, l, u, c, a = qp.weights, qp.lower, qp.upper, qp.linear, qp.axis_weights
     N = T.shape[0]
     workers = min(worker_count(), max(1, N // MIN_CHUNK))

@@ -19,9 +19,21 @@ import numpy as np
 
 from .._bounds import upper_source
 from .._result import BOUND_CODES, AllocationResult, BatchResult
-from ._diagnostics import one_row, row_diagnostics
 
 __all__ = ["result_context", "batch_result", "batch_of_answers", "row_result"]
+
+_ONE_ROW = None
+
+
+def _bind_one_row():
+    """:func:`._diagnostics.one_row` (compiled: numba), imported on first use and bound once (the
+    one-request path would pay an import statement per call)."""
+    global _ONE_ROW
+    from ._diagnostics import one_row
+
+    _ONE_ROW = one_row
+    return one_row
+
 
 _BATCH_FIELDS = frozenset(BatchResult.__dataclass_fields__)
 _BOUND_LABELS = tuple(BOUND_CODES)
@@ -49,6 +61,8 @@ def batch_result(strategy: Any, model: Any, resolved: dict[str, Any], G: np.ndar
     ctx = context if context is not None else result_context(strategy, model, resolved)
     F = np.ascontiguousarray(raw.forces, dtype=float)
     tol = ctx["tolerance"]
+    from ._diagnostics import row_diagnostics  # compiled (numba): imported on first use
+
     d = row_diagnostics(G, F, torques, model.lam, resolved["weights"], resolved["lower"], resolved["upper"], tol)
     fields = dict(
         muscles=model.muscles,
@@ -127,7 +141,7 @@ def row_result(strategy: Any, model: Any, scalars: dict[str, Any], request: Any,
     Ta = np.array([request.torque], dtype=np.float64)
     for arr in (Gc, Fa, Ta):
         arr.flags.writeable = False  # the kernel's one compiled signature takes read-only inputs
-    d = one_row(Gc, Fa, Ta, _lam(model, scalars), scalars["_w_array"], scalars["_l_array"], scalars["_u_array"], ctx["tolerance"])
+    d = (_ONE_ROW or _bind_one_row())(Gc, Fa, Ta, _lam(model, scalars), scalars["_w_array"], scalars["_l_array"], scalars["_u_array"], ctx["tolerance"])
     bound = {name: _BOUND_LABELS[c] for name, c in zip(names, d.bound.tolist())}
     active = tuple(name for name, on in zip(names, d.active.tolist()) if on)
     negative = tuple(name for name, on in zip(names, d.negative.tolist()) if on)
