@@ -37,8 +37,9 @@ NONE, LOWER, UPPER, RATE, ACTIVATION = range(5)
 
 
 @njit(**INLINE)
-def box_face(i, prev, dt, l, u, rate, fml, tau_a, tau_d, act_on):
-    """(lo, hi, lo code, hi code) of muscle i; ``rate`` inf = no rate limit; τ in s."""
+def box_face(i, prev, dt, l, u, rate, fml, aa, ad, act_on):
+    """(lo, hi, lo code, hi code) of muscle i; ``rate`` inf = no rate limit; aa = e^(−dt/τ_act),
+    ad = e^(−dt/τ_deact) (computed once per step by :func:`alphas`)."""
     lo, lo_c = l[i], LOWER
     hi, hi_c = u[i], UPPER
     p = prev[i]
@@ -49,8 +50,8 @@ def box_face(i, prev, dt, l, u, rate, fml, tau_a, tau_d, act_on):
         hi, hi_c = p + r, RATE
     if act_on:
         a = min(max(p, 0.0), fml[i])
-        al = a * math.exp(-dt / tau_d)
-        ah = fml[i] - (fml[i] - a) * math.exp(-dt / tau_a)
+        al = a * ad
+        ah = fml[i] - (fml[i] - a) * aa
         if al > lo:
             lo, lo_c = al, ACTIVATION
         if ah < hi:
@@ -58,10 +59,28 @@ def box_face(i, prev, dt, l, u, rate, fml, tau_a, tau_d, act_on):
     return lo, hi, lo_c, hi_c
 
 
+@njit(**INLINE)
+def alphas(dt, tau_a, tau_d):
+    """(e^(−dt/τ_act), e^(−dt/τ_deact)): the activation decay over one step (τ in s)."""
+    return math.exp(-dt / tau_a), math.exp(-dt / tau_d)
+
+
+@njit(**INLINE)
+def face_code(f, lo, hi, lc, hc, li, ui, tol):
+    """The limit code of force f in its box: the face it sits on within ``tol``, a static bound
+    winning a tie with a temporal one at the same value."""
+    if f <= lo + tol:
+        return LOWER if f <= li + tol else lc
+    if f >= hi - tol:
+        return UPPER if f >= ui - tol else hc
+    return NONE
+
+
 @njit(**JIT)
 def _box_all(prev, dt, l, u, rate, fml, tau_a, tau_d, act_on, lo, hi):
+    aa, ad = alphas(dt, tau_a, tau_d)
     for i in range(l.size):
-        lo[i], hi[i], _, _ = box_face(i, prev, dt, l, u, rate, fml, tau_a, tau_d, act_on)
+        lo[i], hi[i], _, _ = box_face(i, prev, dt, l, u, rate, fml, aa, ad, act_on)
 
 
 def step_box(prev: np.ndarray, dt: float, l: np.ndarray, u: np.ndarray, rate: np.ndarray, fml: np.ndarray,
@@ -82,16 +101,10 @@ def _codes(F, F0, dt, l, u, rate, fml, tau_a, tau_d, act_on, tol, out, prev):
     for i in range(n):
         prev[i] = F0[i]
     for k in range(N):
+        aa, ad = alphas(dt[k], tau_a, tau_d)
         for i in range(n):
-            lo, hi, lc, hc = box_face(i, prev, dt[k], l, u, rate, fml, tau_a, tau_d, act_on)
-            f = F[k, i]
-            c = NONE
-            # a static bound wins a tie with a temporal one at the same value
-            if f <= lo + tol:
-                c = LOWER if f <= l[i] + tol else lc
-            elif f >= hi - tol:
-                c = UPPER if f >= u[i] - tol else hc
-            out[k, i] = c
+            lo, hi, lc, hc = box_face(i, prev, dt[k], l, u, rate, fml, aa, ad, act_on)
+            out[k, i] = face_code(F[k, i], lo, hi, lc, hc, l[i], u[i], tol)
         for i in range(n):
             prev[i] = F[k, i]
 

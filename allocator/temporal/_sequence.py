@@ -120,13 +120,12 @@ class SequenceState:
     def __init__(self, model: EyeModel, strategy: str, options: dict[str, Any], settings: TemporalSettings):
         self.model, self.strategy, self.options, self.settings = model, strategy, dict(options), settings
         self.forces: np.ndarray | None = None
-        self.side: np.ndarray | None = None
+        self.nu: np.ndarray | None = None
         self.time_s: float | None = None
-        self.active: np.ndarray | None = None
         self.steps = 0
 
     def reset(self) -> None:
-        self.forces = self.side = self.time_s = self.active = None
+        self.forces = self.nu = self.time_s = None
         self.steps = 0
 
 
@@ -217,33 +216,33 @@ def allocate_sequence(
     if N == 0:
         raise OptionError("torques", "a sequence needs at least one torque")
     if state is not None and state.forces is not None:
-        F0, side = state.forces, state.side
+        F0, nu = state.forces, state.nu
     else:
         first = AllocationProblem(m, problem.torques[:1], problem.G[:1], None)
         static_first = strat.run(first, resolved).forces[0]
         if settings.tau_ms is not None:
             static_first = np.minimum(static_first, fml)
         F0 = _initial(initial, m, static_first, l, u, settings)
-        side = None
+        nu = None
     dtv = np.full(N, math.inf) if dt is None else dt
     if horizon == "causal":
         cp = CausalProblem(problem.G, problem.torques, dtv, w, l, u, a, tol, settings.smoothing, rate, fml, tau_s,
                            resolved.get("backend", "dual_newton"))
-        F, status, backend, cert, side_out, elapsed = run_causal(cp, F0, side)
+        F, status, backend, cert, codes, nu_out, elapsed = run_causal(cp, F0, nu)
     else:
         if whole_backend not in WHOLE_BACKENDS:
             raise OptionError("whole_backend", f"unknown whole-horizon solver {whole_backend!r}", choices=WHOLE_BACKENDS)
         F, status, backend, cert, elapsed = solve_whole(problem.G, problem.torques, dtv, w, l, u, a, tol,
                                                         settings.smoothing, rate, fml, tau_s, F0, whole_backend)
-        side_out = None
+        nu_out = None
+        codes = limit_codes(F, F0, dtv, l, u, rate, fml, tau_s, tol)
     raw = RawSolution(forces=F, status=status, backend=backend, certificate=cert)
     batch = finalise(strat, problem, resolved, raw, elapsed)
-    codes = limit_codes(F, F0, dtv, l, u, rate, fml, tau_s, tol)
     active = F > tol
     prev_active = F0 > tol
     switched = np.concatenate([[bool((active[0] != prev_active).any())], (active[1:] != active[:-1]).any(axis=1)])
     if state is not None:
-        state.forces, state.side = F[-1].copy(), side_out
+        state.forces, state.nu = F[-1].copy(), nu_out
         state.time_s = None if times is None else float(times[-1])
         state.steps += N
     return SequenceResult(batch, codes, switched, times, dt, np.array(F0, dtype=float), horizon,
