@@ -381,3 +381,66 @@ def readiness(default_model: str) -> dict[str, Any]:
         "unavailable_backends": [b for b in ALL_BACKENDS if b not in available],
         "problems": problems,
     }
+
+
+def _sequence(req: Any, model: EyeModel, state: Any = None) -> Any:
+    """One ``allocate_sequence`` call from a validated sequence request (or a stream block with ``state``)."""
+    from allocator.temporal import allocate_sequence
+
+    tc = req.temporal
+    try:
+        return allocate_sequence(
+            np.asarray(req.torques, dtype=float), strategy=req.strategy, model=None if state is not None else model,
+            gazes=_batch_gazes(req.gaze, req.gazes, req.gazes_deg), times_s=req.times_s, dt_s=req.dt_s,
+            **({} if state is not None else dict(smoothing=tc.smoothing, rate_limit_N_per_s=tc.rate_limit_N_per_s,
+                                                  activation_ms=tc.activation_ms, initial=req.initial,
+                                                  horizon=req.horizon)),
+            state=state, **({} if state is not None else _options(req.options)),
+        )
+    except AllocatorError as exc:
+        if req.gazes_deg is not None:
+            raise _renamed(exc, "gazes", "gazes_deg") from None
+        raise (_renamed(exc, "gazes", "gaze") if req.gazes is None else exc) from None
+
+
+def sequence_arrays(s: Any, options: BaseModel) -> dict[str, Any]:
+    """:class:`~service.schemas.sequence.SequenceResponse` fields of a sequence result."""
+    names = s.muscles
+    return {
+        **batch_arrays(s.batch, options),
+        "limits": [{m: lab for m, lab in zip(names, row) if lab} for row in s.limits.tolist()],
+        "switched": s.switched.tolist(),
+        "switches": s.switches,
+        "horizon": s.horizon,
+        "temporal": s.settings,
+    }
+
+
+def allocate_sequence_json(req: Any, default_model: str) -> bytes:
+    """POST /v1/allocate/sequence → JSON bytes of :class:`~service.schemas.sequence.SequenceResponse`."""
+    s = _sequence(req, model_for(req.model, req.eye, default_model))
+    return dumps(checked(sequence_arrays(s, req.options), req))
+
+
+def start_stream_sequence(config: Any, temporal: Any, model: EyeModel) -> Any:
+    """A stream connection's sequence state from its validated config and ``temporal`` settings."""
+    from allocator.temporal import start_sequence
+
+    return start_sequence(strategy=config.strategy, model=model, smoothing=temporal.smoothing,
+                          rate_limit_N_per_s=temporal.rate_limit_N_per_s, activation_ms=temporal.activation_ms,
+                          **_options(config.options))
+
+
+def stream_sequence_block(req: Any, state: Any) -> dict[str, Any]:
+    """One stream block through the connection's causal sequence (its state advances only on success)."""
+    s = _sequence(req, None, state)
+    names = s.muscles
+    return checked({
+        "muscles": list(names),
+        "tensions": s.batch.tensions,
+        "residual_torque": s.batch.residual,
+        "residual_norm": s.batch.residual_norm,
+        "status": [str(x) for x in s.status.tolist()],
+        "limits": [{m: lab for m, lab in zip(names, row) if lab} for row in s.limits.tolist()],
+        "switched": s.switched.tolist(),
+    }, req)

@@ -20,6 +20,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
+from allocator.temporal import sequence_step_s
+
 from .errors import BatchTooLarge, InputError
 
 __all__ = ["Cost", "estimate", "INLINE_S", "FIXED_S", "PER_ROW_S", "OverBudget"]
@@ -110,7 +112,7 @@ def estimate(kind: str, body: Any, *, batch_limit: int, budget_s: float,
     if not isinstance(body, dict):
         return Cost(FIXED_S, 1, REFERENCE_MUSCLES)
     m = _muscles(body)
-    if kind in ("batch", "compare"):
+    if kind in ("batch", "compare", "sequence"):
         rows = max(1, _len(body.get("torques")))
         if rows > batch_limit:
             raise BatchTooLarge(
@@ -126,6 +128,8 @@ def estimate(kind: str, body: Any, *, batch_limit: int, budget_s: float,
         per_row = sum(_per_row(e.get("strategy"), e.get("options"), m) for e in entries if isinstance(e, dict))
     else:
         per_row = _per_row(body.get("strategy"), body.get("options"), m)
+    if kind == "sequence":
+        per_row = sequence_step_s(per_row, body.get("horizon"), body.get("strategy"))
     seconds = FIXED_S + rows * per_row + (HOLD_EXTRA_S if kind == "hold" else 0.0)
     if seconds > budget_s:
         what = f"{rows} row{'s' if rows != 1 else ''}" + (f" on a {m}-muscle model" if m != REFERENCE_MUSCLES else "")

@@ -13,8 +13,9 @@ sparse QP over every step, :mod:`._whole`). ``min_activation`` takes hysteresis 
 """
 
 from ._box import LIMIT_CODES, LIMITS
+from ._cost import sequence_step_s
 from ._sequence import SEQUENCE_STRATEGIES, SequenceResult, SequenceState, allocate_sequence, start_sequence
-from ._settings import ACTIVATION_PRESETS, HORIZONS, TemporalSettings, parse_activation, parse_settings
+from ._settings import ACTIVATION_PRESETS, HORIZONS, SMOOTHING_MAX, TemporalSettings, parse_activation, parse_settings
 from ._whole import WHOLE_BACKENDS, WHOLE_MAX_STEPS
 
 __all__ = [
@@ -26,10 +27,12 @@ __all__ = [
     "LIMITS",
     "LIMIT_CODES",
     "HORIZONS",
+    "SMOOTHING_MAX",
     "ACTIVATION_PRESETS",
     "TemporalSettings",
     "parse_settings",
     "parse_activation",
     "WHOLE_BACKENDS",
     "WHOLE_MAX_STEPS",
+    "sequence_step_s",
 ]

@@ -14,6 +14,16 @@ messages; docs/streaming.md has a client):
   "residual_torque": [[…], …], "residual_norm": [...], "status": [...]}`` (rows in the order sent,
   tension columns in the order of ``muscles``).
 * ``{"type": "close"}`` → the server closes the connection (code 1000).
+* temporal sessions: a config with ``"temporal": {"smoothing": ρ, "rate_limit_N_per_s": …,
+  "activation_ms": …}`` (as POST /v1/allocate/sequence; strategy ``nonnegative_qp``) and optionally
+  ``"dt_s"`` makes the connection a causal sequence: each sample carries ``"time_s"`` (or each block
+  ``"times_s"``) unless the config gave ``dt_s``, every answer continues from the last forces of the
+  previous one (the library's ``allocate_sequence`` with state, so the answers are those of one call
+  over all samples), and carries ``"limits"`` ({muscle: rate | activation | upper | lower}) and
+  ``"switched"``. ``{"type": "reset"}`` → ``{"type": "reset", "seq": k}`` forgets the state (the next
+  sample starts from its own static answer). **A bad sample does not advance the state**: a message
+  answered with an error (invalid fields, a time not after the last one, …) leaves the forces, the
+  time and the warm start as they were, so the next good sample continues from the last good one.
 
 Messages are text frames (binary frames are read as UTF-8 JSON too); answers are text frames.
 
@@ -59,18 +69,20 @@ STREAM_BLOCK_ROWS = 1000
 #: Largest estimated CPU time of one block, s: a session shares its worker's event loop with others.
 STREAM_BLOCK_S = 0.25
 #: Fields a config message may set (those of a batch request that are not per row).
-CONFIG_FIELDS = ("strategy", "options", "model", "eye")
+CONFIG_FIELDS = ("strategy", "options", "model", "eye", "temporal", "dt_s")
 
 log = logging.getLogger("service.errors")
 
 
 class _Session:
-    def __init__(self, default_model: str, batch_limit: int, batch: TypeAdapter) -> None:
-        self.batch = batch  # the app's batch request schema (generated from the strategy registry)
+    def __init__(self, default_model: str, batch_limit: int, batch: TypeAdapter, sequence: TypeAdapter) -> None:
+        self.batch = batch
+        self.sequence = sequence  # the app's batch request schema (generated from the strategy registry)
         self.config: dict[str, Any] = {}
         self.close_on_error = False
         self.default_model = default_model
         self.batch_limit = batch_limit
+        self.state: Any = None  # the causal sequence of a temporal session
 
     def configure(self, msg: dict[str, Any]) -> dict[str, Any]:
         unknown = sorted(set(msg) - set(CONFIG_FIELDS) - {"type", "close_on_error", "id"})
@@ -81,16 +93,25 @@ class _Session:
         if not isinstance(policy, bool):
             raise InputError("close_on_error", "must be true or false")
         config = {k: msg[k] for k in CONFIG_FIELDS if k in msg}
+        temporal = "temporal" in config or "dt_s" in config
         # Validated now (with a stand-in torque), so a bad config is reported here, not on every sample.
-        req = self._validate({**config, "torques": [[0.0, 0.0, 0.0]]})
+        req = self._validate({**config, "torques": [[0.0, 0.0, 0.0]]}, temporal)
         model = adapter.model_for(req.model, req.eye, self.default_model)
-        self.config, self.close_on_error = config, policy
-        return {"strategy": req.strategy, "model": model.name, "eye": model.eye, "muscles": list(model.muscles),
-                "close_on_error": policy}
+        state = adapter.start_stream_sequence(req, req.temporal, model) if temporal else None
+        self.config, self.close_on_error, self.state = config, policy, state
+        out = {"strategy": req.strategy, "model": model.name, "eye": model.eye, "muscles": list(model.muscles),
+               "close_on_error": policy}
+        if temporal:
+            out["temporal"] = state.settings.to_dict(model.muscles)
+        return out
 
-    def _validate(self, data: dict[str, Any]) -> Any:
+    def reset(self) -> None:
+        if self.state is not None:
+            self.state.reset()
+
+    def _validate(self, data: dict[str, Any], temporal: bool = False) -> Any:
         try:
-            return self.batch.validate_python(data)
+            return (self.sequence if temporal else self.batch).validate_python(data)
         except Exception as exc:
             errors = getattr(exc, "errors", None)
             if errors is None:
@@ -102,10 +123,14 @@ class _Session:
     def block(self, msg: dict[str, Any]) -> tuple[Any, Any]:
         """A sample or block message → (validated batch request, cost); raises a 4xx-kind error."""
         if "torque" in msg:
-            extra = sorted(set(msg) - {"torque", "gaze", "id", "type"})
+            allowed = {"torque", "gaze", "id", "type"} | ({"time_s"} if self.state is not None else set())
+            extra = sorted(set(msg) - allowed)
             if extra:
-                raise InputError(extra[0], "is not a sample field (a sample is {torque, gaze, id})")
+                raise InputError(extra[0], "is not a sample field (a sample is {torque, gaze, id}"
+                                 + (", time_s in a temporal session)" if self.state is not None else ")"))
             data: dict[str, Any] = {**self.config, "torques": [msg["torque"]]}
+            if "time_s" in msg:
+                data["times_s"] = [msg["time_s"]]
             gaze = msg.get("gaze")
             if isinstance(gaze, list):
                 data["gazes_deg"] = [gaze]
@@ -120,11 +145,13 @@ class _Session:
         else:
             raise InputError("body", "a message is a sample {torque, gaze}, a block {torques, gazes_deg}, "
                                      "{type: config, …} or {type: close}")
-        cost = estimate("batch", data, batch_limit=self.batch_limit, budget_s=STREAM_BLOCK_S,
+        cost = estimate("sequence" if self.state is not None else "batch", data, batch_limit=self.batch_limit, budget_s=STREAM_BLOCK_S,
                         limit_name="per stream block; send smaller blocks or POST /v1/allocate/batch")
-        return self._validate(data), cost
+        return self._validate(data, self.state is not None), cost
 
     def solve(self, req: Any) -> dict[str, Any]:
+        if self.state is not None:
+            return adapter.stream_sequence_block(req, self.state)
         b = adapter._batch(req.torques, req.strategy, req.options,
                            adapter.model_for(req.model, req.eye, self.default_model),
                            req.gaze, req.gazes, req.gazes_deg)
@@ -142,6 +169,14 @@ def _batch_adapter(app: Any) -> TypeAdapter:
     ta = getattr(app.state, "stream_batch_adapter", None)
     if ta is None:
         ta = app.state.stream_batch_adapter = TypeAdapter(app.state.request_schemas.batch)
+    return ta
+
+
+def _sequence_adapter(app: Any) -> TypeAdapter:
+    """A validator for the app's sequence request schema (temporal sessions), built once per app."""
+    ta = getattr(app.state, "stream_sequence_adapter", None)
+    if ta is None:
+        ta = app.state.stream_sequence_adapter = TypeAdapter(app.state.request_schemas.sequence)
     return ta
 
 
@@ -180,7 +215,8 @@ async def stream(websocket: WebSocket) -> None:
             await websocket.close(code=1008, reason="unauthorized: send 'Authorization: Bearer <API_TOKEN>'")
         return
     await websocket.accept()
-    session = _Session(settings.default_model, settings.batch_limit, _batch_adapter(websocket.app))
+    session = _Session(settings.default_model, settings.batch_limit, _batch_adapter(websocket.app),
+                       _sequence_adapter(websocket.app))
     seq = -1
     try:
         while True:
@@ -205,9 +241,13 @@ async def stream(websocket: WebSocket) -> None:
                     return
                 if kind == "config":
                     out = {"type": "config", "seq": seq, **session.configure(msg)}
+                elif kind == "reset":
+                    session.reset()
+                    out = {"type": "reset", "seq": seq, "id": mid}
                 elif kind not in (None, "sample", "block"):
                     raise InputError("type", f"unknown message type {str(kind)[:40]!r} (valid choices: config, "
-                                             "sample, block, close)", ["config", "sample", "block", "close"])
+                                             "sample, block, reset, close)",
+                                     ["config", "sample", "block", "reset", "close"])
                 else:
                     req, cost = session.block(msg)
                     result = session.solve(req) if cost.inline else await anyio.to_thread.run_sync(session.solve, req)
@@ -217,6 +257,9 @@ async def stream(websocket: WebSocket) -> None:
                                "tensions": dict(zip(names, result["tensions"][0].tolist())),
                                "residual_torque": result["residual_torque"][0],
                                "residual_norm": result["residual_norm"][0], "status": result["status"][0]}
+                        if "limits" in result:
+                            out["limits"] = result["limits"][0]
+                            out["switched"] = result["switched"][0]
                     else:
                         out = {"type": "block", "seq": seq, "id": mid, **result}
             except (RequestValidationError, AllocatorError, ServiceError, Exception) as exc:

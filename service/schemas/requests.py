@@ -18,6 +18,7 @@ from typing import Any, Literal
 from pydantic import Field, create_model
 
 from allocator.formulations import DEFAULT_STRATEGY, STRATEGIES, Strategy
+from allocator.temporal import SEQUENCE_STRATEGIES
 
 from .allocate import AllocateFields
 from .batch import BatchFields
@@ -25,6 +26,7 @@ from .common import RequestModel, generated, tagged_union
 from .compare import MAX_COMPARE_STRATEGIES, CompareEntryFields, CompareFields
 from .hold import HoldFields
 from .options import options_model
+from .sequence import SequenceFields
 
 __all__ = ["RequestSchemas", "request_schemas", "strategy_union"]
 
@@ -39,6 +41,7 @@ class RequestSchemas:
     batch: Any
     compare: type[RequestModel]
     hold: Any
+    sequence: Any = None
 
 
 def strategy_union(base: type[RequestModel], suffix: str, classes: tuple[type[Strategy], ...], default: str | None,
@@ -85,6 +88,9 @@ def _build(classes: tuple[type[Strategy], ...]) -> RequestSchemas:
     batch, _ = strategy_union(BatchFields, "Batch", classes, default, "Allocate a batch of torques")
     hold, _ = strategy_union(HoldFields, "Hold", classes, default, "Hold a gaze")
     entry, members = strategy_union(CompareEntryFields, "Entry", classes, None, "One compare entry")
+    seq_classes = tuple(c for c in classes if c.name in SEQUENCE_STRATEGIES)
+    sequence = strategy_union(SequenceFields, "Sequence", seq_classes, default if default in SEQUENCE_STRATEGIES
+                              else None, "Allocate a time series of torques")[0] if seq_classes else None
     every: Callable[[], list[Any]] = lambda: [m(strategy=n) for n, m in members.items()]  # noqa: E731
     compare = generated(create_model(
         "CompareRequest",
@@ -96,4 +102,5 @@ def _build(classes: tuple[type[Strategy], ...]) -> RequestSchemas:
             "default options).",
         )),
     ))
-    return RequestSchemas(strategies=names, default=default, allocate=allocate, batch=batch, compare=compare, hold=hold)
+    return RequestSchemas(strategies=names, default=default, allocate=allocate, batch=batch, compare=compare, hold=hold,
+                          sequence=sequence)

@@ -1,0 +1,109 @@
+"""POST /v1/allocate/sequence and temporal /v1/stream sessions: the library's answers, over a real
+uvicorn and TestClient; the state across messages, after a reset and after a bad sample."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from websockets.sync.client import connect
+
+from allocator.temporal import allocate_sequence
+
+from ..allocator.temporal.sequences import pursuit, saccade
+from .conftest import make_client
+
+TEMPORAL = {"smoothing": 2.0, "rate_limit_N_per_s": 25.0, "activation_ms": "upat"}
+
+
+@pytest.fixture(scope="module")
+def client():
+    with make_client() as c:
+        yield c
+
+
+def test_post_sequence_is_the_library_answer(client):
+    T, gz, t = saccade(3, N=60)
+    r = client.post("/v1/allocate/sequence", json={"torques": T.tolist(), "gazes_deg": gz.tolist(),
+                                                   "times_s": t.tolist(), "temporal": TEMPORAL})
+    assert r.status_code == 200, r.text
+    d = r.json()
+    lib = allocate_sequence(T, gazes=gz, times_s=t, **TEMPORAL)
+    np.testing.assert_allclose(np.array(d["forces"]), lib.forces, rtol=0, atol=1e-12)
+    assert d["status"] == lib.status.tolist() and d["switches"] == lib.switches
+    assert d["limits"] == lib.to_dict()["limits"]
+    w = client.post("/v1/allocate/sequence", json={"torques": T[:30].tolist(), "gazes_deg": gz[:30].tolist(),
+                                                   "dt_s": 1e-3, "temporal": {"smoothing": 1.0}, "horizon": "whole"})
+    assert w.status_code == 200, w.text
+    assert w.json()["horizon"] == "whole"
+
+
+@pytest.mark.parametrize("body,field", [
+    ({"torques": [[0, 0, 1]] * 3, "temporal": {"rate_limit_N_per_s": 5.0}}, "times_s"),
+    ({"torques": [[0, 0, 1]] * 3, "times_s": [0, 0.001, 0.001]}, "times_s[2]"),
+    ({"torques": [[0, 0, 1]] * 3, "strategy": "pseudo_inverse"}, "strategy"),
+    ({"torques": [[0, 0, 1]] * 3, "temporal": {"smoothing": -1}}, "temporal.smoothing"),
+])
+def test_bad_sequences_are_4xx_naming_the_field(client, body, field):
+    r = client.post("/v1/allocate/sequence", json=body)
+    assert 400 <= r.status_code < 500, r.text
+    assert field in r.text
+
+
+def _run_stream(send_text, recv_text, T, gz, t):
+    """Config, then: sample 0, a bad sample, a block 1–29, a sample with a time not after the last,
+    samples 30–34, a block 35–59; returns the good answers' tensions in order and the error count."""
+    send = lambda m: send_text(json.dumps(m))  # noqa: E731
+    recv = lambda: json.loads(recv_text())  # noqa: E731
+    send({"type": "config", "temporal": TEMPORAL})
+    cfg = recv()
+    assert cfg["type"] == "config" and cfg["temporal"]["smoothing"] == 2.0, cfg
+    rows, errors = [], 0
+    send({"torque": T[0].tolist(), "gaze": gz[0].tolist(), "time_s": t[0]})
+    send({"torque": [1, 2], "time_s": t[1]})  # bad: must not advance the state
+    send({"torques": T[1:30].tolist(), "gazes_deg": gz[1:30].tolist(), "times_s": t[1:30].tolist()})
+    send({"torque": T[30].tolist(), "gaze": gz[30].tolist(), "time_s": t[29]})  # bad: not after the last time
+    for k in range(30, 35):
+        send({"torque": T[k].tolist(), "gaze": gz[k].tolist(), "time_s": t[k]})
+    send({"torques": T[35:].tolist(), "gazes_deg": gz[35:].tolist(), "times_s": t[35:].tolist()})
+    for _ in range(10):
+        m = recv()
+        if m["type"] == "error":
+            errors += 1
+        elif m["type"] == "sample":
+            rows.append([m["tensions"][k] for k in ("LR", "MR", "SR", "IR", "SO", "IO")])
+        else:
+            rows.extend(m["tensions"])
+    send({"type": "reset"})
+    assert recv()["type"] == "reset"
+    send({"torques": T[:20].tolist(), "gazes_deg": gz[:20].tolist(), "times_s": t[:20].tolist()})
+    after = recv()
+    return np.array(rows), errors, np.array(after["tensions"])
+
+
+def _check(rows, errors, after, T, gz, t):
+    lib = allocate_sequence(T, gazes=gz, times_s=t, **TEMPORAL)
+    assert errors == 2
+    np.testing.assert_allclose(rows, lib.batch.tensions, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(after, lib.batch.tensions[:20], rtol=0, atol=1e-12)
+
+
+def test_stream_sessions_continue_the_library_sequence(client):
+    T, gz, t = pursuit(8, N=60)
+    with client.websocket_connect("/v1/stream") as ws:
+        _check(*_run_stream(ws.send_text, ws.receive_text, T, gz, t), T, gz, t)
+
+
+def test_stream_sessions_on_a_real_server(live_server):
+    T, gz, t = saccade(12, N=60)
+    url = live_server.url.replace("http://", "ws://") + "/v1/stream"
+    with connect(url, additional_headers=live_server.headers, open_timeout=30) as ws:
+        _check(*_run_stream(ws.send, lambda: ws.recv(timeout=60), T, gz, t), T, gz, t)
+
+
+def test_a_temporal_config_takes_only_the_bounded_qp(client):
+    with client.websocket_connect("/v1/stream") as ws:
+        ws.send_text(json.dumps({"type": "config", "strategy": "min_activation", "temporal": {"smoothing": 1}}))
+        m = json.loads(ws.receive_text())
+        assert m["type"] == "error" and "nonnegative_qp" in m["message"]
