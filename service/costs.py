@@ -22,6 +22,7 @@ from typing import Any
 
 from allocator import AllocatorError
 from allocator.formulations import DEFAULT_STRATEGY, STRATEGIES, Strategy
+from allocator.temporal import sequence_cost
 
 from .errors import BatchTooLarge, InputError
 
@@ -114,7 +115,7 @@ def estimate(kind: str, body: Any, *, batch_limit: int, budget_s: float, memory_
     if not isinstance(body, dict):
         return Estimate(*strategy_cost(None, None, 1, BUNDLED_MUSCLES), 1, BUNDLED_MUSCLES)
     m = _muscles(body)
-    if kind in ("batch", "compare"):
+    if kind in ("batch", "compare", "sequence"):
         rows = max(1, _len(body.get("torques")))
         if rows > batch_limit:
             raise BatchTooLarge(
@@ -135,7 +136,7 @@ def estimate(kind: str, body: Any, *, batch_limit: int, budget_s: float, memory_
         solve_b = max(c[1] for c in costs)
         n_entries = len(entries)
     else:
-        solve_s, solve_b = strategy_cost(body.get("strategy"), body.get("options"), rows, m)
+        solve_s, solve_b = _solve_cost(kind, body, body, rows, m)
         n_entries = 1
     seconds = solve_s + rows * SERVICE_ROW_S * n_entries + (HOLD_EXTRA_S if kind == "hold" else 0.0)
     peak = solve_b + service_bytes(kind, rows, m, n_entries)
@@ -167,22 +168,31 @@ def _entries(kind: str, body: dict[str, Any]) -> list[dict[str, Any]]:
     return [x if isinstance(x, dict) else {} for x in e]
 
 
+def _solve_cost(kind: str, body: dict[str, Any], entry: dict[str, Any], rows: int, m: int) -> tuple[float, int]:
+    """(CPU s, peak bytes) of one entry's solve: the strategy's declaration, through the temporal
+    allocation's own (:func:`allocator.temporal.sequence_cost`) for a sequence."""
+    c = strategy_cost(entry.get("strategy"), entry.get("options"), rows, m)
+    if kind == "sequence":
+        return sequence_cost(*c, rows, m, body.get("horizon"))
+    return c
+
+
 def _seconds(kind: str, body: dict[str, Any], rows: int, m: int) -> float:
     es = _entries(kind, body)
-    return (sum(strategy_cost(e.get("strategy"), e.get("options"), rows, m)[0] for e in es)
+    return (sum(_solve_cost(kind, body, e, rows, m)[0] for e in es)
             + rows * SERVICE_ROW_S * len(es) + (HOLD_EXTRA_S if kind == "hold" else 0.0))
 
 
 def _bytes(kind: str, body: dict[str, Any], rows: int, m: int) -> int:
     es = _entries(kind, body)
-    return (max(strategy_cost(e.get("strategy"), e.get("options"), rows, m)[1] for e in es)
+    return (max(_solve_cost(kind, body, e, rows, m)[1] for e in es)
             + service_bytes(kind, rows, m, len(es)))
 
 
 def _hint(kind: str, body: dict[str, Any], rows: int, m: int, fits: Any) -> str:
     """How many rows would fit (bisection over the declarations: they grow with rows), or what else to do."""
     lo, hi = 0, rows
-    if kind in ("batch", "compare") and rows > 1:
+    if kind in ("batch", "compare", "sequence") and rows > 1:
         while lo < hi:
             mid = (lo + hi + 1) // 2
             if fits(mid):

@@ -171,16 +171,14 @@ class Recruitment(Strategy):
 
         * polynomial: Newton on the 3-D dual per row, a cvxpy reference solve for the rows it leaves
           open (more of them at large p and tiny torques): 0.4 ms × p per row at six muscles, × (n/6)²;
-        * linear / min_max: the dual-driven candidates, then the full vertex enumeration of
-          :mod:`._recruitment_lp` for the rows they leave open (unattainable torques): C(n, 3)·2ⁿ⁻³ or
-          C(n, 2)·(3ⁿ⁻² − 2ⁿ⁻²) candidates per row, every one kept until the tie-break
-          (``lp_candidates``): 2 µs and (n + 3) floats per candidate and row, per chunk of rows;
-          beyond ~12 muscles that is minutes and gigabytes, which the service's budgets refuse;
-        * backend cvxpy: one reference solve per row (10 ms at six muscles).
-
+        * linear / min_max up to ``ENUMERATE_MAX`` muscles: the dual-driven candidates, then the full
+          vertex enumeration of :mod:`._recruitment_lp` for the rows they leave open (unattainable
+          torques): C(n, 3)·2ⁿ⁻³ or C(n, 2)·(3ⁿ⁻² − 2ⁿ⁻²) candidates per row, every one kept until the
+          tie-break (``lp_candidates``): 2 µs and (n + 3) floats per candidate and row, per chunk of rows;
         * linear / min_max beyond ``ENUMERATE_MAX`` muscles: HiGHS per row plus the daqp tie-break
           (:mod:`._recruitment_highs`), 90–240 ms per row measured under load for 7–16 muscles
-          (``python -m benchmarks.recruitment --muscles``), priced at ``HIGHS_ROW_S``; under 1 MB.
+          (``python -m benchmarks.recruitment --muscles``), priced at ``HIGHS_ROW_S``; under 1 MB;
+        * backend cvxpy: one reference solve per row (10 ms at six muscles).
 
         Constants from benchmarks/costs.py (measured under load, rounded up)."""
         n = n_muscles

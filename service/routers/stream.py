@@ -14,6 +14,16 @@ messages; docs/streaming.md has a client):
   "residual_torque": [[…], …], "residual_norm": [...], "status": [...]}`` (rows in the order sent,
   tension columns in the order of ``muscles``).
 * ``{"type": "close"}`` → the server closes the connection (code 1000).
+* temporal sessions: a config with ``"temporal": {"smoothing": ρ, "rate_limit_N_per_s": …,
+  "activation_ms": …}`` (as POST /v1/allocate/sequence; strategy ``nonnegative_qp``) and optionally
+  ``"dt_s"`` makes the connection a causal sequence: each sample carries ``"time_s"`` (or each block
+  ``"times_s"``) unless the config gave ``dt_s``, every answer continues from the last forces of the
+  previous one (the library's ``allocate_sequence`` with state, so the answers are those of one call
+  over all samples), and carries ``"limits"`` ({muscle: rate | activation | upper | lower}) and
+  ``"switched"``. ``{"type": "reset"}`` → ``{"type": "reset", "seq": k}`` forgets the state (the next
+  sample starts from its own static answer). **A bad sample does not advance the state**: a message
+  answered with an error (invalid fields, a time not after the last one, …) leaves the forces, the
+  time and the warm start as they were, so the next good sample continues from the last good one.
 
 Messages are text frames (binary frames are read as UTF-8 JSON too); answers are text frames.
 
@@ -71,21 +81,23 @@ fallback = APIRouter()
 #: Most rows in one block message (a second of a 1 kHz tracker).
 STREAM_BLOCK_ROWS = 1000
 #: Fields a config message may set (those of a batch request that are not per row).
-CONFIG_FIELDS = ("strategy", "options", "model", "eye")
+CONFIG_FIELDS = ("strategy", "options", "model", "eye", "temporal", "dt_s")
 
 log = logging.getLogger("service.errors")
 
 
 class _Session:
-    def __init__(self, default_model: str, batch_limit: int, batch: TypeAdapter, budget_s: float,
-                 memory_budget_bytes: int | None = None) -> None:
+    def __init__(self, default_model: str, batch_limit: int, batch: TypeAdapter, sequence: TypeAdapter,
+                 budget_s: float, memory_budget_bytes: int | None = None) -> None:
         self.batch = batch  # the app's batch request schema (generated from the strategy registry)
+        self.sequence = sequence  # the app's sequence request schema (temporal sessions)
         self.config: dict[str, Any] = {}
         self.close_on_error = False
         self.default_model = default_model
         self.batch_limit = batch_limit
         self.budget_s = budget_s
         self.memory_budget_bytes = memory_budget_bytes
+        self.state: Any = None  # the causal sequence of a temporal session
 
     def configure(self, msg: dict[str, Any]) -> dict[str, Any]:
         unknown = sorted(set(msg) - set(CONFIG_FIELDS) - {"type", "close_on_error", "id"})
@@ -97,16 +109,25 @@ class _Session:
             raise InputError("close_on_error", "must be true or false")
         config = {k: msg[k] for k in CONFIG_FIELDS if k in msg}
         # An inline model is read once here, not re-sent with every sample; its cost is the blocks'.
+        temporal = "temporal" in config or "dt_s" in config
         # Validated now (with a stand-in torque), so a bad config is reported here, not on every sample.
-        req = self._validate({**config, "torques": [[0.0, 0.0, 0.0]]})
+        req = self._validate({**config, "torques": [[0.0, 0.0, 0.0]]}, temporal)
         model = adapter.model_for(req.model, req.eye, self.default_model)
-        self.config, self.close_on_error = config, policy
-        return {"strategy": req.strategy, "model": model.name, "eye": model.eye, "muscles": list(model.muscles),
-                "close_on_error": policy}
+        state = adapter.start_stream_sequence(req, req.temporal, model) if temporal else None
+        self.config, self.close_on_error, self.state = config, policy, state
+        out = {"strategy": req.strategy, "model": model.name, "eye": model.eye, "muscles": list(model.muscles),
+               "close_on_error": policy}
+        if temporal:
+            out["temporal"] = state.settings.to_dict(model.muscles)
+        return out
 
-    def _validate(self, data: dict[str, Any]) -> Any:
+    def reset(self) -> None:
+        if self.state is not None:
+            self.state.reset()
+
+    def _validate(self, data: dict[str, Any], temporal: bool = False) -> Any:
         try:
-            return self.batch.validate_python(data)
+            return (self.sequence if temporal else self.batch).validate_python(data)
         except Exception as exc:
             errors = getattr(exc, "errors", None)
             if errors is None:
@@ -118,10 +139,14 @@ class _Session:
     def block(self, msg: dict[str, Any]) -> tuple[Any, Any]:
         """A sample or block message → (validated batch request, cost); raises a 4xx-kind error."""
         if "torque" in msg:
-            extra = sorted(set(msg) - {"torque", "gaze", "id", "type"})
+            allowed = {"torque", "gaze", "id", "type"} | ({"time_s"} if self.state is not None else set())
+            extra = sorted(set(msg) - allowed)
             if extra:
-                raise InputError(extra[0], "is not a sample field (a sample is {torque, gaze, id})")
+                raise InputError(extra[0], "is not a sample field (a sample is {torque, gaze, id}"
+                                 + (", time_s in a temporal session)" if self.state is not None else ")"))
             data: dict[str, Any] = {**self.config, "torques": [msg["torque"]]}
+            if "time_s" in msg:
+                data["times_s"] = [msg["time_s"]]
             gaze = msg.get("gaze")
             if isinstance(gaze, list):
                 data["gazes_deg"] = [gaze]
@@ -136,10 +161,11 @@ class _Session:
         else:
             raise InputError("body", "a message is a sample {torque, gaze}, a block {torques, gazes_deg}, "
                                      "{type: config, …} or {type: close}")
-        cost = estimate("batch", data, batch_limit=self.batch_limit, budget_s=self.budget_s,
-                        memory_budget_bytes=self.memory_budget_bytes,
+        temporal = self.state is not None
+        cost = estimate("sequence" if temporal else "batch", data, batch_limit=self.batch_limit,
+                        budget_s=self.budget_s, memory_budget_bytes=self.memory_budget_bytes,
                         limit_name="COST_BUDGET_S per stream block", memory_limit_name="MEMORY_BUDGET_BYTES per stream block")
-        return self._validate(data), cost
+        return self._validate(data, temporal), cost
 
 
 def _batch_adapter(app: Any) -> TypeAdapter:
@@ -147,6 +173,14 @@ def _batch_adapter(app: Any) -> TypeAdapter:
     ta = getattr(app.state, "stream_batch_adapter", None)
     if ta is None:
         ta = app.state.stream_batch_adapter = TypeAdapter(app.state.request_schemas.batch)
+    return ta
+
+
+def _sequence_adapter(app: Any) -> TypeAdapter:
+    """A validator for the app's sequence request schema (temporal sessions), built once per app."""
+    ta = getattr(app.state, "stream_sequence_adapter", None)
+    if ta is None:
+        ta = app.state.stream_sequence_adapter = TypeAdapter(app.state.request_schemas.sequence)
     return ta
 
 
@@ -224,7 +258,7 @@ async def stream(websocket: WebSocket) -> None:
         return
     await websocket.accept()
     session = _Session(settings.default_model, settings.batch_limit, _batch_adapter(websocket.app),
-                       settings.cost_budget_s, settings.memory_budget_bytes)
+                       _sequence_adapter(websocket.app), settings.cost_budget_s, settings.memory_budget_bytes)
     seq = -1
     try:
         while True:
@@ -252,19 +286,30 @@ async def stream(websocket: WebSocket) -> None:
                     return
                 if kind == "config":
                     out = {"type": "config", "seq": seq, "id": mid, **session.configure(msg)}
+                elif kind == "reset":
+                    session.reset()
+                    out = {"type": "reset", "seq": seq, "id": mid}
                 elif kind not in (None, "sample", "block"):
                     raise InputError("type", f"unknown message type {str(kind)[:40]!r} (valid choices: config, "
-                                             "sample, block, close)", ["config", "sample", "block", "close"])
+                                             "sample, block, reset, close)",
+                                     ["config", "sample", "block", "reset", "close"])
                 else:
                     req, cost = session.block(msg)
                     # Cheap blocks on the loop; the rest in a solver process, with the HTTP timeout and cap.
-                    result = await solver_for(websocket, cost)(adapter.allocate_block, req, settings.default_model)
+                    solver = solver_for(websocket, cost)
+                    if session.state is None:
+                        result = await solver(adapter.allocate_block, req, settings.default_model)
+                    else:  # the state travels with the block and comes back advanced (kept only on success)
+                        result, session.state = await solver(adapter.stream_sequence_block, req, session.state)
                     if "torque" in msg:
                         names = result["muscles"]
                         out = {"type": "sample", "seq": seq, "id": mid,
                                "tensions": dict(zip(names, result["tensions"][0].tolist())),
                                "residual_torque": result["residual_torque"][0],
                                "residual_norm": result["residual_norm"][0], "status": result["status"][0]}
+                        if "limits" in result:
+                            out["limits"] = result["limits"][0]
+                            out["switched"] = result["switched"][0]
                     else:
                         out = {"type": "block", "seq": seq, "id": mid, **result}
             except (RequestValidationError, AllocatorError, ServiceError, Exception) as exc:

@@ -86,24 +86,29 @@ def inline(n):
 
 
 def test_combinatorial_methods_are_priced_by_their_growth():
-    """min_activation's support enumeration (2ⁿ supports) and recruitment's vertex enumeration
-    (C(n, 2)·3ⁿ⁻², C(n, 3)·2ⁿ⁻³) grow exponentially with the muscle count, in time and memory."""
+    """min_activation's support enumeration (2ⁿ supports) grows exponentially with the muscle count;
+    recruitment's linear / min_max enumerate vertices up to six muscles and go to HiGHS per row beyond
+    (90–240 ms per row measured for 7–16 muscles, under 1 MB), so issue 21's measured cases — 2 rows of
+    linear on 16 muscles took 18 s and 1.4 GB by enumeration — are priced as what runs now."""
     six = cost("allocate", {"torque": T, "strategy": "min_activation"})
     nine = cost("allocate", {"torque": T, "strategy": "min_activation", "model": inline(9)})
     assert six.inline and not nine.inline and nine.seconds > 100 * six.seconds
-    mm = [cost("batch", {"torques": [T] * 2, "strategy": "recruitment", "options": {"criterion": "min_max"},
-                         "model": inline(n)}) for n in (6, 8, 10, 12)]
-    assert all(b.seconds > 5 * a.seconds and b.peak_bytes > 5 * a.peak_bytes for a, b in zip(mm[1:], mm[2:]))
-    # The measured cases of issue 21: 2 rows of linear on 16 muscles (18 s, 1.4 GB), min_max on 13 (2.2 GB).
-    lin16 = cost("batch", {"torques": [T] * 2, "strategy": "recruitment", "options": {"criterion": "linear"},
-                           "model": inline(16)})
-    assert lin16.seconds > 10 and lin16.peak_bytes > 1 << 30
+    for criterion in ("min_max", "linear"):
+        enum6 = cost("batch", {"torques": [T] * 2, "strategy": "recruitment", "options": {"criterion": criterion}})
+        highs = [cost("batch", {"torques": [T] * rows, "strategy": "recruitment", "options": {"criterion": criterion},
+                                "model": inline(n)}) for n in (8, 12, 16) for rows in (2, 20)]
+        assert not enum6.inline and all(not h.inline for h in highs)
+        for two, twenty in zip(highs[::2], highs[1::2]):
+            assert two.seconds >= 2 * 0.09 and twenty.seconds >= 20 * 0.09  # at least the measured per-row time
+            assert twenty.seconds > 5 * two.seconds  # per row: linear in rows
+            assert two.peak_bytes < 64 << 20
 
 
 def test_the_memory_budget_refuses_with_the_limit_named():
-    body = {"torques": [T] * 2, "strategy": "recruitment", "options": {"criterion": "min_max"}, "model": inline(13)}
+    # min_max's vertex enumeration keeps every candidate of a chunk of rows until the tie-break.
+    body = {"torques": [T] * 100_000, "strategy": "recruitment", "options": {"criterion": "min_max"}}
     with pytest.raises(OverBudget, match=r"MiB of memory.*MEMORY_BUDGET_BYTES") as info:
-        estimate("batch", body, batch_limit=10**9, budget_s=1e9, memory_budget_bytes=1 << 30)
+        estimate("batch", body, batch_limit=10**9, budget_s=1e9, memory_budget_bytes=512 << 20)
     assert info.value.status_code == 422
     many = {"torques": [T] * 200_000, "strategy": "pseudo_inverse"}
     with pytest.raises(OverBudget, match=r"send at most \d+ rows") as info:

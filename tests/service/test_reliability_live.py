@@ -142,29 +142,30 @@ def test_parallel_recruitment_allocates_left_eye_do_not_stall_the_loop(server):
     assert main1 - main0 < 1.5
 
 
-@pytest.mark.parametrize("n, options, words", [
-    (12, {"criterion": "min_max"}, "COST_BUDGET_S"),
-    (16, {"criterion": "linear"}, "MEMORY_BUDGET_BYTES|COST_BUDGET_S"),
-    (13, {"criterion": "min_max"}, "MEMORY_BUDGET_BYTES|COST_BUDGET_S"),
-])
-def test_inline_models_whose_enumeration_explodes_are_refused_before_solving(server, n, options, words):
-    import re
-
-    model = model_of(n)
-    body = {"torque": [0, 0, 300], "strategy": "recruitment", "options": options, "model": model}
-    with httpx.Client(base_url=server.url, headers=server.headers, timeout=60) as c:
-        t0 = time.monotonic()
-        r = c.post("/v1/allocate", json=body)
-        assert r.status_code == 422 and r.json()["error"] == "over_cost_budget", r.text
-        assert re.search(words, r.json()["message"])
-        assert time.monotonic() - t0 < 30  # refused, not solved (the solve would take 10 s to minutes)
+@pytest.mark.parametrize("n, options", [(12, {"criterion": "min_max"}), (16, {"criterion": "linear"})])
+def test_inline_models_that_once_exploded_are_solved_off_the_loop(server, n, options):
+    """Issue 21 measured 9.6 s (12 muscles, min_max) and 18 s / 1.4 GB (16, linear) by vertex
+    enumeration on the event loop. Beyond six muscles recruitment's LPs now go to HiGHS per row: the
+    request is answered, in a solver process, with /healthz served throughout; a stream block too big
+    for COST_BUDGET_S at that price is refused before it runs."""
+    body = {"torque": [0, 0, 300], "strategy": "recruitment", "options": options, "model": model_of(n)}
+    main0, kids0 = _cpu(server)
+    with Healthz(server.url) as hz:
+        (code, out, _), = _post_all(server, [("/v1/allocate", body)], 1)
+    main1, kids1 = _cpu(server)
+    assert code == 200 and out["status"] in ("optimal", "unattainable"), out
+    assert kids1 - kids0 > main1 - main0
+    assert hz.failures == 0 and hz.worst < HEALTHZ_BOUND_S, hz.worst
     ws_url = server.url.replace("http://", "ws://") + "/v1/stream"
     with connect(ws_url, additional_headers=server.headers, open_timeout=30) as ws:
-        ws.send(json.dumps({"type": "config", "strategy": "recruitment", "options": options, "model": model}))
+        ws.send(json.dumps({"type": "config", "strategy": "recruitment", "options": options, "model": model_of(n)}))
         assert json.loads(ws.recv(timeout=60))["type"] == "config"
-        ws.send(json.dumps({"torque": [0, 0, 300]}))
+        ws.send(json.dumps({"torques": [[0, 0, 300]] * 1000}))
         err = json.loads(ws.recv(timeout=60))
         assert err["type"] == "error" and err["error"] == "over_cost_budget" and "per stream block" in err["message"]
+        ws.send(json.dumps({"torque": [0, 0, 300]}))
+        one = json.loads(ws.recv(timeout=120))
+        assert one["type"] == "sample" and one["status"] == out["status"], one
 
 
 def test_min_activation_on_nine_muscles_runs_in_a_solver_process(server):

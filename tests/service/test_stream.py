@@ -106,7 +106,7 @@ def test_a_block_over_the_row_limit_is_refused_with_the_limit():
         ws.send_json({"torques": [[0.1, 0, 0]] * (STREAM_BLOCK_ROWS + 1)})
         err = ws.receive_json()
         assert err["type"] == "error" and str(STREAM_BLOCK_ROWS) in err["message"]
-        ws.send_json({"torques": [[0.1, 0, 0]] * 50, "strategy": "min_activation", "options": {"method": "milp"}})
+        ws.send_json({"torques": [[0.1, 0, 0]] * 500, "strategy": "min_activation", "options": {"method": "milp"}})
         err = ws.receive_json()
         assert err["error"] == "over_cost_budget", err
         ws.send_json({"torques": [[0.1, 0, 0]] * 3})
