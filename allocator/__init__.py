@@ -9,14 +9,16 @@ modules starting with ``_`` are private and may change without notice):
 * tier 1, here: what a user calls — :func:`allocate`, :func:`allocate_batch`, :func:`strategies`,
   :func:`backends`, :class:`EyeModel`, :func:`bundled_models`, :func:`compare`,
   :func:`attainable_set`, :func:`attainable_margins`, :func:`simulate` (with :func:`primitive_motion`/:func:`gaze_profile`),
-  :func:`hold`, :func:`allocate_with_physiology`, :func:`reproduce`, the result types, the
+  :func:`hold`, :func:`allocate_with_physiology`, :func:`reproduce`, :func:`process_recording` (a tracker
+  recording → muscle force histories, with :class:`RecordingResult`), the result types, the
   :data:`STATUSES` and :data:`GROUPS` choices, and the typed errors;
 * tier 2, public submodules for building on the library: :mod:`allocator.model` (model constants,
   ``resolve_model``, the model-derived default bound), :mod:`allocator.geometry` (gazes, muscle paths),
   :mod:`allocator.problem` (``build_problem``, strategy specs), :mod:`allocator.certify`
   (``kkt_violation``), :mod:`allocator.groups` (Table 4 groups), :mod:`allocator.solvers` (QP backends),
   :mod:`allocator.formulations` (the strategy registry and base class), :mod:`allocator.comparison`,
-  :mod:`allocator.dynamics` (physics), :mod:`allocator.reproduction` (the paper audit).
+  :mod:`allocator.dynamics` (physics), :mod:`allocator.reproduction` (the paper audit),
+  :mod:`allocator.recording` (tracker recordings: readers, processing, outputs).
 """
 
 from ._api import allocate, allocate_batch, backends, strategies
@@ -44,6 +46,7 @@ from .dynamics import (
     primitive_motion,
     simulate,
 )
+from .recording import RecordingResult, process_recording
 from .reproduction import reproduce
 
 __version__ = "0.1.0"
@@ -78,6 +81,9 @@ __all__ = [
     "LoadedAllocation",
     # the paper audit
     "reproduce",
+    # tracker recordings
+    "process_recording",
+    "RecordingResult",
     # errors
     "AllocatorError",
     "GazeError",

@@ -12,6 +12,7 @@ which is a result with status ``unattainable`` and its residual)::
             ├── UnknownStrategyError   the strategy name is not registered
             ├── UnknownBackendError    the backend is not known, or its package failed to import
             └── UnknownMuscleError     a muscle name is not one of the model's muscles
+        └── RecordingError        a tracker recording file is malformed (names the file and line)
 
 A backend that fails on a row is not an exception either: the row is re-solved by the reference
 solver, and a row no solver certifies gets status ``solver_error`` (see ``nonnegative_qp``).
@@ -30,6 +31,7 @@ __all__ = [
     "UnknownStrategyError",
     "UnknownBackendError",
     "UnknownMuscleError",
+    "RecordingError",
 ]
 
 
@@ -91,3 +93,16 @@ class UnknownBackendError(OptionError):
 
 class UnknownMuscleError(OptionError):
     """A muscle name is not one of the model's muscles."""
+
+
+class RecordingError(AllocatorError):
+    """A tracker recording file is malformed or unusable. ``field`` names the file and, for a text file,
+    the line (``"rec.asc, line 12"``); :attr:`line` is that 1-based line number (``None`` when the
+    problem is not on one line)."""
+
+    def __init__(self, field: str, reason: str, choices: Iterable[str] | None = None, line: int | None = None):
+        super().__init__(field, reason, choices)
+        self.line = line
+
+    def renamed(self, field: str) -> AllocatorError:
+        return type(self)(field, self.reason, self.choices, self.line)

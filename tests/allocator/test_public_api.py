@@ -17,7 +17,7 @@ ROOT = Path(__file__).resolve().parents[2]
 PUBLIC_MODULES = (
     "allocator.model", "allocator.geometry", "allocator.problem", "allocator.certify", "allocator.groups",
     "allocator.solvers", "allocator.formulations", "allocator.comparison", "allocator.dynamics",
-    "allocator.reproduction",
+    "allocator.reproduction", "allocator.recording",
 )
 #: What tier 1 must stay: what a user calls, and nothing low-level.
 TIER1_LOW_LEVEL = ("build_problem", "kkt_violation", "listing_rotation_matrices", "gaze_rotations",
