@@ -40,7 +40,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                         '"height_cm":30,"distance_cm":60}')
     f = p.add_argument_group("processing")
     f.add_argument("--filter", choices=FILTERS, default="savgol", help="differentiation filter (default savgol)")
-    f.add_argument("--window-ms", type=float, default=20.0, help="Savitzky–Golay window, ms (default 20)")
+    f.add_argument("--window-ms", type=float, default=10.0, help="Savitzky–Golay window, ms (default 10)")
     f.add_argument("--order", type=int, default=2, help="SG polynomial / Butterworth order (default 2)")
     f.add_argument("--cutoff-hz", type=float, default=75.0, help="Butterworth cut-off, Hz (default 75)")
     f.add_argument("--margin-ms", type=float, default=50.0, help="trim at segment edges, ms (default 50)")

@@ -3,11 +3,13 @@
 1. The angles h (adduction) and v (elevation) of one segment are smoothed and differentiated by a
    zero-phase filter:
 
-   * ``savgol`` (default): Savitzky–Golay, polynomial order ``order`` = 2 over ``window_ms`` = 20 ms
-     (the smallest odd number of samples spanning it), giving h, ḣ, ḧ from one local fit — the filter
-     and window of Nyström & Holmqvist (Behav. Res. Methods 42:188–204, 2010) for velocity and
-     acceleration of 500–1250 Hz tracker data; it keeps saccade peak velocity on the real recordings
-     (``velocity_filter.png``: peak velocity against the tracker's own, per window);
+   * ``savgol`` (default): Savitzky–Golay, polynomial order ``order`` = 2 over ``window_ms`` = 10 ms
+     (the smallest odd number of samples spanning it), giving h, ḣ, ḧ from one local fit. The filter
+     is Nyström & Holmqvist's (Behav. Res. Methods 42:188–204, 2010), who use 20 ms; on the real
+     EyeLink recordings (eyelinkio's 1000 Hz test files) 20 ms lowers saccade peak velocity to a
+     median 0.72 of the tracker's own (0.88 for saccades ≥ 3°), 10 ms keeps it (median ratio 1.00,
+     still-eye noise 1.9 deg/s against 1.4 at 20 ms): docs/recording-filter.png, made by
+     ``benchmarks/bench_recording.py --figure``;
    * ``butterworth``: a low-pass Butterworth of order ``order`` at ``cutoff_hz`` run forwards and
      backwards (``scipy.signal.filtfilt``, zero phase), then central differences.
 
@@ -47,7 +49,7 @@ class FilterOptions:
     ≥ 2 for α; butterworth filter order); ``cutoff_hz`` (butterworth, Hz)."""
 
     method: str = "savgol"
-    window_ms: float = 20.0
+    window_ms: float = 10.0
     order: int = 2
     cutoff_hz: float = 75.0
 
@@ -65,7 +67,8 @@ class FilterOptions:
 
     def to_dict(self) -> dict[str, Any]:
         d = asdict(self)
-        d["source"] = ("Savitzky–Golay order 2, 20 ms: Nyström & Holmqvist, Behav. Res. Methods 42:188 (2010)"
+        d["source"] = ("Savitzky–Golay order 2 (Nyström & Holmqvist, Behav. Res. Methods 42:188, 2010); 10 ms keeps "
+                       "peak saccade velocity on real EyeLink recordings (docs/recording.md)"
                        if self.method == "savgol" else "Butterworth low-pass, filtfilt (zero phase)")
         return d
 

@@ -159,7 +159,7 @@ def process_recording(
     ``options``: any strategy of :func:`allocator.strategies` with its options. ``physiology``
     (default on: Thelen 2003) and ``tissue`` (default on: UPAT) as in :func:`allocator.hold` — a
     recorded eye is loaded by both. ``filter``: :class:`~.kinematics.FilterOptions` or its fields
-    (default Savitzky–Golay order 2, 20 ms). ``margin_ms`` (default 50 ms), ``gap_factor`` (1.5),
+    (default Savitzky–Golay order 2, 10 ms). ``margin_ms`` (default 50 ms), ``gap_factor`` (1.5),
     ``min_segment_ms`` (50 ms): :mod:`.segments`. ``validate``: compute the comparison with measured
     tensions (:mod:`.validation`). ``progress``: a rich progress bar over the segments.
     """

@@ -1,0 +1,192 @@
+"""Recordings: readers, processing with known answers, a real EyeLink recording, malformed files."""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+import pytest
+
+import allocator as al
+from allocator.dynamics import hold
+from allocator.dynamics.hold import hold_torque
+from allocator.dynamics.tissue import TissueParameters
+from allocator.recording import Recording, RecordingError, process_recording, read_recording
+from allocator.recording.recording import pixels_to_degrees
+
+eyelinkio = pytest.importorskip("eyelinkio")
+DATA = os.path.join(os.path.dirname(eyelinkio.__file__), "tests", "data")
+EDF = os.path.join(DATA, "test_2_raw.edf")
+
+
+def _rec(t, right, up, eye="right", **kw):
+    return Recording(times_s=np.asarray(t, float), rightward_deg=np.asarray(right, float),
+                     upward_deg=np.asarray(up, float), eye=eye, sample_rate_hz=1000.0, source={"name": "synthetic"}, **kw)
+
+
+def test_constant_velocity_gives_zero_acceleration_and_viscous_torque_c_omega():
+    t = np.arange(0, 0.3, 0.001)
+    rec = _rec(t, 10 * t - 1.0, np.zeros_like(t))  # 10 deg/s rightward: abduction of a right eye
+    r = process_recording(rec, validate=False, margin_ms=0)
+    ok = r.segment >= 0
+    assert ok.all()
+    np.testing.assert_allclose(r.alpha_rad_s2[ok], 0.0, atol=1e-6)
+    w = r.omega_rad_s[ok]
+    np.testing.assert_allclose(w[:, 2], -np.radians(10.0), rtol=1e-8)  # central differences of R: δ²/6 = 1.7e-9
+    np.testing.assert_allclose(w[:, :2], 0.0, atol=1e-12)
+    c = TissueParameters().viscous_n_mm_s_per_rad
+    np.testing.assert_allclose(r.torques["tissue_viscous"][ok], -c * w, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(r.torques["inertial"][ok], 0.0, atol=1e-9)
+
+
+def test_a_fixation_gives_the_holding_torque_and_tensions_of_hold():
+    t = np.arange(0, 0.2, 0.001)
+    rec = _rec(t, np.full_like(t, -12.0), np.full_like(t, 6.0))  # right eye looking right: 12° abduction
+    r = process_recording(rec, validate=False, margin_ms=0)
+    h = hold({"horizontal_deg": 12.0, "vertical_deg": 6.0})
+    net, _ = hold_torque(al.EyeModel.named("miller_demer"), h.rotation)
+    # the same kφ; R from the filtered angles differs from hold's by round-off only
+    np.testing.assert_allclose(r.torques["net"], np.broadcast_to(net, (t.size, 3)), rtol=1e-11, atol=1e-15)
+    np.testing.assert_allclose(r.tensions_N, np.broadcast_to(h.tensions, r.tensions_N.shape), rtol=1e-9, atol=1e-12)
+    assert set(r.status) == {"optimal"}
+
+
+def test_left_eye_sign_convention_rightward_is_adduction():
+    t = np.arange(0, 0.1, 0.001)
+    for eye, sign in (("right", -1.0), ("left", 1.0)):
+        r = process_recording(_rec(t, np.full_like(t, 10.0), np.zeros_like(t), eye=eye), validate=False, margin_ms=0)
+        np.testing.assert_allclose(r.adduction_deg, sign * 10.0, atol=1e-9)
+    # the left eye looking right (adducting) uses its MR, the right eye (abducting) its LR
+    rl = process_recording(_rec(t, np.full_like(t, 20.0), np.zeros_like(t), eye="left"), validate=False, margin_ms=0)
+    rr = process_recording(_rec(t, np.full_like(t, 20.0), np.zeros_like(t), eye="right"), validate=False, margin_ms=0)
+    i_lr, i_mr = rl.muscles.index("LR"), rl.muscles.index("MR")
+    assert rl.tensions_N[50, i_mr] > rl.tensions_N[50, i_lr]
+    assert rr.tensions_N[50, i_lr] > rr.tensions_N[50, i_mr]
+
+
+def test_gaps_split_segments_never_interpolated_and_edges_are_trimmed():
+    t = np.arange(0, 1.0, 0.001)
+    x = 5 * np.sin(2 * np.pi * t)
+    x[400:450] = np.nan
+    r = process_recording(_rec(t, x, np.zeros_like(t)), validate=False, margin_ms=20)
+    assert len(r.segments) == 2
+    assert set(r.excluded[400:450]) == {"missing"}
+    assert set(r.excluded[380:400]) == {"margin"} and set(r.excluded[450:470]) == {"margin"}
+    assert np.all(np.isnan(r.tensions_N[r.segment < 0])) and np.all(r.status[r.segment < 0] == "")
+    assert r.segment[379] == 0 and r.segment[470] == 1
+
+
+def test_real_eyelink_recording_keeps_saccade_peak_velocity():
+    rec = read_recording(EDF)
+    assert rec.eye == "left" and rec.n_samples == 124740 and rec.sample_rate_hz == 1000.0
+    assert int(np.isnan(rec.rightward_deg).sum()) == 1853
+    k = rec.times_s < 30.0
+    part = Recording(times_s=rec.times_s[k], rightward_deg=rec.rightward_deg[k], upward_deg=rec.upward_deg[k],
+                     eye=rec.eye, sample_rate_hz=rec.sample_rate_hz,
+                     blinks=rec.blinks[rec.blinks[:, 1] < 30], saccades=rec.saccades[rec.saccades[:, 1] < 30],
+                     saccade_peak_deg_s=rec.saccade_peak_deg_s[rec.saccades[:, 1] < 30], source=rec.source)
+    r = process_recording(part, validate=False)
+    assert r.status_counts().keys() == {"optimal"}
+    assert np.nanmax(np.linalg.norm(r.residual_n_mm, axis=1)) < 1e-9
+    # our peak speed against the tracker's own peak velocity, saccade by saccade (≥ 3°, matched by time)
+    ratios = []
+    for s in r.saccades:
+        if s["amplitude_deg"] < 3:
+            continue
+        j = np.flatnonzero((part.saccades[:, 0] <= s["end_s"]) & (part.saccades[:, 1] >= s["start_s"]))
+        if j.size == 1:
+            ratios.append(s["peak_speed_deg_s"] / part.saccade_peak_deg_s[j[0]])
+    assert len(ratios) >= 5
+    assert 0.85 <= np.median(ratios) <= 1.15
+
+
+ASC = """** CONVERTED FROM test.edf
+MSG\t1000 GAZE_COORDS 0.00 0.00 1919.00 1079.00
+START\t1000 \tRIGHT\tSAMPLES\tEVENTS
+SAMPLES\tGAZE\tRIGHT\tRATE\t1000.00\tTRACKING\tCR\tFILTER\t2
+{samples}SBLINK R 1060
+EBLINK R 1060 1069 10
+END\t1100 \tSAMPLES\tEVENTS\tRES\t 40.00\t 38.00
+"""
+
+
+def _asc(tmp_path, bad=None, eye_line=None):
+    lines = []
+    for k in range(100):
+        t = 1000 + k
+        if 1060 <= t <= 1069:
+            lines.append(f"{t}\t   .\t   .\t    0.0\t...")
+        else:
+            lines.append(f"{t}\t {959.5 + 40 * 5:.1f}\t {539.5 - 38 * 2:.1f}\t 1000.0\t...")
+    if bad is not None:
+        lines[bad[0]] = bad[1]
+    text = ASC.format(samples="\n".join(lines) + "\n")
+    if eye_line:
+        text = text.replace("SAMPLES\tGAZE\tRIGHT", eye_line)
+    p = tmp_path / "r.asc"
+    p.write_text(text)
+    return p
+
+
+def test_asc_reader_resolution_blinks_and_sign(tmp_path):
+    rec = read_recording(_asc(tmp_path))
+    assert rec.eye == "right" and rec.n_samples == 100
+    ok = np.isfinite(rec.rightward_deg)
+    np.testing.assert_allclose(rec.rightward_deg[ok], 5.0)
+    np.testing.assert_allclose(rec.upward_deg[ok], 2.0)  # screen y down → up positive
+    assert (~ok).sum() == 10
+    np.testing.assert_allclose(rec.blinks, [[0.060, 0.069]])
+    assert "END line" in rec.conversion["method"]
+
+
+@pytest.mark.parametrize("bad, line, words", [
+    ((5, "1005\t 12x.0\t 500.0\t 1000.0\t..."), 10, "gaze x must be a number"),
+    ((7, "1003\t 100.0\t 500.0\t 1000.0\t..."), 12, "does not increase"),
+    ((3, "1003\t 100.0"), 8, "needs at least"),
+])
+def test_asc_malformed_lines_are_named(tmp_path, bad, line, words):
+    with pytest.raises(RecordingError) as e:
+        read_recording(_asc(tmp_path, bad))
+    assert e.value.line == line and f"line {line}" in str(e.value) and words in str(e.value)
+
+
+def test_asc_binocular_needs_the_eye(tmp_path):
+    p = _asc(tmp_path, eye_line="SAMPLES\tGAZE\tLEFT\tRIGHT")
+    with pytest.raises(RecordingError, match="binocular"):
+        read_recording(p)
+
+
+def test_csv_pixels_by_screen_geometry_and_malformed_cell(tmp_path):
+    p = tmp_path / "g.csv"
+    rows = ["time_ms,x,y"] + [f"{k},{960 + k},{540}" for k in range(200)]
+    p.write_text("\n".join(rows) + "\n")
+    screen = {"width_px": 1920, "height_px": 1080, "width_cm": 53.0, "height_cm": 30.0, "distance_cm": 60.0}
+    rec = read_recording(p, eye="left", screen=screen, units="px", time_unit="ms")
+    np.testing.assert_allclose(rec.rightward_deg, np.degrees(np.arctan2((960 + np.arange(200) - 959.5) * 53 / 1920, 60)))
+    np.testing.assert_allclose(rec.rightward_deg, pixels_to_degrees(960 + np.arange(200.0), 1920, 53.0, 60.0))
+    assert "pymovements" in rec.conversion["method"]
+    rows[57] = "56,abc,540"
+    p.write_text("\n".join(rows) + "\n")
+    with pytest.raises(RecordingError, match="line 58"):
+        read_recording(p, eye="left", screen=screen, units="px", time_unit="ms")
+    with pytest.raises(al.OptionError, match="eye"):
+        read_recording(p)
+
+
+def test_cli_writes_every_output(tmp_path):
+    from allocator.cli import main
+
+    t = np.arange(0, 0.6, 0.001)
+    x = np.where(t < 0.3, 0.0, 10.0) + 0 * t
+    x = np.convolve(x, np.ones(30) / 30, mode="same")  # a 10° saccade of about 30 ms
+    p = tmp_path / "g.tsv"
+    p.write_text("time_s\trightward_deg\tupward_deg\n" + "".join(f"{a:.3f}\t{b:.6f}\t0\n" for a, b in zip(t[20:-20], x[20:-20])))
+    out = tmp_path / "out"
+    assert main(["recording", str(p), "--eye", "right", "--out", str(out), "-q"]) == 0
+    for f in ("samples.parquet", "samples.csv", "tensions.sto", "manifest.json", "validation.md", "gaze_velocity.png",
+              "main_sequence.png", "saccade_zoom.png"):
+        assert (out / f).exists(), f
+    import json
+
+    man = json.loads((out / "manifest.json").read_text())
+    assert any("head-fixed" in a for a in man["assumptions"]) and man["input"]["source"]["sha256"]
