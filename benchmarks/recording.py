@@ -101,10 +101,13 @@ def section_markdown(res: dict) -> list[str]:
 def filter_figure(path: str | Path = "docs/recording-filter.png", windows=(5, 10, 15, 20, 30)) -> Path:
     """Median ratio of our peak speed to the tracker's peak velocity per saccade, and still-eye noise,
     against the Savitzky–Golay window, on both eyelinkio 1000 Hz files."""
-    from allocator._plotting import pyplot, save_png
+    import matplotlib
+
+    matplotlib.use("Agg", force=True)
+    import matplotlib.pyplot as plt
+
     from allocator.recording import process_recording, read_recording
 
-    plt = pyplot()
     fig, ax = plt.subplots(1, 2, figsize=(10, 4))
     for name in ("test_2_raw.edf", "test_raw.edf"):
         rec = read_recording(_file(name))
@@ -130,7 +133,10 @@ def filter_figure(path: str | Path = "docs/recording-filter.png", windows=(5, 10
     ax[1].set_xlabel("Savitzky–Golay window (ms), order 2")
     ax[1].set_ylabel("median |ω| over all valid samples (deg/s)")
     fig.suptitle("saccades ≥ 3°: peak velocity kept by the filter (1 = the tracker's own)")
-    return save_png(fig, path)
+    p = Path(path)
+    fig.savefig(p, dpi=110, metadata={"Software": None})
+    plt.close(fig)
+    return p
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -6,9 +6,9 @@
    * ``savgol`` (default): Savitzky–Golay, polynomial order ``order`` = 2 over ``window_ms`` = 10 ms
      (the smallest odd number of samples spanning it), giving h, ḣ, ḧ from one local fit. The filter
      is Nyström & Holmqvist's (Behav. Res. Methods 42:188–204, 2010), who use 20 ms; on the real
-     EyeLink recordings (eyelinkio's 1000 Hz test files) 20 ms lowers saccade peak velocity to a
-     median 0.72 of the tracker's own (0.88 for saccades ≥ 3°), 10 ms keeps it (median ratio 1.00,
-     still-eye noise 1.9 deg/s against 1.4 at 20 ms): docs/recording-filter.png, made by
+     EyeLink recordings (eyelinkio's two 1000 Hz test files, saccades ≥ 3°) 20 ms lowers peak
+     velocity to a median 0.88–0.90 of the tracker's own, 10 ms keeps 0.955–0.97 (5 ms: 1.02–1.05
+     but still-eye noise 2.7–3.7 deg/s against 1.9–2.1 at 10 ms): docs/recording-filter.png, made by
      ``benchmarks/bench_recording.py --figure``;
    * ``butterworth``: a low-pass Butterworth of order ``order`` at ``cutoff_hz`` run forwards and
      backwards (``scipy.signal.filtfilt``, zero phase), then central differences.
@@ -39,8 +39,8 @@ from ..geometry import listing_rotation_matrices
 
 __all__ = ["FilterOptions", "FILTERS", "differentiate", "orientation_kinematics", "window_samples"]
 
+#: Differentiation filters.
 FILTERS = ("savgol", "butterworth")
-_MIRROR = np.diag([-1.0, 1.0, 1.0])
 
 
 @dataclass(frozen=True)
@@ -104,7 +104,10 @@ def differentiate(x: np.ndarray, dt: float, opts: FilterOptions, rate_hz: float)
 
 def _rot(h: np.ndarray, v: np.ndarray, left: bool) -> np.ndarray:
     R = listing_rotation_matrices(np.degrees(h), np.degrees(v))
-    return _MIRROR @ R @ _MIRROR if left else R
+    if left:  # M R M with M = diag(−1, 1, 1): the entries (0, 1), (0, 2), (1, 0), (2, 0) change sign
+        R[:, 0, 1:] *= -1.0
+        R[:, 1:, 0] *= -1.0
+    return R
 
 
 def _vee(S: np.ndarray) -> np.ndarray:

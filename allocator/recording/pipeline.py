@@ -36,6 +36,7 @@ from .segments import REASONS, find_segments
 
 __all__ = ["RecordingResult", "process_recording", "read_recording", "FORMATS", "HEAD_FIXED"]
 
+#: Recording file formats.
 FORMATS = ("asc", "edf", "csv", "tsv", "parquet")
 #: The assumption every output states.
 HEAD_FIXED = ("head-fixed: gaze angles are taken as eye-in-head rotations (head frame of docs/model-and-frame.md); "

@@ -34,6 +34,7 @@ from .._errors import OptionError, RecordingError
 
 __all__ = ["Recording", "EYES", "pixels_to_degrees", "resolution_to_degrees", "anatomical_angles", "file_sha256"]
 
+#: The eyes a recording can be of.
 EYES = ("right", "left")
 
 

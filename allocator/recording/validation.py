@@ -31,6 +31,7 @@ from ..dynamics.units import N_PER_GF
 
 __all__ = ["VERDICTS", "validate", "verdict"]
 
+#: Verdicts of a comparison with measurements (as the paper audit's).
 VERDICTS = ("reproduced", "refuted", "partly", "not_testable")
 EXTREME_DEG = 45.0
 OUT_OF_FIELD_DEG = 15.0
