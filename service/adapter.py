@@ -381,3 +381,62 @@ def readiness(default_model: str) -> dict[str, Any]:
         "unavailable_backends": [b for b in ALL_BACKENDS if b not in available],
         "problems": problems,
     }
+
+
+def _json_column(v: np.ndarray) -> list[Any]:
+    """A column as JSON values: NaN → null (outside segments a value is undefined, not an error)."""
+    if v.dtype == object:
+        return [str(x) for x in v.tolist()]
+    if v.dtype.kind in "iub":
+        return v.tolist()
+    return [x if math.isfinite(x) else None for x in v.tolist()]
+
+
+def recording_one(req: Any, default_model: str) -> dict[str, Any]:
+    """A validated /v1/recording request → :class:`~service.schemas.recording.RecordingResponse` fields."""
+    from allocator.recording import Recording, RecordingError, process_recording
+
+    nan = float("nan")
+    n = len(req.times_s)
+    for name in ("rightward_deg", "upward_deg"):
+        if len(getattr(req, name)) != n:
+            raise RecordingError(name, f"has {len(getattr(req, name))} values, times_s {n}")
+    blinks = np.array(req.blinks_s, dtype=float).reshape(-1, 2) if req.blinks_s else np.zeros((0, 2))
+    if blinks.size and not (np.asarray([len(b) for b in req.blinks_s]) == 2).all():
+        raise RecordingError("blinks_s", "each blink is [start, end] in seconds")
+    t = np.asarray(req.times_s, dtype=float)
+    rate = req.sample_rate_hz or (1.0 / float(np.median(np.diff(t))) if n > 1 and np.all(np.diff(t) > 0) else 1.0)
+    rec = Recording(times_s=t - t[0], rightward_deg=np.array([nan if x is None else x for x in req.rightward_deg]),
+                    upward_deg=np.array([nan if x is None else x for x in req.upward_deg]), eye=req.eye,
+                    sample_rate_hz=rate, blinks=blinks - t[0], blocks=np.array([[0.0, t[-1] - t[0]]]),
+                    source={"name": "request", "format": "json"})
+    with inline_model_fields(req.model):
+        r = process_recording(
+            rec, strategy=req.strategy, model=model_for(req.model, req.eye, default_model),
+            physiology=_switch(req.physiology), tissue=_switch(req.tissue), filter=req.filter.model_dump(),
+            margin_ms=req.margin_ms, validate=False, **_options(req.options))
+    cols = r.columns()
+    cols["t_s"] = cols["t_s"] + t[0]
+    return {"muscles": list(r.muscles), "samples": {k: _json_column(np.asarray(v)) for k, v in cols.items()},
+            "segments": [[int(a), int(b)] for a, b in r.segments],
+            "saccades": [{k: (v.item() if hasattr(v, "item") else v) for k, v in s.items()} for s in r.saccades],
+            "manifest": _finite_tree(r.manifest)}
+
+
+def _finite_tree(o: Any) -> Any:
+    if isinstance(o, dict):
+        return {str(k): _finite_tree(v) for k, v in o.items()}
+    if isinstance(o, (list, tuple)):
+        return [_finite_tree(v) for v in o]
+    if isinstance(o, np.ndarray):
+        return _finite_tree(o.tolist())
+    if isinstance(o, (float, np.floating)):
+        return float(o) if math.isfinite(o) else None
+    if isinstance(o, np.integer):
+        return int(o)
+    return o
+
+
+def _switch(v: Any) -> Any:
+    # Objects carry only what the client set, so the library applies its own defaults.
+    return v.model_dump(exclude_unset=True) if isinstance(v, BaseModel) else v

@@ -24,7 +24,7 @@ from allocator.solvers import warm_up
 from .dependencies import SolveSlots, require_json_body, require_token
 from .errors import install_error_handlers
 from .middleware import BodyLimitMiddleware, InternalErrorMiddleware, TokenMiddleware
-from .routers import allocate, batch, compare, docs, health, hold, model, stream, strategies
+from .routers import allocate, batch, compare, docs, health, hold, model, recording, stream, strategies
 from .schemas.requests import RequestSchemas, request_schemas
 from .settings import Settings
 from .solver_pool import POOL
@@ -43,6 +43,7 @@ V1_ROUTERS: tuple[APIRouter | Callable[[RequestSchemas], APIRouter], ...] = (
     strategies.router,
     model.router,
     hold.build,
+    recording.build,
 )
 #: Routers served without the token.
 PUBLIC_ROUTERS: tuple[APIRouter, ...] = (health.router,)

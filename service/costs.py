@@ -49,6 +49,9 @@ PER_ROW_S: dict[tuple[str, str], float] = {
 }
 #: /v1/hold: a solve plus the physiology curves and the tissue torque, per request.
 HOLD_EXTRA_S = 3e-3
+#: /v1/recording: per sample, besides the allocation — filtering, Listing's-law kinematics (nine
+#: rotation evaluations), physiology and tissue, the JSON columns; measured ≈ 50 µs/sample under load.
+RECORDING_PER_SAMPLE_S = 1e-4
 #: Muscle count of the bundled models (the reference of PER_ROW_S).
 REFERENCE_MUSCLES = 6
 #: min_activation's enumeration is used up to this many muscles (allocator.formulations.min_activation).
@@ -104,14 +107,14 @@ def _per_row(strategy: Any, options: Any, muscles: int) -> float:
 
 def estimate(kind: str, body: Any, *, batch_limit: int, budget_s: float,
              limit_name: str = "COST_BUDGET_S per request") -> Cost:
-    """The cost of a parsed request body of route ``kind`` (allocate, batch, compare, hold); raises
+    """The cost of a parsed request body of route ``kind`` (allocate, batch, compare, hold, recording); raises
     :class:`~service.errors.BatchTooLarge` over BATCH_LIMIT rows and :class:`OverBudget` over
     ``budget_s``. A body of the wrong shape costs the minimum: validation will say what is wrong."""
     if not isinstance(body, dict):
         return Cost(FIXED_S, 1, REFERENCE_MUSCLES)
     m = _muscles(body)
-    if kind in ("batch", "compare"):
-        rows = max(1, _len(body.get("torques")))
+    if kind in ("batch", "compare", "recording"):
+        rows = max(1, _len(body.get("times_s" if kind == "recording" else "torques")))
         if rows > batch_limit:
             raise BatchTooLarge(
                 "torques", f"has {rows} rows; this server accepts at most {batch_limit} per request (BATCH_LIMIT)",
@@ -126,6 +129,8 @@ def estimate(kind: str, body: Any, *, batch_limit: int, budget_s: float,
         per_row = sum(_per_row(e.get("strategy"), e.get("options"), m) for e in entries if isinstance(e, dict))
     else:
         per_row = _per_row(body.get("strategy"), body.get("options"), m)
+    if kind == "recording":
+        per_row += RECORDING_PER_SAMPLE_S
     seconds = FIXED_S + rows * per_row + (HOLD_EXTRA_S if kind == "hold" else 0.0)
     if seconds > budget_s:
         what = f"{rows} row{'s' if rows != 1 else ''}" + (f" on a {m}-muscle model" if m != REFERENCE_MUSCLES else "")

@@ -122,6 +122,17 @@ HOLD: dict[str, dict[str, Any]] = {
     },
 }
 
+#: A 10° rightward saccade of a right eye (abduction), 1 kHz, 80 ms; sample values rounded to 0.01°.
+_T = [round(0.001 * k, 3) for k in range(80)]
+_X = [round(10.0 / (1.0 + 2.718281828 ** (-(t - 0.04) / 0.006)), 2) for t in _T]
+RECORDING: dict[str, dict[str, Any]] = {
+    "saccade": {
+        "summary": "A 10° rightward saccade of a right eye, 80 samples at 1 kHz (physiology and tissue on)",
+        "value": {"eye": "right", "times_s": _T, "rightward_deg": _X, "upward_deg": [0.0] * len(_T),
+                  "margin_ms": 0.0},
+    },
+}
+
 #: GET /v1/model query of the response example.
 MODEL_QUERY: dict[str, Any] = {"horizontal_deg": 10.0, "vertical_deg": 0.0}
 
@@ -131,6 +142,7 @@ ENDPOINTS: dict[str, tuple[str, str, dict[str, dict[str, Any]] | None]] = {
     "batch": ("POST", "/v1/allocate/batch", BATCH),
     "compare": ("POST", "/v1/compare", COMPARE),
     "hold": ("POST", "/v1/hold", HOLD),
+    "recording": ("POST", "/v1/recording", RECORDING),
     "model": ("GET", "/v1/model", None),
     "strategies": ("GET", "/v1/strategies", None),
     "health": ("GET", "/healthz", None),

@@ -1,7 +1,7 @@
 """The request bodies that name a strategy, generated from the library's strategy registry.
 
 Every request of ``/v1/allocate``, ``/v1/allocate/batch``, ``/v1/compare`` (each entry) and
-``/v1/hold`` is a union over ``strategy``: one member per registered strategy, ``<Class><Endpoint>``
+``/v1/hold``, ``/v1/recording`` is a union over ``strategy``: one member per registered strategy, ``<Class><Endpoint>``
 (e.g. ``NonnegativeQPAllocate``), holding the endpoint's own fields, ``strategy`` and ``options``
 (the strategy's generated :func:`~service.schemas.options.options_model`). :func:`request_schemas`
 builds all four at app-creation time (``create_app``), so registering a strategy in
@@ -24,6 +24,7 @@ from .batch import BatchFields
 from .common import RequestModel, generated, tagged_union
 from .compare import MAX_COMPARE_STRATEGIES, CompareEntryFields, CompareFields
 from .hold import HoldFields
+from .recording import RecordingFields
 from .options import options_model
 
 __all__ = ["RequestSchemas", "request_schemas", "strategy_union"]
@@ -39,6 +40,7 @@ class RequestSchemas:
     batch: Any
     compare: type[RequestModel]
     hold: Any
+    recording: Any
 
 
 def strategy_union(base: type[RequestModel], suffix: str, classes: tuple[type[Strategy], ...], default: str | None,
@@ -84,6 +86,7 @@ def _build(classes: tuple[type[Strategy], ...]) -> RequestSchemas:
     allocate, _ = strategy_union(AllocateFields, "Allocate", classes, default, "Allocate one torque")
     batch, _ = strategy_union(BatchFields, "Batch", classes, default, "Allocate a batch of torques")
     hold, _ = strategy_union(HoldFields, "Hold", classes, default, "Hold a gaze")
+    recording, _ = strategy_union(RecordingFields, "Recording", classes, default, "Process a tracker recording")
     entry, members = strategy_union(CompareEntryFields, "Entry", classes, None, "One compare entry")
     every: Callable[[], list[Any]] = lambda: [m(strategy=n) for n, m in members.items()]  # noqa: E731
     compare = generated(create_model(
@@ -96,4 +99,5 @@ def _build(classes: tuple[type[Strategy], ...]) -> RequestSchemas:
             "default options).",
         )),
     ))
-    return RequestSchemas(strategies=names, default=default, allocate=allocate, batch=batch, compare=compare, hold=hold)
+    return RequestSchemas(strategies=names, default=default, allocate=allocate, batch=batch, compare=compare, hold=hold,
+                          recording=recording)

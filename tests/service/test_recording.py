@@ -1,0 +1,70 @@
+"""POST /v1/recording: a small recording over HTTP (TestClient and a real uvicorn)."""
+
+import httpx
+import numpy as np
+import pytest
+
+from allocator.recording import Recording, process_recording
+from service import examples
+
+BODY = examples.RECORDING["saccade"]["value"]
+
+
+def _library(body):
+    t = np.asarray(body["times_s"], float)
+    rec = Recording(times_s=t - t[0], rightward_deg=np.array([np.nan if x is None else x for x in body["rightward_deg"]]),
+                    upward_deg=np.array([np.nan if x is None else x for x in body["upward_deg"]]), eye=body["eye"],
+                    sample_rate_hz=1000.0, source={"name": "request"})
+    return process_recording(rec, validate=False, margin_ms=body.get("margin_ms", 50.0))
+
+
+def test_recording_matches_the_library(client):
+    r = client.post("/v1/recording", json=BODY)
+    assert r.status_code == 200, r.text
+    d = r.json()
+    lib = _library(BODY)
+    for i, m in enumerate(lib.muscles):
+        np.testing.assert_allclose(d["samples"][f"tension_{m}_N"], lib.tensions_N[:, i], rtol=1e-12)
+    assert d["samples"]["status"] == list(lib.status)
+    assert any("head-fixed" in a for a in d["manifest"]["assumptions"])
+
+
+def test_missing_samples_are_null_and_split_segments(client):
+    x = list(BODY["rightward_deg"]) * 3
+    t = [round(0.001 * k, 3) for k in range(len(x))]
+    x[100:110] = [None] * 10
+    body = dict(BODY, times_s=t, rightward_deg=x, upward_deg=[0.0] * len(x), margin_ms=5.0)
+    d = client.post("/v1/recording", json=body).json()
+    assert len(d["segments"]) == 2
+    assert d["samples"]["tension_LR_N"][100] is None and d["samples"]["excluded"][100] == "missing"
+    assert d["samples"]["excluded"][97] == "margin"
+
+
+@pytest.mark.parametrize(("body", "field"), [
+    (dict(BODY, eye="middle"), "eye"),
+    ({k: v for k, v in BODY.items() if k != "eye"}, "eye"),
+    (dict(BODY, times_s=BODY["times_s"][:-1]), "rightward_deg"),
+    (dict(BODY, filter={"window_ms": -1}), "filter.window_ms"),
+    (dict(BODY, strategy="magic"), "strategy"),
+    (dict(BODY, times_s=list(reversed(BODY["times_s"]))), "request"),
+])
+def test_bad_input_is_422_naming_the_field(client, body, field):
+    r = client.post("/v1/recording", json=body)
+    assert r.status_code == 422, r.text
+    assert any(e["field"].startswith(field) for e in r.json()["detail"]), r.json()
+
+
+def test_over_the_cost_budget_is_refused_before_running():
+    from tests.service.conftest import make_client
+
+    c = make_client(cost_budget_s=0.05)
+    n = 2000
+    body = dict(BODY, times_s=[0.001 * k for k in range(n)], rightward_deg=[0.0] * n, upward_deg=[0.0] * n)
+    r = c.post("/v1/recording", json=body)
+    assert r.status_code == 422 and r.json()["error"] == "over_cost_budget", r.text
+
+
+def test_live_server_answers_a_recording(live_server):
+    r = httpx.post(f"{live_server.url}/v1/recording", json=BODY, headers=live_server.headers, timeout=60.0)
+    assert r.status_code == 200, r.text
+    assert set(r.json()["samples"]["status"]) <= {"optimal", "unattainable"}
