@@ -190,3 +190,66 @@ def test_cli_writes_every_output(tmp_path):
 
     man = json.loads((out / "manifest.json").read_text())
     assert any("head-fixed" in a for a in man["assumptions"]) and man["input"]["source"]["sha256"]
+
+
+def _asc_from(rec_t_ms, x_px, y_px, rx, ry, eye_letter="L"):
+    """An .asc text as edf2asc -res writes it (samples with per-sample resolution)."""
+    out = ["** CONVERTED FROM test_2_raw.edf", "MSG\t%d GAZE_COORDS 0.00 0.00 1919.00 1079.00" % rec_t_ms[0],
+           "START\t%d \tLEFT\tSAMPLES\tEVENTS" % rec_t_ms[0],
+           "SAMPLES\tGAZE\tLEFT\tRES\tRATE\t1000.00\tTRACKING\tCR\tFILTER\t2"]
+    f = lambda v: "   ." if not np.isfinite(v) else f"{v:.1f}"  # noqa: E731
+    for t, a, b, c, d in zip(rec_t_ms, x_px, y_px, rx, ry):
+        out.append(f"{int(t)}\t{f(a)}\t{f(b)}\t 1000.0\t{c:.2f}\t{d:.2f}\t.....")
+    out.append("END\t%d \tSAMPLES\tEVENTS\tRES\t 36.70\t 36.80" % rec_t_ms[-1])
+    return "\n".join(out) + "\n"
+
+
+def test_asc_export_of_the_real_recording_reads_as_the_edf(tmp_path):
+    """The real EyeLink samples written as an .asc (per-sample RES) read back to the EDF reader's angles."""
+    rec = read_recording(EDF)
+    k = slice(0, 10000)
+    t_ms = rec.times_s[k] * 1000 + rec.source["first_sample_tracker_ms"]
+    rx = np.full(10000, 36.7)
+    ry = np.full(10000, 36.8)
+    x = np.round(rec.rightward_deg[k] * rx + 959.5, 1)
+    y = np.round(-rec.upward_deg[k] * ry + 539.5, 1)
+    p = tmp_path / "real.asc"
+    p.write_text(_asc_from(t_ms, x, y, rx, ry))
+    a = read_recording(p)
+    assert a.eye == "left" and a.n_samples == 10000 and "per sample" in a.conversion["method"]
+    np.testing.assert_allclose(a.rightward_deg, rec.rightward_deg[k], atol=0.05 / 36.7 + 1e-9)
+    np.testing.assert_array_equal(np.isnan(a.upward_deg), np.isnan(rec.upward_deg[k]))
+
+
+def test_physiology_bounds_per_sample_match_allocate_at():
+    """The tonic floor varies per sample: the re-solved samples equal allocate_at's answer (hold's)."""
+    t = np.arange(0, 0.1, 0.001)
+    rec = _rec(t, np.full_like(t, 20.0), np.full_like(t, -5.0))
+    phys = {"tonic_activation": "collins1975"}
+    r = process_recording(rec, validate=False, margin_ms=0, physiology=phys)
+    assert r.manifest["allocation"]["resolved_per_sample"] > 0
+    h = hold({"horizontal_deg": -20.0, "vertical_deg": -5.0}, physiology=phys)
+    np.testing.assert_allclose(r.tensions_N[50], h.tensions, rtol=1e-9, atol=1e-12)
+    assert np.all(r.active_tensions_N > 0.0)  # the floor: no muscle falls slack
+
+
+def test_any_strategy_pseudo_inverse_per_sample():
+    t = np.arange(0, 0.1, 0.001)
+    rec = _rec(t, np.full_like(t, 10.0), np.zeros_like(t))
+    r = process_recording(rec, validate=False, margin_ms=0, strategy="pseudo_inverse")
+    h = hold({"horizontal_deg": -10.0, "vertical_deg": 0.0}, strategy="pseudo_inverse")
+    np.testing.assert_allclose(r.tensions_N[50], h.tensions, rtol=1e-9, atol=1e-12)
+    assert r.manifest["allocation"]["resolved_per_sample"] == t.size
+
+
+def test_validation_section_has_verdicts_for_every_claim():
+    from allocator.recording import VERDICTS
+
+    t = np.arange(0, 0.6, 0.001)
+    x = np.convolve(np.where(t < 0.3, 0.0, 10.0), np.ones(30) / 30, mode="same")
+    r = process_recording(_rec(t[20:-20] - t[20], x[20:-20], np.zeros(t.size - 40)), margin_ms=0)
+    ids = {c["id"]: c for c in r.validation["claims"]}
+    assert set(ids) == {"fixation_out_of_field", "fixation_extreme_in_field", "primary_position", "saccade_extra_agonist"}
+    assert all(c["verdict"] in VERDICTS and c["assumptions"] for c in ids.values())
+    # no tonic floor: primary position holds with no tension, far from Carpenter's ~10 g
+    assert ids["primary_position"]["verdict"] == "refuted"
