@@ -154,7 +154,11 @@ def write_storage(path: str | Path, times_s: Any, columns: Mapping[str, Any], *,
     head += [f"{k}={v}" for k, v in (extra_header or {}).items()]
     lines = head + ["endheader", "\t".join(["time", *cols])]
     data = np.column_stack([t, *cols.values()]) if cols else t[:, None]
-    lines += ["\t".join(_fmt(x) for x in row) for row in data]
+    # repr of a Python float is _fmt's text for a finite value; rows with NaN/inf take _fmt (several times
+    # faster on the long files a recording writes, same bytes).
+    finite = np.isfinite(data).all(axis=1).tolist()
+    lines += ["\t".join(map(repr, row)) if ok else "\t".join(_fmt(x) for x in row)
+              for row, ok in zip(data.tolist(), finite)]
     p.write_text("\n".join(lines) + "\n")
     return p
 
