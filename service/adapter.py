@@ -420,7 +420,7 @@ def recording_one(req: Any, default_model: str) -> dict[str, Any]:
     return {"muscles": list(r.muscles), "samples": {k: _json_column(np.asarray(v)) for k, v in cols.items()},
             "segments": [[int(a), int(b)] for a, b in r.segments],
             "saccades": [{k: (v.item() if hasattr(v, "item") else v) for k, v in s.items()} for s in r.saccades],
-            "manifest": _finite_tree(r.manifest)}
+            "manifest": _finite_tree({k: v for k, v in r.manifest.items() if k != "timing_s"})}
 
 
 def _finite_tree(o: Any) -> Any:

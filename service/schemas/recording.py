@@ -31,7 +31,7 @@ class FilterFields(RequestModel):
 
     method: Literal["savgol", "butterworth"] = Field("savgol", description="Savitzky–Golay (default) or Butterworth.")
     window_ms: finite(gt=0.0, le=1000.0) = Field(10.0, description="Savitzky–Golay window, ms (default 10).")
-    order: int = Field(2, ge=1, le=8, strict=True, description="SG polynomial order (≥ 2) or Butterworth order.")
+    order: int = Field(2, ge=1, le=8, strict=True, description="SG polynomial order (≥ 2) or Butterworth order, dimensionless.")
     cutoff_hz: finite(gt=0.0, le=10000.0) = Field(75.0, description="Butterworth cut-off, Hz (default 75).")
 
 
@@ -62,6 +62,6 @@ class RecordingResponse(ResponseModel):
                                           "adduction_deg, elevation_deg, omega_*_rad_s, speed_deg_s, alpha_*_rad_s2, "
                                           "torque_*_n_mm, tension_<muscle>_N, …, status, residual_*_n_mm); null "
                                           "where a value is undefined (outside segments).")
-    segments: list[list[int]] = Field(description="Valid segments as [start, stop) sample indices.")
+    segments: list[list[int]] = Field(description="Valid segments as [start, stop) sample indices (count).")
     saccades: list[dict[str, Any]] = Field(description="Detected saccades (amplitude deg, peak speed deg/s, agonist, tensions N).")
     manifest: dict[str, Any] = Field(description="Inputs, options, assumptions (head-fixed), versions, counts.")

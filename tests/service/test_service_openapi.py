@@ -22,7 +22,7 @@ OPERATION_IDS = {
     ("post", "/v1/hold"): "hold",
 }
 #: A unit (or the word for having none) that every numeric field's description must name.
-UNIT = re.compile(r"N·mm|\bmm\b|\bN\b|N²|1/N²|1/\(N·mm\)²|degrees|°|\bms\b|\bs\b|\bg\b|kg·mm²|dimensionless|count|bytes")
+UNIT = re.compile(r"N·mm|\bmm\b|\bN\b|N²|1/N²|1/\(N·mm\)²|degrees|°|\bms\b|\bs\b|\bg\b|kg·mm²|dimensionless|count|bytes|\bHz\b")
 
 
 def test_checked_in_spec_equals_served_spec(client):
