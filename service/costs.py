@@ -52,6 +52,10 @@ HOLD_EXTRA_S = 3e-3
 #: /v1/recording: per sample, besides the allocation — filtering, Listing's-law kinematics (nine
 #: rotation evaluations), physiology and tissue, the JSON columns; measured ≈ 50 µs/sample under load.
 RECORDING_PER_SAMPLE_S = 1e-4
+#: /v1/recording samples solved one by one (allocator.recording.allocation): every sample when
+#: physiology bounds are on with a strategy other than nonnegative_qp/min_activation, or with a tonic
+#: floor; measured 3.5 ms (one-row batches) to 13 ms (allocate_at) per sample.
+RECORDING_PER_SAMPLE_RESOLVE_S = 2e-2
 #: Muscle count of the bundled models (the reference of PER_ROW_S).
 REFERENCE_MUSCLES = 6
 #: min_activation's enumeration is used up to this many muscles (allocator.formulations.min_activation).
@@ -105,6 +109,17 @@ def _per_row(strategy: Any, options: Any, muscles: int) -> float:
     return base * max(1.0, (muscles / REFERENCE_MUSCLES) ** 2)
 
 
+def _resolved_per_sample(body: dict[str, Any]) -> bool:
+    """Whether a /v1/recording body makes every sample a solve of its own (see RECORDING_PER_SAMPLE_RESOLVE_S)."""
+    phys = body.get("physiology", True)
+    if phys is False:
+        return False
+    tonic = phys.get("tonic_activation", 0) if isinstance(phys, dict) else 0
+    active = phys.get("active", True) if isinstance(phys, dict) else True
+    strategy = body.get("strategy", "nonnegative_qp")
+    return bool(tonic) or (active is not False and strategy not in ("nonnegative_qp", "min_activation"))
+
+
 def estimate(kind: str, body: Any, *, batch_limit: int, budget_s: float,
              limit_name: str = "COST_BUDGET_S per request") -> Cost:
     """The cost of a parsed request body of route ``kind`` (allocate, batch, compare, hold, recording); raises
@@ -130,7 +145,7 @@ def estimate(kind: str, body: Any, *, batch_limit: int, budget_s: float,
     else:
         per_row = _per_row(body.get("strategy"), body.get("options"), m)
     if kind == "recording":
-        per_row += RECORDING_PER_SAMPLE_S
+        per_row += RECORDING_PER_SAMPLE_S + (RECORDING_PER_SAMPLE_RESOLVE_S if _resolved_per_sample(body) else 0.0)
     seconds = FIXED_S + rows * per_row + (HOLD_EXTRA_S if kind == "hold" else 0.0)
     if seconds > budget_s:
         what = f"{rows} row{'s' if rows != 1 else ''}" + (f" on a {m}-muscle model" if m != REFERENCE_MUSCLES else "")

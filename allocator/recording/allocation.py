@@ -11,8 +11,8 @@ bound ``min(upper, F_max f_L/λ)`` and, with a tonic floor, the lower bound ``ma
 f_L/λ)``), vary from sample to sample while ``allocate_batch`` takes one box for the batch. So the
 batch is solved with the user's (wider) box first; a sample whose answer already lies inside its own
 box has the same answer under that box (shrinking a feasible set that still contains the optimum keeps
-it optimal, for the lexicographic least residual too), and every other sample is re-solved by
-``allocate_at`` with its own box and counted (``resolved_per_sample``). Strategies whose status or
+it optimal, for the lexicographic least residual too), and every other sample is re-solved with its
+own box — the box ``allocate_at`` would build — as a one-row batch, and counted (``resolved_per_sample``). Strategies whose status or
 answer depends on the box in other ways (``pseudo_inverse``'s ``above_maximum``, ``recruitment``'s
 activation bounds) are solved sample by sample through ``allocate_at`` when physiology bounds are on.
 """
@@ -89,8 +89,15 @@ def allocate_segment(
             if physiology.tonic_activation > 0:
                 lower = np.maximum(lower, physiology.tonic_activation * state.upper)
             rows = np.flatnonzero(np.any((F > upper + BOX_TOL_N) | (F < lower - BOX_TOL_N), axis=1))
-    for i in rows:
-        a = allocate_at(model, rotations[i], net_torque[i], strategy=strategy, options=options,
-                        physiology=physiology).allocation
-        F[i], act[i], status[i], resid[i] = a.forces, a.tensions, a.status, a.residual
+    if bounded and strategy in BOX_STRATEGIES:
+        # The sample's own box, exactly allocate_at's (min/max with the user's bounds), as one-row batches.
+        for i in rows:
+            opts = {**options, "upper": upper[i].tolist(), "lower": lower[i].tolist()}
+            a = allocate_batch(active_torque[i:i + 1], gazes=fick_deg[i:i + 1], model=model, strategy=strategy, **opts)
+            F[i], act[i], status[i], resid[i] = a.forces[0], a.tensions[0], a.status[0], a.residual[0]
+    else:
+        for i in rows:
+            a = allocate_at(model, rotations[i], net_torque[i], strategy=strategy, options=options,
+                            physiology=physiology).allocation
+            F[i], act[i], status[i], resid[i] = a.forces, a.tensions, a.status, a.residual
     return SegmentAllocation(F, act, status, resid, int(rows.size))

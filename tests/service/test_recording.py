@@ -68,3 +68,16 @@ def test_live_server_answers_a_recording(live_server):
     r = httpx.post(f"{live_server.url}/v1/recording", json=BODY, headers=live_server.headers, timeout=60.0)
     assert r.status_code == 200, r.text
     assert set(r.json()["samples"]["status"]) <= {"optimal", "unattainable"}
+
+
+def test_per_sample_solves_are_priced_as_such():
+    from service.costs import estimate
+
+    n = 500
+    body = dict(BODY, times_s=[0.001 * k for k in range(n)], rightward_deg=[0.0] * n, upward_deg=[0.0] * n)
+    cheap = estimate("recording", body, batch_limit=10**6, budget_s=1e9).seconds
+    dear = estimate("recording", dict(body, strategy="pseudo_inverse"), batch_limit=10**6, budget_s=1e9).seconds
+    tonic = estimate("recording", dict(body, physiology={"tonic_activation": 0.05}), batch_limit=10**6, budget_s=1e9).seconds
+    assert dear > 50 * cheap and tonic > 50 * cheap
+    assert estimate("recording", dict(body, strategy="pseudo_inverse", physiology=False), batch_limit=10**6,
+                    budget_s=1e9).seconds < 2 * cheap
