@@ -9,14 +9,16 @@ modules starting with ``_`` are private and may change without notice):
 * tier 1, here: what a user calls — :func:`allocate`, :func:`allocate_batch`, :func:`strategies`,
   :func:`backends`, :class:`EyeModel`, :func:`bundled_models`, :func:`compare`,
   :func:`attainable_set`, :func:`attainable_margins`, :func:`simulate` (with :func:`primitive_motion`/:func:`gaze_profile`),
-  :func:`hold`, :func:`allocate_with_physiology`, :func:`reproduce`, the result types, the
+  :func:`hold`, :func:`allocate_with_physiology`, :func:`reproduce`, :func:`process_recording` (a tracker
+  recording → muscle force histories, with :class:`RecordingResult`), the result types, the
   :data:`STATUSES` and :data:`GROUPS` choices, and the typed errors;
 * tier 2, public submodules for building on the library: :mod:`allocator.model` (model constants,
   ``resolve_model``, the model-derived default bound), :mod:`allocator.geometry` (gazes, muscle paths),
   :mod:`allocator.problem` (``build_problem``, strategy specs), :mod:`allocator.certify`
   (``kkt_violation``), :mod:`allocator.groups` (Table 4 groups), :mod:`allocator.solvers` (QP backends),
   :mod:`allocator.formulations` (the strategy registry and base class), :mod:`allocator.comparison`,
-  :mod:`allocator.dynamics` (physics), :mod:`allocator.reproduction` (the paper audit).
+  :mod:`allocator.dynamics` (physics), :mod:`allocator.reproduction` (the paper audit),
+  :mod:`allocator.recording` (tracker recordings: readers, processing, outputs).
 """
 
 from ._api import allocate, allocate_batch, backends, strategies
@@ -40,6 +42,7 @@ _LAZY = {
     "comparison": ("AttainableSet", "Comparison", "attainable_margins", "attainable_set", "compare"),
     "dynamics": ("LoadedAllocation", "SimulationResult", "Trajectory", "allocate_with_physiology", "gaze_profile",
                  "hold", "primitive_motion", "simulate"),
+    "recording": ("RecordingResult", "process_recording"),
     "reproduction": ("reproduce",),
 }
 _LAZY_NAMES = {name: package for package, names in _LAZY.items() for name in names}
@@ -91,6 +94,9 @@ __all__ = [
     "LoadedAllocation",
     # the paper audit
     "reproduce",
+    # tracker recordings
+    "process_recording",
+    "RecordingResult",
     # errors
     "AllocatorError",
     "GazeError",

@@ -24,7 +24,7 @@ from allocator.solvers import kernel_report, warm_up
 from .dependencies import SolveSlots, require_json_body, require_token
 from .errors import install_error_handlers
 from .middleware import BodyLimitMiddleware, InternalErrorMiddleware, TokenMiddleware
-from .routers import allocate, batch, compare, docs, health, hold, model, sequence, stream, strategies
+from .routers import allocate, batch, compare, docs, health, hold, model, recording, sequence, stream, strategies
 from .schemas.requests import RequestSchemas, request_schemas
 from ._memory import fix_mmap_threshold
 from .settings import Settings
@@ -45,6 +45,7 @@ V1_ROUTERS: tuple[APIRouter | Callable[[RequestSchemas], APIRouter], ...] = (
     model.router,
     hold.build,
     sequence.build,
+    recording.build,
 )
 #: Routers served without the token.
 PUBLIC_ROUTERS: tuple[APIRouter, ...] = (health.router,)

@@ -22,6 +22,7 @@ from typing import Any
 
 from allocator import AllocatorError
 from allocator.formulations import DEFAULT_STRATEGY, STRATEGIES, Strategy
+from allocator.recording import recording_cost
 from allocator.temporal import sequence_cost
 
 from .errors import BatchTooLarge, InputError
@@ -108,18 +109,20 @@ def strategy_cost(name: Any, options: Any, rows: int, muscles: int) -> tuple[flo
 def estimate(kind: str, body: Any, *, batch_limit: int, budget_s: float, memory_budget_bytes: int | None = None,
              limit_name: str = "COST_BUDGET_S per request",
              memory_limit_name: str = "MEMORY_BUDGET_BYTES per request") -> Estimate:
-    """The cost of a parsed request body of route ``kind`` (allocate, batch, compare, hold); raises
+    """The cost of a parsed request body of route ``kind`` (allocate, batch, compare, hold, sequence,
+    recording; a recording's rows are its samples, ``times_s``); raises
     :class:`~service.errors.BatchTooLarge` over BATCH_LIMIT rows and :class:`OverBudget` over
     ``budget_s`` or ``memory_budget_bytes``. A body of the wrong shape costs the minimum: validation
     will say what is wrong."""
     if not isinstance(body, dict):
         return Estimate(*strategy_cost(None, None, 1, BUNDLED_MUSCLES), 1, BUNDLED_MUSCLES)
     m = _muscles(body)
-    if kind in ("batch", "compare", "sequence"):
-        rows = max(1, _len(body.get("torques")))
+    if kind in ("batch", "compare", "sequence", "recording"):
+        field = "times_s" if kind == "recording" else "torques"
+        rows = max(1, _len(body.get(field)))
         if rows > batch_limit:
             raise BatchTooLarge(
-                "torques", f"has {rows} rows; this server accepts at most {batch_limit} per request (BATCH_LIMIT)",
+                field, f"has {rows} rows; this server accepts at most {batch_limit} per request (BATCH_LIMIT)",
                 kind="batch_too_large",
             )
     else:
@@ -170,10 +173,15 @@ def _entries(kind: str, body: dict[str, Any]) -> list[dict[str, Any]]:
 
 def _solve_cost(kind: str, body: dict[str, Any], entry: dict[str, Any], rows: int, m: int) -> tuple[float, int]:
     """(CPU s, peak bytes) of one entry's solve: the strategy's declaration, through the temporal
-    allocation's own (:func:`allocator.temporal.sequence_cost`) for a sequence."""
+    allocation's own (:func:`allocator.temporal.sequence_cost`) for a sequence, through the recording
+    pipeline's (:func:`allocator.recording.recording_cost`) for a recording."""
     c = strategy_cost(entry.get("strategy"), entry.get("options"), rows, m)
     if kind == "sequence":
         return sequence_cost(*c, rows, m, body.get("horizon"))
+    if kind == "recording":
+        name = entry.get("strategy")
+        return recording_cost(*c, rows, m, name if isinstance(name, str) else DEFAULT_STRATEGY,
+                              body.get("physiology", True))
     return c
 
 
@@ -192,7 +200,7 @@ def _bytes(kind: str, body: dict[str, Any], rows: int, m: int) -> int:
 def _hint(kind: str, body: dict[str, Any], rows: int, m: int, fits: Any) -> str:
     """How many rows would fit (bisection over the declarations: they grow with rows), or what else to do."""
     lo, hi = 0, rows
-    if kind in ("batch", "compare", "sequence") and rows > 1:
+    if kind in ("batch", "compare", "sequence", "recording") and rows > 1:
         while lo < hi:
             mid = (lo + hi + 1) // 2
             if fits(mid):

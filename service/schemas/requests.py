@@ -1,7 +1,7 @@
 """The request bodies that name a strategy, generated from the library's strategy registry.
 
 Every request of ``/v1/allocate``, ``/v1/allocate/batch``, ``/v1/compare`` (each entry) and
-``/v1/hold`` is a union over ``strategy``: one member per registered strategy, ``<Class><Endpoint>``
+``/v1/hold``, ``/v1/recording`` is a union over ``strategy``: one member per registered strategy, ``<Class><Endpoint>``
 (e.g. ``NonnegativeQPAllocate``), holding the endpoint's own fields, ``strategy`` and ``options``
 (the strategy's generated :func:`~service.schemas.options.options_model`). :func:`request_schemas`
 builds all four at app-creation time (``create_app``), so registering a strategy in
@@ -26,6 +26,7 @@ from . import common
 from .common import GENERATED, RequestModel, generated, tagged_union
 from .compare import MAX_COMPARE_STRATEGIES, CompareEntryFields, CompareFields
 from .hold import HoldFields
+from .recording import RecordingFields
 from .options import options_model
 from .sequence import SequenceFields
 
@@ -42,6 +43,7 @@ class RequestSchemas:
     batch: Any
     compare: type[RequestModel]
     hold: Any
+    recording: Any = None
     sequence: Any = None
 
 
@@ -88,6 +90,7 @@ def _build(classes: tuple[type[Strategy], ...]) -> RequestSchemas:
     allocate, _ = strategy_union(AllocateFields, "Allocate", classes, default, "Allocate one torque")
     batch, _ = strategy_union(BatchFields, "Batch", classes, default, "Allocate a batch of torques")
     hold, _ = strategy_union(HoldFields, "Hold", classes, default, "Hold a gaze")
+    recording, _ = strategy_union(RecordingFields, "Recording", classes, default, "Process a tracker recording")
     entry, members = strategy_union(CompareEntryFields, "Entry", classes, None, "One compare entry")
     seq_classes = tuple(c for c in classes if c.name in SEQUENCE_STRATEGIES)
     sequence = strategy_union(SequenceFields, "Sequence", seq_classes, default if default in SEQUENCE_STRATEGIES
@@ -104,7 +107,7 @@ def _build(classes: tuple[type[Strategy], ...]) -> RequestSchemas:
         )),
     ))
     return RequestSchemas(strategies=names, default=default, allocate=allocate, batch=batch, compare=compare, hold=hold,
-                          sequence=sequence)
+                          sequence=sequence, recording=recording)
 
 
 def rebuild_generated(name: str, state: dict[str, Any], strategies: tuple[type, ...] = ()) -> RequestModel:
