@@ -31,6 +31,7 @@ from allocator.solvers import ALL_BACKENDS
 from .errors import InputError
 from .schemas.common import FRAME, FickGaze
 from .schemas.eye_model import InlineEyeModel
+from .schemas.options import accepted_forms
 
 __all__ = [
     "model_for",
@@ -353,7 +354,9 @@ def describe_model(q: Any, default_model: str) -> dict[str, Any]:
 def describe_strategies() -> dict[str, Any]:
     """GET /v1/strategies."""
     return {
-        "strategies": allocator.strategies(),
+        # Each option's ``type`` as a request body takes it (the library also takes lists per muscle).
+        "strategies": [{**s, "options": [{**o, "type": accepted_forms(o["kind"], o["type"])} for o in s["options"]]}
+                       for s in allocator.strategies()],
         "backends": list(allocator.backends()),
         "groups": [{"name": g, "muscles_off": list(group_off_muscles(g))} for g in allocator.GROUPS],
     }

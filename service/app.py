@@ -23,6 +23,7 @@ from allocator.solvers import warm_up
 
 from .dependencies import SolveSlots, require_json_body, require_token
 from .errors import install_error_handlers
+from . import openapi as openapi_document
 from .middleware import BodyLimitMiddleware, InternalErrorMiddleware, TokenMiddleware
 from .routers import allocate, batch, compare, docs, health, hold, model, stream, strategies
 from .schemas.requests import RequestSchemas, request_schemas
@@ -102,6 +103,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.state.settings = settings
     app.state.solve_slots = SolveSlots(settings.max_concurrent_solves)
     app.state.request_schemas = schemas
+    openapi_document.install(app)
     docs.install(app)
     for router in PUBLIC_ROUTERS:
         app.include_router(router)

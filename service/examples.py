@@ -39,8 +39,8 @@ FIXED_SOLVE_TIME_MS = 0.1
 #: name → {"summary", "value"} (OpenAPI Example Objects) per endpoint.
 ALLOCATE: dict[str, dict[str, Any]] = {
     "elevation": {
-        "summary": "1 N·mm of elevation at primary position (default strategy nonnegative_qp)",
-        "value": {"torque": [1.0, 0.0, 0.0]},
+        "summary": "1 N·mm of elevation at primary position, nonnegative QP (the strategy a body without one gets)",
+        "value": {"torque": [1.0, 0.0, 0.0], "strategy": "nonnegative_qp"},
     },
     "gaze_min_activation": {
         "summary": "Adduction while looking 20° nasally and 10° up, fewest active muscles",
@@ -56,7 +56,8 @@ ALLOCATE: dict[str, dict[str, Any]] = {
     },
     "unattainable": {
         "summary": "A torque beyond the muscles' strength: 200 with status unattainable and the residual",
-        "value": {"torque": [200.0, 0.0, 0.0], "options": {"upper": {"SR": 1.0}, "weights": {"SO": 2.0}}},
+        "value": {"torque": [200.0, 0.0, 0.0], "strategy": "nonnegative_qp",
+                  "options": {"upper": {"SR": 1.0}, "weights": {"SO": 2.0}}},
     },
 }
 
@@ -65,6 +66,7 @@ BATCH: dict[str, dict[str, Any]] = {
         "summary": "Three torques, one gaze each",
         "value": {
             "torques": [[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, 0.5, -1.0]],
+            "strategy": "nonnegative_qp",
             "gazes": [
                 {"horizontal_deg": 0.0, "vertical_deg": 0.0},
                 {"horizontal_deg": 15.0, "vertical_deg": 0.0},
@@ -77,6 +79,7 @@ BATCH: dict[str, dict[str, Any]] = {
         "value": {
             "torques": [[0.0, 0.0, 1.0], [0.0, 0.0, 1.0]],
             "gazes_deg": [[-20.0, 0.0], [20.0, 0.0]],
+            "strategy": "nonnegative_qp",
             "options": {"backend": "daqp"},
         },
     },
@@ -113,7 +116,7 @@ COMPARE: dict[str, dict[str, Any]] = {
 HOLD: dict[str, dict[str, Any]] = {
     "adducted": {
         "summary": "Hold 20° adduction, 10° up (physiology and tissue on, nonnegative QP)",
-        "value": {"gaze": {"horizontal_deg": 20.0, "vertical_deg": 10.0}},
+        "value": {"gaze": {"horizontal_deg": 20.0, "vertical_deg": 10.0}, "strategy": "nonnegative_qp"},
     },
     "tissue_only_pseudo_inverse": {
         "summary": "Hold 15° abduction against tissue only, pseudo-inverse",

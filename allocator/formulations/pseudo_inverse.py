@@ -43,7 +43,7 @@ class PseudoInverse(Strategy):
     )
     options_spec = (
         OptionSpec("epsilon", PER_MUSCLE, 0.0,
-                   "Null-space vector ε of Eq. 6/9 (per muscle, in model.muscles order for a list).", "N",
+                   "Null-space vector ε of Eq. 6/9, per muscle.", "N",
                    kind="per_muscle", ge=-FORCE_LIMIT_N, le=FORCE_LIMIT_N),
         OptionSpec("group", "string | null", None, "A Table 4 muscle group (switches its three other muscles off).",
                    choices=GROUPS, kind="choice", nullable=True),

@@ -7,16 +7,16 @@ strategy's own fields.
 
 from __future__ import annotations
 
-from typing import Any, Literal
+from typing import Literal
 
 from pydantic import Field
 
 from allocator import STATUSES
 
-from .common import TORQUE_FRAME, Eye, Gaze, RequestModel, ResponseModel, Torque, Vector3
+from .common import TORQUE_FRAME, Eye, Gaze, OptionValue, RequestModel, ResponseModel, Torque, Vector3
 from .eye_model import ModelChoice
 
-__all__ = ["AllocateFields", "AllocationResponse", "TargetFields", "Status"]
+__all__ = ["AllocateFields", "AllocationResponse", "TargetFields", "Status", "EchoedOptions"]
 
 
 class TargetFields(RequestModel):
@@ -37,6 +37,8 @@ class AllocateFields(TargetFields):
 ByMuscle = dict[str, float]
 Status = Literal[STATUSES]  # type: ignore[valid-type]
 BoundCode = Literal["free", "lower", "upper", "below_lower", "above_upper"]
+#: The options a response echoes: the request's ``options`` object, defaults omitted.
+EchoedOptions = dict[str, OptionValue]
 
 
 class AllocationResponse(ResponseModel):
@@ -75,7 +77,7 @@ class AllocationResponse(ResponseModel):
     )
     backend: str = Field(description="Solver that produced this answer (e.g. active_set, osqp, numpy_pinv).")
     strategy: str = Field(description="Strategy used.")
-    options: dict[str, Any] = Field(description="Options as given in the request (defaults omitted).")
+    options: EchoedOptions = Field(description="Options as given in the request (defaults omitted).")
     model: str = Field(description="Eye model name.")
     eye: Eye = Field(description="Eye the model describes.")
     wrap: str = Field(description="Wrap sphere: virtual_globe (each muscle's own, SEE++) or globe.")

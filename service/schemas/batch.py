@@ -11,7 +11,7 @@ from typing import Annotated, Any
 from pydantic import Field, ValidationInfo, field_validator
 from pydantic_core import PydanticCustomError
 
-from .allocate import Status, TargetFields
+from .allocate import EchoedOptions, Status, TargetFields
 from .common import TORQUE_FRAME, Eye, Gaze, GazeAngle, ResponseModel, Torque
 
 __all__ = ["BatchFields", "BatchResponse"]
@@ -65,7 +65,7 @@ class BatchResponse(ResponseModel):
     n: int = Field(description="Number of rows (torques), dimensionless count.")
     muscles: list[str] = Field(description="Muscle names: the column order of forces and tensions.")
     strategy: str = Field(description="Strategy used.")
-    options: dict[str, Any] = Field(description="Options as given in the request (defaults omitted).")
+    options: EchoedOptions = Field(description="Options as given in the request (defaults omitted).")
     model: str = Field(description="Eye model name.")
     eye: Eye = Field(description="Eye the model describes.")
     wrap: str = Field(description="Wrap sphere of the model.")

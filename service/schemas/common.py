@@ -13,7 +13,8 @@ from typing import Annotated, Any, Literal, Union
 
 import sys
 
-from pydantic import BaseModel, ConfigDict, Discriminator, Field, Tag, field_validator
+from pydantic import BaseModel, ConfigDict, Discriminator, Field, GetJsonSchemaHandler, Tag, field_validator
+from pydantic.json_schema import JsonSchemaValue
 from pydantic_core import PydanticCustomError
 
 from allocator import bundled_models
@@ -37,6 +38,9 @@ __all__ = [
     "MuscleName",
     "Eye",
     "ModelName",
+    "ClosedMap",
+    "OpenAPIDiscriminator",
+    "OptionValue",
 ]
 
 #: Largest accepted magnitude of each torque component, N·mm. The six muscles of the bundled models
@@ -109,15 +113,73 @@ def finite(*, ge: float | None = None, le: float | None = None, gt: float | None
     return Annotated[float, Field(strict=True, allow_inf_nan=False, ge=ge, le=le, gt=gt, **kw)]
 
 
-def tagged_union(name: str, tags: dict[str, Any], pick: Any, message: str, context: dict[str, str] | None = None) -> Any:
+class ClosedMap:
+    """JSON-schema marker of a map whose keys are constrained by a pattern (``dict[Pattern str, V]``):
+    pydantic emits ``patternProperties`` only, which leaves other keys open (generated clients type
+    them ``unknown``); the server refuses them, so the schema says ``additionalProperties: false``."""
+
+    def __get_pydantic_json_schema__(self, core_schema: Any, handler: GetJsonSchemaHandler) -> JsonSchemaValue:
+        js = handler(core_schema)
+        target = handler.resolve_ref_schema(js)
+        if "patternProperties" in target:
+            target["additionalProperties"] = False
+        return js
+
+
+class OpenAPIDiscriminator:
+    """JSON-schema marker of a union over an object property (``strategy``): adds the OpenAPI
+    ``discriminator`` (property name and a mapping from each value to its member schema) that a
+    callable pydantic :class:`Discriminator` does not emit, and publishes the property as required in
+    every member, as OpenAPI asks of a discriminator (otherwise a value without it matches several
+    members, and generated clients cannot tell them apart). ``default``: the value the server still
+    assumes when the property is absent; the published schema states it in words, not as a default."""
+
+    def __init__(self, prop: str, values: tuple[str, ...], default: str | None = None) -> None:
+        self.prop, self.values, self.default = prop, values, default
+
+    def __get_pydantic_json_schema__(self, core_schema: Any, handler: GetJsonSchemaHandler) -> JsonSchemaValue:
+        js = handler(core_schema)
+        members = js.get("oneOf", [])
+        refs = [m.get("$ref") for m in members]
+        if len(refs) != len(self.values) or not all(refs):  # pragma: no cover - members are models
+            raise TypeError(f"a union over {self.prop!r} needs one model per value, got {members}")
+        js["discriminator"] = {"propertyName": self.prop, "mapping": dict(zip(self.values, refs))}
+        for m in members:
+            target = handler.resolve_ref_schema(m)
+            required = target.setdefault("required", [])
+            if self.prop not in required:
+                required.insert(0, self.prop)
+            prop = target.get("properties", {}).get(self.prop, {})
+            if prop.pop("default", None) is not None:
+                prop["description"] = (prop.get("description", "") + " The server takes a body without it as "
+                                       f"{self.default}; the schema requires it so that clients can tell the "
+                                       "members apart.").strip()
+        return js
+
+
+def tagged_union(name: str, tags: dict[str, Any], pick: Any, message: str, context: dict[str, str] | None = None,
+                 discriminator: OpenAPIDiscriminator | None = None) -> Any:
     """A union whose branch is chosen by ``pick(value) -> tag | None`` (errors come from that branch
-    only); ``None`` gives the error type ``name`` with ``message`` and the error's ``ctx`` ``context``."""
+    only); ``None`` gives the error type ``name`` with ``message`` and the error's ``ctx`` ``context``.
+    ``discriminator``: the OpenAPI discriminator to publish, when the tags are values of a property."""
     DISCRIMINATOR_TAGS.update(tags)
     members = tuple(Annotated[t, Tag(k)] for k, t in tags.items())
-    return Annotated[
+    union = Annotated[
         Union[members],
         Discriminator(pick, custom_error_type=name, custom_error_message=message, custom_error_context=context),
     ]
+    return union if discriminator is None else Annotated[union, discriminator]
+
+
+#: The JSON value of one strategy option, as a response echoes it: a number, an integer, true/false, a
+#: choice, null, a list (muscle names, numbers, or rows {muscle: number}) or an object ({muscle: number}
+#: or {x, y, z}). The exact form of each option is its request schema (``<Strategy>Options``).
+OptionScalar = Union[bool, int, float, str]
+OptionValue = Annotated[
+    Union[OptionScalar, list[Union[float, str, dict[str, float]]], dict[str, float], None],
+    Field(description="An option's value: a number, true/false, a choice, null, a list or an object of numbers "
+          "(the request schema of the strategy's options has the exact form)."),
+]
 
 
 TorqueComponent = finite(ge=-TORQUE_LIMIT_NMM, le=TORQUE_LIMIT_NMM)

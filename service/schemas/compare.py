@@ -7,7 +7,7 @@ from typing import Annotated, Any
 from pydantic import Field, field_validator
 from pydantic_core import PydanticCustomError
 
-from .allocate import AllocationResponse, TargetFields
+from .allocate import AllocationResponse, EchoedOptions, TargetFields
 from .common import TORQUE_FRAME, Eye, Gaze, RequestModel, ResponseModel, Torque
 
 __all__ = ["CompareFields", "CompareEntryFields", "CompareResponse", "CompareEntry", "MAX_COMPARE_TORQUES",
@@ -55,7 +55,7 @@ class CompareEntry(ResponseModel):
 
     label: str = Field(description="The entry's label.")
     strategy: str = Field(description="Strategy name.")
-    options: dict[str, Any] = Field(description="Options as given (defaults omitted).")
+    options: EchoedOptions = Field(description="Options as given (defaults omitted).")
     allocations: list[AllocationResponse] = Field(description="One allocation per torque, in request order.")
 
 

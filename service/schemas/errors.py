@@ -2,11 +2,22 @@
 
 from __future__ import annotations
 
+from typing import Literal
+
 from pydantic import Field
 
 from .common import ResponseModel
 
-__all__ = ["ErrorDetail", "ErrorResponse"]
+__all__ = ["ErrorDetail", "ErrorResponse", "ErrorKind", "ERROR_KINDS"]
+
+#: Every value of ``ErrorResponse.error`` (generated clients parse it as an enum, so a new kind is added
+#: here; tests/service/test_spec_properties.py checks that every kind the service raises is listed).
+ERROR_KINDS = (
+    "validation_error", "invalid_input", "bad_request", "unauthorized", "not_found", "method_not_allowed",
+    "body_too_large", "unsupported_media_type", "batch_too_large", "over_cost_budget", "solve_timeout",
+    "server_busy", "http_error", "internal_error",
+)
+ErrorKind = Literal[ERROR_KINDS]  # type: ignore[valid-type]
 
 
 class ErrorDetail(ResponseModel):
@@ -18,9 +29,11 @@ class ErrorDetail(ResponseModel):
 
 
 class ErrorResponse(ResponseModel):
-    error: str = Field(
-        description="Kind of error: validation_error, invalid_input, unauthorized, not_found, method_not_allowed, "
-        "body_too_large, unsupported_media_type, batch_too_large, solve_timeout, server_busy, internal_error."
+    error: ErrorKind = Field(
+        description="Kind of error: validation_error and invalid_input (422), unauthorized (401), not_found (404), "
+        "method_not_allowed (405), body_too_large (413), unsupported_media_type (415), batch_too_large and "
+        "over_cost_budget (422, a limit of this server), solve_timeout (504), server_busy (503), internal_error "
+        "(500), bad_request and http_error (other 4xx)."
     )
     message: str = Field(description="A sentence for a person; for validation errors the first problem.")
     detail: list[ErrorDetail] = Field(default_factory=list, description="Every problem found, for validation errors.")

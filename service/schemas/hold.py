@@ -15,10 +15,10 @@ from pydantic import BeforeValidator, Field, StrictBool
 
 from allocator.dynamics.physiology import TONIC_PRESETS
 
-from .allocate import AllocationResponse, TargetFields
+from .allocate import AllocationResponse, Status, TargetFields
 from .common import TORQUE_FRAME, Gaze, RequestModel, ResponseModel, Vector3, finite, tagged_union
 
-__all__ = ["HoldFields", "HoldResponse", "PhysiologyOptions", "TissueOptions"]
+__all__ = ["HoldFields", "HoldResponse", "PhysiologyOptions", "TissueOptions", "PhysiologyUsed", "TissueUsed"]
 
 
 def _tonic_preset(v: Any) -> Any:
@@ -86,6 +86,30 @@ class HoldFields(TargetFields):
     tissue: Tissue = True
 
 
+class PhysiologyUsed(ResponseModel):
+    """The physiology parameters a hold used (Thelen 2003; every number dimensionless)."""
+
+    family: Literal["thelen2003"] = Field(description="Force–length curve family.")
+    active: bool = Field(description="Upper bounds scaled by the active force–length multiplier f_L.")
+    passive: bool = Field(description="Passive tensions' torque added to the balance.")
+    active_width: float = Field(description="γ of f_L = exp(−(l̃−1)²/γ), dimensionless.")
+    passive_shape: float = Field(description="k_PE of the passive curve, dimensionless.")
+    passive_strain: float = Field(description="ε₀ of the passive curve, dimensionless.")
+    tonic_activation: float | None = Field(
+        None, description="Tonic activation floor a_t, dimensionless fraction of full activation; absent: 0 (off).")
+    tonic_source: str | None = Field(None, description="Where tonic_activation comes from (a preset's reference, "
+                                     "or \"user value\"); absent with the floor off.")
+    source: str = Field(description="Reference of the curves.")
+
+
+class TissueUsed(ResponseModel):
+    """The orbital tissue parameters a hold used."""
+
+    elastic_n_mm_per_rad: float = Field(description="Elastic stiffness k, N·mm/rad.")
+    viscous_n_mm_s_per_rad: float = Field(description="Viscosity c, N·mm·s/rad (not used by a static hold).")
+    source: str = Field(description="Reference of the numbers.")
+
+
 ByMuscle = dict[str, float]
 ByMuscleOrNull = dict[str, float | None]
 
@@ -110,11 +134,11 @@ class HoldResponse(ResponseModel):
     active_multiplier: ByMuscleOrNull = Field(description="f_L(l̃), dimensionless (null with physiology off).")
     passive_multiplier: ByMuscleOrNull = Field(description="f_PE(l̃), dimensionless (null with physiology off).")
     upper_source: str = Field(description="Where `upper` came from: the model's reference maximum force, options.upper, and the length scaling.")
-    physiology: dict[str, Any] | None = Field(description="Physiology parameters used; null: off.")
+    physiology: PhysiologyUsed | None = Field(description="Physiology parameters used; null: off.")
     physiology_flags: list[str] = Field(description="Muscles whose normalised fibre length is outside 0.5–1.6, where the "
                                         "Thelen 2003 curves were fitted (their tensions are extrapolated); empty normally.")
-    tissue: dict[str, Any] | None = Field(description="Tissue parameters used; null: off.")
-    status: str = Field(description="Status of the allocation (see /v1/allocate).")
+    tissue: TissueUsed | None = Field(description="Tissue parameters used; null: off.")
+    status: Status = Field(description="Status of the allocation (see /v1/allocate).")
     residual_torque: Vector3 = Field(description=f"Net torque not produced, {TORQUE_FRAME}.")
     residual_norm: float = Field(description="Norm of residual_torque, N·mm.")
     allocation: AllocationResponse = Field(description="The strategy's allocation of active_torque.")

@@ -6,7 +6,7 @@ from typing import Annotated
 
 from pydantic import ConfigDict, Field
 
-from .common import FRAME, GAZE_LIMIT_DEG, Eye, ModelName, RequestModel, ResponseModel, Vector3
+from .common import FRAME, GAZE_LIMIT_DEG, Eye, FickGaze, ModelName, RequestModel, ResponseModel, Vector3
 
 __all__ = ["ModelQuery", "ModelResponse", "MuscleInfo", "GlobeInfo"]
 
@@ -63,7 +63,7 @@ class ModelResponse(ResponseModel):
     frame: str = Field(description="The coordinate frame of every vector in this response.")
     muscles: list[str] = Field(description="Muscle names, in the model's order (the column order of G).")
     globe: GlobeInfo
-    gaze: dict[str, float] | None = Field(description="Fick gaze of moment_matrix, degrees; null: primary position.")
+    gaze: FickGaze | None = Field(description="Fick gaze of moment_matrix, degrees; null: primary position.")
     moment_matrix: list[list[float]] = Field(
         description=f"G at the gaze, 3 × n, mm (N·mm per N), rows x, y, z of the {FRAME}; G F is the torque."
     )

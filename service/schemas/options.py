@@ -19,7 +19,7 @@ from pydantic import Field, StrictBool, create_model
 
 from allocator.formulations import OptionSpec, Strategy
 
-from .common import RequestModel, finite, generated, tagged_union
+from .common import ClosedMap, RequestModel, finite, generated, tagged_union
 from .eye_model import MAX_MUSCLES
 
 #: A muscle named in an option. Not a closed set: a request may carry an inline model with muscles of its
@@ -29,7 +29,7 @@ OptionMuscle = Annotated[str, Field(min_length=1, max_length=64, pattern=r"^[A-Z
                                     description="A muscle name of the request's model (LR, MR, SR, IR, SO, IO "
                                                 "for the bundled models).")]
 
-__all__ = ["options_model", "option_type", "option_description", "camel"]
+__all__ = ["options_model", "option_type", "option_description", "camel", "accepted_forms"]
 
 AXES = ("x", "y", "z")
 
@@ -77,10 +77,35 @@ def _scalar_or_axes(v: Any) -> str | None:
     return None
 
 
-@lru_cache(maxsize=None)
-def _axes_model(name: str, unit: str, limits: tuple[tuple[str, float], ...]) -> type[RequestModel]:
+#: The JSON forms the service accepts for each option kind, in words (GET /v1/strategies ``type``). The
+#: library also takes lists for ``per_muscle`` and ``axes`` options; a request body does not (muscles
+#: are addressed by name, axes by x, y, z).
+_FORMS = {
+    "per_muscle": "number | {muscle: number}",
+    "axes": "number | {x, y, z}",
+    "muscle_rows": "list of rows {muscle: number}",
+}
+
+
+def accepted_forms(kind: str, library_type: str) -> str:
+    """The ``type`` text of an option of ``kind`` as the service takes it (``library_type`` otherwise)."""
+    return _FORMS.get(kind, library_type)
+
+
+#: ``{x, y, z}`` classes by (option name, unit, limits), and the component names taken.
+_AXES_MODELS: dict[tuple[Any, ...], type[RequestModel]] = {}
+
+
+def _axes_model(owner: type[Strategy], name: str, unit: str, limits: tuple[tuple[str, float], ...]) -> type[RequestModel]:
     """``{x, y, z}`` object of an ``axes`` option; one class per (option name, unit, limits), so that
-    strategies sharing an option share its component schema."""
+    strategies sharing an option share its component schema. The first is named for the option
+    (``AxisWeights``); one with other limits for its strategy too (``RecruitmentAxisWeights``), so that
+    every component schema has its own name and title."""
+    key = (name, unit, limits)
+    if key in _AXES_MODELS:
+        return _AXES_MODELS[key]
+    taken = {m.__name__ for m in _AXES_MODELS.values()}
+    title = camel(name) if camel(name) not in taken else f"{owner.__name__}{camel(name)}"
     num = finite(**dict(limits))
     probe = OptionSpec(name, "", None, "", unit, kind="number", **dict(limits))
     fields = {
@@ -88,12 +113,20 @@ def _axes_model(name: str, unit: str, limits: tuple[tuple[str, float], ...]) -> 
                               + (f" Range: {probe.range_text()}." if probe.range_text() else "")))
         for a in AXES
     }
-    return generated(create_model(camel(name), __base__=RequestModel, __doc__=f"Per-axis {name} (head frame); axes not named "
-                        "keep the default.", **fields))
+    model = generated(create_model(title, __base__=RequestModel, __doc__=f"Per-axis {name} (head frame); axes not named "
+                          "keep the default.", **fields))
+    _AXES_MODELS[key] = model
+    return model
 
 
-def option_type(spec: OptionSpec) -> Any:
-    """The pydantic type of one option's value (``| None`` when the spec is nullable)."""
+def _muscle_map(num: Any, **limits: Any) -> Any:
+    """``{muscle name: number}``, closed to keys that are not muscle names (:class:`ClosedMap`)."""
+    return Annotated[dict[OptionMuscle, num], Field(max_length=MAX_MUSCLES, **limits), ClosedMap()]
+
+
+def option_type(spec: OptionSpec, owner: type[Strategy] | None = None) -> Any:
+    """The pydantic type of one option's value (``| None`` when the spec is nullable); ``owner``: the
+    strategy declaring it (names an ``axes`` option's component schema when its limits are its own)."""
     k = spec.kind
     if k in ("number", "integer"):
         t: Any = _number(spec)
@@ -105,14 +138,15 @@ def option_type(spec: OptionSpec) -> Any:
         num = _number(spec)
         t = tagged_union(
             "per_muscle",
-            {"per_muscle_scalar": num, "per_muscle_mapping": Annotated[dict[OptionMuscle, num], Field(max_length=MAX_MUSCLES)]},
+            {"per_muscle_scalar": num, "per_muscle_mapping": _muscle_map(num)},
             _scalar_or_mapping,
             "must be a number (for every muscle) or an object {muscle name: number}",
         )
     elif k == "axes":
         t = tagged_union(
             spec.name,
-            {"axis_scalar": _number(spec), "axis_mapping": _axes_model(spec.name, spec.unit, tuple(spec.limits().items()))},
+            {"axis_scalar": _number(spec), "axis_mapping": _axes_model(owner or Strategy, spec.name, spec.unit,
+                                                      tuple(spec.limits().items()))},
             _scalar_or_axes,
             "must be a number (for every axis) or an object {x, y, z}",
         )
@@ -121,21 +155,21 @@ def option_type(spec: OptionSpec) -> Any:
     elif k == "numbers":
         t = Annotated[list[_number(spec)], Field(min_length=1, max_length=spec.max_items or MAX_MUSCLES)]
     elif k == "muscle_rows":
-        row = Annotated[dict[OptionMuscle, _number(spec)], Field(min_length=1, max_length=MAX_MUSCLES)]
+        row = _muscle_map(_number(spec), min_length=1)
         t = Annotated[list[row], Field(min_length=1, max_length=spec.max_items or MAX_MUSCLES)]
     else:  # pragma: no cover - OptionSpec checks its kind
         raise ValueError(f"option {spec.name!r}: no request schema for kind {spec.kind!r}")
     return t | None if spec.nullable else t
 
 
-def _field(spec: OptionSpec) -> tuple[Any, Any]:
+def _field(spec: OptionSpec, owner: type[Strategy]) -> tuple[Any, Any]:
     # A mutable default (``[]``) is copied by pydantic for every instance, and stays in the schema.
-    return option_type(spec), Field(copy.deepcopy(spec.default), description=option_description(spec))
+    return option_type(spec, owner), Field(copy.deepcopy(spec.default), description=option_description(spec))
 
 
 @lru_cache(maxsize=None)
 def options_model(cls: type[Strategy]) -> type[RequestModel]:
     """The request model of ``cls``'s options, named ``<Class>Options`` (e.g. ``NonnegativeQPOptions``)."""
-    fields = {s.name: _field(s) for s in cls.options_spec}
+    fields = {s.name: _field(s, cls) for s in cls.options_spec}
     return generated(create_model(f"{cls.__name__}Options", __base__=RequestModel,
                         __doc__=f"Options of strategy {cls.name}: {cls.description}", **fields))

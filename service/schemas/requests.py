@@ -21,7 +21,7 @@ from allocator.formulations import DEFAULT_STRATEGY, STRATEGIES, Strategy
 
 from .allocate import AllocateFields
 from .batch import BatchFields
-from .common import RequestModel, generated, tagged_union
+from .common import OpenAPIDiscriminator, RequestModel, generated, tagged_union
 from .compare import MAX_COMPARE_STRATEGIES, CompareEntryFields, CompareFields
 from .hold import HoldFields
 from .options import options_model
@@ -55,8 +55,7 @@ def strategy_union(base: type[RequestModel], suffix: str, classes: tuple[type[St
             __base__=base,
             __doc__=f"{summary} with strategy {cls.name}: {cls.description}",
             strategy=(Literal[cls.name], Field(cls.name if has_default else ...,  # type: ignore[valid-type]
-                                                description="Strategy (GET /v1/strategies lists them)."
-                                                + (" Default." if has_default else ""))),
+                                                description="Strategy (GET /v1/strategies lists them).")),
             options=(opts, Field(default_factory=opts, description=f"Options of {cls.name}; absent ones take the "
                                  "library's defaults (GET /v1/strategies).")),
         ))
@@ -66,8 +65,10 @@ def strategy_union(base: type[RequestModel], suffix: str, classes: tuple[type[St
         s = v.get("strategy", default) if isinstance(v, dict) else getattr(v, "strategy", None)
         return s if isinstance(s, str) and s in members else None
 
+    # Published with an OpenAPI discriminator on ``strategy`` (a generated client picks the member by it);
+    # the default member alone leaves ``strategy`` optional, so a body without it is still that strategy.
     union = tagged_union("unknown_strategy", members, pick, "strategy must be one of {choices}",
-                         {"choices": ", ".join(names)})
+                         {"choices": ", ".join(names)}, discriminator=OpenAPIDiscriminator("strategy", names, default))
     return union, members
 
 

@@ -2,11 +2,9 @@
 
 from __future__ import annotations
 
-from typing import Any
-
 from pydantic import Field
 
-from .common import ResponseModel
+from .common import OptionValue, ResponseModel
 
 __all__ = ["StrategiesResponse", "StrategyInfo", "OptionInfo", "GroupInfo"]
 
@@ -14,7 +12,7 @@ __all__ = ["StrategiesResponse", "StrategyInfo", "OptionInfo", "GroupInfo"]
 class OptionInfo(ResponseModel):
     name: str = Field(description="Option name (a key of the request's options object).")
     type: str = Field(description="Accepted JSON shapes, in words (the request schema has the exact form).")
-    default: Any = Field(description="Value used when the option is absent.")
+    default: OptionValue = Field(description="Value used when the option is absent (null: the strategy's own rule, see doc).")
     unit: str = Field(description="Unit of the option's numbers ('' when it has none).")
     doc: str = Field(description="What the option means.")
     kind: str = Field(

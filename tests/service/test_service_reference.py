@@ -47,7 +47,7 @@ def test_model_at_a_gaze_for_the_left_eye(client):
     body = ModelResponse.model_validate(r.json())
     m = resolve_model("volkmann", "left")
     gaze = {"horizontal_deg": 20.0, "vertical_deg": -5.0}
-    assert body.eye == "left" and body.gaze == gaze
+    assert body.eye == "left" and body.gaze is not None and body.gaze.model_dump() == gaze
     assert np.allclose(body.moment_matrix, m.moment_matrix(gaze))
     assert body.by_muscle["SO"].path_length_mm == pytest.approx(float(m.path_lengths(gaze)[4]))
     assert body.by_muscle["LR"].insertion_mm[0] < 0  # mirrored: the temporal side is −x for a left eye
