@@ -14,7 +14,7 @@ __all__ = ["ErrorDetail", "ErrorResponse", "ErrorKind", "ERROR_KINDS"]
 #: here; tests/service/test_spec_properties.py checks that every kind the service raises is listed).
 ERROR_KINDS = (
     "validation_error", "invalid_input", "bad_request", "unauthorized", "not_found", "method_not_allowed",
-    "body_too_large", "unsupported_media_type", "batch_too_large", "over_cost_budget", "solve_timeout",
+    "body_too_large", "unsupported_media_type", "batch_too_large", "over_cost_budget", "non_finite_result", "solve_timeout",
     "server_busy", "http_error", "internal_error",
 )
 ErrorKind = Literal[ERROR_KINDS]  # type: ignore[valid-type]
@@ -32,7 +32,8 @@ class ErrorResponse(ResponseModel):
     error: ErrorKind = Field(
         description="Kind of error: validation_error and invalid_input (422), unauthorized (401), not_found (404), "
         "method_not_allowed (405), body_too_large (413), unsupported_media_type (415), batch_too_large and "
-        "over_cost_budget (422, a limit of this server), solve_timeout (504), server_busy (503), internal_error "
+        "over_cost_budget (422, a limit of this server), non_finite_result (422: the input led to a non-finite "
+        "number in the result), solve_timeout (504), server_busy (503), internal_error "
         "(500), bad_request and http_error (other 4xx)."
     )
     message: str = Field(description="A sentence for a person; for validation errors the first problem.")
