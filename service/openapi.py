@@ -29,20 +29,24 @@ OPTIONAL_BEARER = "HTTPBearer"
 
 
 def finish(doc: dict[str, Any]) -> dict[str, Any]:
-    """What FastAPI's generator leaves out, added to ``doc`` in place (idempotent): the servers, and
-    each operation's security stated as the real rule. An operation behind the optional bearer
-    token gets ``[{}, {HTTPBearer: []}]`` (the token is needed only when API_TOKEN is set; FastAPI
-    writes it as always required); an operation with no security requirement (the health checks)
-    says so explicitly, ``security: []``."""
+    """What FastAPI's generator leaves out, added to ``doc`` in place (idempotent): the servers, a
+    license, and security stated as the real rule. FastAPI writes the optional bearer token of the /v1
+    operations as always required; here the document's default is ``[{}, {HTTPBearer: []}]`` (no
+    credentials, or the token: it is needed only when API_TOKEN is set), which those operations
+    inherit, and an operation with no security requirement (the health checks) says so, ``security:
+    []``. (Inherited rather than repeated per operation: openapi-python-client 0.29 makes every
+    operation with its own security demand an ``AuthenticatedClient``, even with ``{}`` in it.)"""
     doc.setdefault("servers", SERVERS)
     doc.get("info", {}).setdefault("license", {"name": "MIT", "identifier": "MIT"})
+    optional = [{}, {OPTIONAL_BEARER: []}]
     for ops in doc.get("paths", {}).values():
         for op in ops.values():
             security = op.get("security")
             if security is None:
                 op["security"] = []
-            elif {} not in security and any(OPTIONAL_BEARER in s for s in security):
-                op["security"] = [{}, *security]
+            elif security in ([{OPTIONAL_BEARER: []}], optional):
+                del op["security"]  # the document's default below
+                doc["security"] = optional
     return doc
 
 

@@ -114,15 +114,21 @@ def finite(*, ge: float | None = None, le: float | None = None, gt: float | None
 
 
 class ClosedMap:
-    """JSON-schema marker of a map whose keys are constrained by a pattern (``dict[Pattern str, V]``):
-    pydantic emits ``patternProperties`` only, which leaves other keys open (generated clients type
-    them ``unknown``); the server refuses them, so the schema says ``additionalProperties: false``."""
+    """JSON-schema marker of a map whose keys follow a pattern (``dict[Pattern str, V]``). pydantic
+    publishes it as ``patternProperties`` only, which leaves other keys open: generators type the
+    values ``unknown | V`` (hey-api), or, with ``additionalProperties: false`` added, drop every key
+    (openapi-python-client 0.29 generates an empty model). Published instead as the same constraint
+    in the form every generator reads: ``additionalProperties: V`` (each value) and ``propertyNames``
+    with the pattern (each key)."""
 
     def __get_pydantic_json_schema__(self, core_schema: Any, handler: GetJsonSchemaHandler) -> JsonSchemaValue:
         js = handler(core_schema)
         target = handler.resolve_ref_schema(js)
-        if "patternProperties" in target:
-            target["additionalProperties"] = False
+        patterns = target.pop("patternProperties", None)
+        if patterns:
+            (pattern, value), = patterns.items()
+            target["additionalProperties"] = value
+            target["propertyNames"] = {"pattern": pattern, **target.get("propertyNames", {})}
         return js
 
 

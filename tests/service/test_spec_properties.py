@@ -111,12 +111,13 @@ def test_examples_keep_their_null_fields(doc):
 
 
 def test_no_schema_leaves_an_object_open(doc):
-    """Maps keyed by a pattern are closed (``additionalProperties: false``), and no object accepts
-    untyped extra members; generated clients otherwise type the values ``unknown``."""
+    """Every map types its values (``additionalProperties: <schema>``, keys by ``propertyNames``), and no
+    object accepts untyped extra members: generated clients otherwise type the values ``unknown``, or
+    (``patternProperties`` with ``additionalProperties: false``) drop every key."""
     problems = []
     for where, s in _schemas(doc):
-        if "patternProperties" in s and s.get("additionalProperties") is not False:
-            problems.append(f"{where}: patternProperties without additionalProperties: false")
+        if "patternProperties" in s:
+            problems.append(f"{where}: patternProperties (use additionalProperties + propertyNames)")
         if s.get("additionalProperties") in (True, {}):
             problems.append(f"{where}: additionalProperties {s['additionalProperties']!r}")
         if s.get("type") == "object" and not ({"properties", "additionalProperties", "patternProperties"} & set(s)):
@@ -173,10 +174,12 @@ def test_security_states_the_optional_token_and_servers_are_listed(doc):
     assert doc["components"]["securitySchemes"]["HTTPBearer"] == {
         "type": "http", "scheme": "bearer", "description": doc["components"]["securitySchemes"]["HTTPBearer"]["description"]}
     assert doc["servers"] and all(s["url"] and s.get("description") for s in doc["servers"])
+    # The token is optional (needed only with API_TOKEN set): the document's default, which every /v1
+    # operation inherits; the public ones state that they need nothing.
+    assert doc["security"] == [{}, {"HTTPBearer": []}]
     for method, path, op in _operations(doc):
-        assert "security" in op, f"{method} {path}: no security stated"
         if path.startswith("/v1/"):
-            assert op["security"] == [{}, {"HTTPBearer": []}], (method, path)
+            assert "security" not in op, (method, path)
         else:
             assert op["security"] == [], (method, path)
 
