@@ -8,7 +8,7 @@ PORT ?= 8000
 WORKERS ?= 1
 export HOST PORT WORKERS
 
-.PHONY: install test serve openapi bench fuzz load audit clean
+.PHONY: install test serve openapi npm-tools bench fuzz load audit clean
 
 $(STAMP): pyproject.toml requirements.lock
 	test -x $(BIN)/python || $(PY) -m venv $(VENV)
@@ -31,6 +31,10 @@ serve: $(STAMP)
 openapi: $(STAMP)
 	$(BIN)/python -m service.examples
 	$(BIN)/python -m service.openapi openapi/openapi.json
+
+# The pinned npm tools of the client and spec-lint tests (tools/npm/, into .cache/npm-tools; docs/clients.md).
+npm-tools: $(STAMP)
+	$(BIN)/python -m tools.npm_tools
 
 # Side-by-side benchmark (a few minutes; loopback HTTP only): writes benchmarks/results.md and .json.
 # BENCH_ARGS=--quick for a smoke run, --no-http to skip the service.
@@ -56,4 +60,4 @@ audit: $(VENV)/.audit-stamp
 	$(BIN)/python -m tools.audit
 
 clean:
-	rm -rf $(VENV) .pytest_cache .hypothesis build *.egg-info
+	rm -rf $(VENV) .pytest_cache .hypothesis build *.egg-info .cache/npm-tools
