@@ -26,11 +26,13 @@ serve: $(STAMP)
 	$(BIN)/python -m service
 
 # Generated data, one command: the example requests are run through the app (openapi/examples/*.json,
-# every endpoint, hold included), then the spec that embeds them (openapi/openapi.json). Tests fail
-# when either is stale (tests/service/test_examples_drift.py, test_service_openapi.py).
+# every endpoint, hold included), then the spec that embeds them (openapi/openapi.json), then the
+# AsyncAPI document of /v1/stream that shares its schemas (openapi/asyncapi.json). Tests fail when any
+# is stale (tests/service/test_examples_drift.py, test_service_openapi.py, test_asyncapi.py).
 openapi: $(STAMP)
 	$(BIN)/python -m service.examples
 	$(BIN)/python -m service.openapi openapi/openapi.json
+	$(BIN)/python -m service.asyncapi openapi/asyncapi.json
 
 # The pinned npm tools of the client and spec-lint tests (tools/npm/, into .cache/npm-tools; docs/clients.md).
 npm-tools: $(STAMP)
