@@ -75,18 +75,11 @@ def test_machine_dependent_fields_are_left_out():
     assert {v["solve_time_ms"] for v in examples.load_responses("allocate").values()} == {examples.FIXED_SOLVE_TIME_MS}
 
 
-def _without_nulls(v):
-    if isinstance(v, dict):
-        return {k: _without_nulls(x) for k, x in v.items() if x is not None}
-    if isinstance(v, list):
-        return [_without_nulls(x) for x in v]
-    return v
-
-
 def test_the_spec_serves_the_files(client):
     doc = client.get("/openapi.json").json()
     for name, (method, path, _) in examples.ENDPOINTS.items():
         served = doc["paths"][path][method.lower()]["responses"]["200"]["content"]["application/json"]["examples"]
-        # FastAPI writes the spec with exclude_none, so null fields of an example are not in it.
-        want = _without_nulls(examples.load_responses(name))
+        # As the files have them, nulls included (FastAPI's exclude_none would drop them; service.openapi
+        # puts the examples back: a null field is what the server sends).
+        want = examples.load_responses(name)
         assert {k: v["value"] for k, v in served.items()} == want, name

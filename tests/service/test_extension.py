@@ -16,6 +16,7 @@ import numpy as np
 import pytest
 
 import allocator
+from service.schemas.options import accepted_forms
 from allocator.formulations import STRATEGIES, register_strategy, unregister_strategy
 from allocator.solvers import ALIASES, ALL_BACKENDS
 from allocator.formulations.min_activation import METHODS
@@ -198,7 +199,8 @@ def test_the_listed_backends_are_the_installed_ones(client):
     assert [x["name"] for x in s["strategies"]] == [x["name"] for x in lib]
     for served, want in zip(s["strategies"], lib):
         for o, w in zip(served["options"], want["options"], strict=True):
-            assert {k: o[k] for k in w} == w
+            # ``type`` as a request body takes the option (the library also takes lists per muscle).
+            assert {k: o[k] for k in w} == {**w, "type": accepted_forms(w["kind"], w["type"])}
             # keys the library leaves out are filled by the response model with null / false
             assert all(o[k] in (None, False) for k in set(o) - set(w)), o
     r = client.post("/v1/allocate", json={"torque": TORQUE, "options": {"backend": "quadprog"}})

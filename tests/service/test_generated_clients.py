@@ -216,21 +216,21 @@ def test_typescript_client_type_checks_and_runs(node_tools, server, tmp_path):
     assert gen.returncode == 0, gen.stdout + gen.stderr
     (work / "smoke.ts").write_text(TS_PROGRAM.read_text())
     (work / "package.json").write_text('{"type": "module"}\n')
-    tsc = [str(node_tools / "tsc"), "--strict", "--noEmitOnError", "--target", "es2022", "--module", "nodenext",
+    tsc = [str(node_tools / "tsc"), "--strict", "--target", "es2022", "--module", "nodenext",
            "--moduleResolution", "nodenext", "--skipLibCheck"]
-    run = subprocess.run([*tsc, "smoke.ts"], cwd=work, capture_output=True, text=True, timeout=120)
-    assert run.returncode == 0, run.stdout + run.stderr
-
-    # What the types must refuse.
+    # What the types must refuse, type-checked with the program in one tsc run (errors only there; the
+    # program's JavaScript is emitted regardless).
     (work / "wrong.ts").write_text(
         'import type { components } from "./api.js";\n'
         'type A = components["schemas"]["NonnegativeQPAllocate"];\n'
         'export const a: A = { torque: [1, 0, 0], strategy: "nonnegative_qp", options: { upper: { SO: "half" } } };\n'
         'export const b: A = { torque: [1, 0, 0] };\n'
     )
-    run_bad = subprocess.run([*tsc, "wrong.ts"], cwd=work, capture_output=True, text=True, timeout=120)
-    assert run_bad.returncode != 0
-    assert "wrong.ts(3," in run_bad.stdout and "wrong.ts(4," in run_bad.stdout, run_bad.stdout
+    run = subprocess.run([*tsc, "smoke.ts", "wrong.ts"], cwd=work, capture_output=True, text=True, timeout=120)
+    errors = [line for line in run.stdout.splitlines() if ": error TS" in line]
+    assert run.returncode != 0 and errors, run.stdout + run.stderr
+    assert not [e for e in errors if not e.startswith("wrong.ts(")], run.stdout  # the program itself is clean
+    assert {e.split(",")[0] for e in errors} == {"wrong.ts(3", "wrong.ts(4"}, run.stdout
 
     run = subprocess.run(["node", "smoke.js"], cwd=work, capture_output=True, text=True, timeout=60,
                          env={**os.environ, "BASE_URL": server.url, "API_TOKEN": server.token})
