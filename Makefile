@@ -8,7 +8,7 @@ PORT ?= 8000
 WORKERS ?= 1
 export HOST PORT WORKERS
 
-.PHONY: install test serve openapi bench fuzz load audit clean
+.PHONY: install test serve openapi npm-tools bench fuzz load audit clean
 
 $(STAMP): pyproject.toml requirements.lock
 	test -x $(BIN)/python || $(PY) -m venv $(VENV)
@@ -28,11 +28,17 @@ serve: $(STAMP)
 	$(BIN)/python -m service
 
 # Generated data, one command: the example requests are run through the app (openapi/examples/*.json,
-# every endpoint, hold included), then the spec that embeds them (openapi/openapi.json). Tests fail
-# when either is stale (tests/service/test_examples_drift.py, test_service_openapi.py).
+# every endpoint, hold included), then the spec that embeds them (openapi/openapi.json), then the
+# AsyncAPI document of /v1/stream that shares its schemas (openapi/asyncapi.json). Tests fail when any
+# is stale (tests/service/test_examples_drift.py, test_service_openapi.py, test_asyncapi.py).
 openapi: $(STAMP)
 	$(BIN)/python -m service.examples
 	$(BIN)/python -m service.openapi openapi/openapi.json
+	$(BIN)/python -m service.asyncapi openapi/asyncapi.json
+
+# The pinned npm tools of the client and spec-lint tests (tools/npm/, into .cache/npm-tools; docs/clients.md).
+npm-tools: $(STAMP)
+	$(BIN)/python -m tools.npm_tools
 
 # Side-by-side benchmark (a few minutes; loopback HTTP only): writes benchmarks/results.md and .json.
 # BENCH_ARGS=--quick for a smoke run, --no-http to skip the service.
@@ -58,4 +64,4 @@ audit: $(VENV)/.audit-stamp
 	$(BIN)/python -m tools.audit
 
 clean:
-	rm -rf $(VENV) .pytest_cache .hypothesis build *.egg-info
+	rm -rf $(VENV) .pytest_cache .hypothesis build *.egg-info .cache/npm-tools
