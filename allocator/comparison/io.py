@@ -1,4 +1,9 @@
-"""Request files in (CSV, JSON Lines, Parquet) and comparison files out (Parquet, CSV, Markdown, manifest).
+"""Request files in (CSV/TSV, JSON Lines, Parquet) and comparison files out (Parquet, CSV, Markdown, manifest).
+
+What spreadsheets and lab scripts write reads as it is: UTF-8 with or without a byte-order mark; a CSV
+separated by commas, semicolons, tabs or vertical bars (the header line decides, :data:`CSV_DELIMITERS`;
+with a semicolon or tab the decimal comma of European locales is read too); JSON Lines whose rows omit
+the optional keys (a row without gaze is in primary position).
 
 Request file schema (every format): columns ``torque_x, torque_y, torque_z`` (N·mm, head frame: +x
 elevation, +y extorsion, +z adduction for a right eye), optionally ``gaze_horizontal_deg,
@@ -13,6 +18,7 @@ from __future__ import annotations
 
 import csv
 import hashlib
+import io
 import json
 import math
 import platform
@@ -27,11 +33,11 @@ from .._limits import GAZE_LIMIT_REASON
 from .comparison import Comparison
 from .requests import GAZE_COLUMNS, LABEL_COLUMN, REQUEST_COLUMNS, RequestSet
 
-__all__ = ["RequestFileError", "read_requests", "write_comparison", "INPUT_FORMATS", "file_sha256"]
+__all__ = ["RequestFileError", "read_requests", "write_comparison", "INPUT_FORMATS", "CSV_DELIMITERS", "file_sha256"]
 
 #: Request-file formats read by :func:`read_requests` (by file extension).
-INPUT_FORMATS = ("csv", "jsonl", "parquet")
-_EXTENSIONS = {".csv": "csv", ".jsonl": "jsonl", ".ndjson": "jsonl", ".parquet": "parquet", ".pq": "parquet"}
+INPUT_FORMATS = ("csv", "tsv", "jsonl", "parquet")
+_EXTENSIONS = {".csv": "csv", ".tsv": "tsv", ".tab": "tsv", ".jsonl": "jsonl", ".ndjson": "jsonl", ".parquet": "parquet", ".pq": "parquet"}
 _KNOWN = REQUEST_COLUMNS + GAZE_COLUMNS + (LABEL_COLUMN,)
 
 
@@ -131,44 +137,85 @@ def read_requests(path: str | Path, format: str | None = None) -> RequestSet:
         raise RequestFileError(p, "no such file")
     if fmt == "csv":
         return _read_csv(p)
+    if fmt == "tsv":
+        return _read_csv(p, delimiter="\t", fmt="tsv")
     if fmt == "jsonl":
         return _read_jsonl(p)
     return _read_parquet(p)
 
 
-def _read_csv(p: Path) -> RequestSet:
+#: Field delimiters a request CSV may use: what spreadsheet exports write (Excel's "CSV UTF-8" uses ``,``, its
+#: European-locale CSV ``;``, "text (tab-delimited)" a tab). The header line decides which.
+CSV_DELIMITERS = (",", ";", "\t", "|")
+_DELIMITER_NAMES = {",": "comma", ";": "semicolon", "\t": "tab", "|": "vertical bar"}
+
+
+def _read_text(p: Path) -> str:
+    """The file as text: UTF-8 with or without a byte-order mark (Excel's "CSV UTF-8" writes one)."""
     try:
-        with open(p, newline="", encoding="utf-8") as f:
-            rows = list(csv.reader(f))
+        return p.read_text(encoding="utf-8-sig")
     except UnicodeDecodeError as exc:
-        raise RequestFileError(p, f"is not UTF-8 text ({exc.reason})") from None
+        raise RequestFileError(p, f"is not UTF-8 text ({exc.reason} at byte {exc.start}); save it as UTF-8 "
+                                  "(Excel: \"CSV UTF-8\")") from None
+
+
+def _sniff_delimiter(p: Path, header_line: str) -> str:
+    """The delimiter whose split of the header line gives the most known column names (a comma on a tie);
+    a header that no delimiter splits into any known column is refused, naming the delimiters it holds."""
+    best, best_known = ",", 0
+    for d in CSV_DELIMITERS:
+        known = sum(h.strip().strip('"') in _KNOWN for h in header_line.split(d))
+        if known > best_known:
+            best, best_known = d, known
+    if best_known:
+        return best
+    seen = {_DELIMITER_NAMES[d]: header_line.count(d) for d in CSV_DELIMITERS if d in header_line}
+    how = ", ".join(f"{n} ×{k}" for n, k in seen.items()) or "no delimiter"
+    raise RequestFileError(p, f"the header line {header_line[:120]!r} does not name the columns "
+                              f"{', '.join(REQUEST_COLUMNS)} with any delimiter ({how})",
+                           choices=[_DELIMITER_NAMES[d] for d in CSV_DELIMITERS])
+
+
+def _read_csv(p: Path, delimiter: str | None = None, fmt: str = "csv") -> RequestSet:
+    text = _read_text(p)
+    first = next((ln for ln in text.splitlines() if ln.strip()), None)
+    if first is None:
+        raise RequestFileError(p, "is empty (expected a header line with torque_x, torque_y, torque_z)")
+    d = delimiter if delimiter is not None else _sniff_delimiter(p, first)
+    try:
+        rows = list(csv.reader(io.StringIO(text, newline=""), delimiter=d))
     except csv.Error as exc:
         raise RequestFileError(p, f"is not valid CSV ({exc})") from None
-    if not rows:
-        raise RequestFileError(p, "is empty (expected a header line with torque_x, torque_y, torque_z)")
-    header = [h.strip() for h in rows[0]]
+    top = next(i for i, cells in enumerate(rows) if any(c.strip() for c in cells))
+    header = [h.strip() for h in rows[top]]
     if len(set(header)) != len(header):
         dup = next(h for h in header if header.count(h) > 1)
         raise RequestFileError(p, "appears twice in the header", column=dup)
     _check_header(p, header)
     records = []
     r = 0
-    for k, cells in enumerate(rows[1:], start=2):
+    for k, cells in enumerate(rows[top + 1:], start=top + 2):
         if not cells or all(not c.strip() for c in cells):
             continue  # blank line
         r += 1
         if len(cells) != len(header):
-            raise RequestFileError(p, f"has {len(cells)} fields; the header has {len(header)}", row=r, line=k)
-        records.append((r, k, dict(zip(header, cells))))
-    return _records_to_set(p, header, records, "csv", text=True)
+            raise RequestFileError(p, f"has {len(cells)} fields; the header has {len(header)} "
+                                      f"({_DELIMITER_NAMES.get(d, repr(d))}-separated)", row=r, line=k)
+        rec = dict(zip(header, cells))
+        if d != ",":
+            # A semicolon or tab file from a European-locale spreadsheet writes decimal commas (1,5):
+            # unambiguous here, since the comma is not the delimiter.
+            rec = {c: (v.replace(",", ".") if c != LABEL_COLUMN and v.count(",") == 1 and "." not in v else v)
+                   for c, v in rec.items()}
+        records.append((r, k, rec))
+    return _records_to_set(p, header, records, fmt, text=True)
 
 
 def _read_jsonl(p: Path) -> RequestSet:
-    try:
-        lines = p.read_text(encoding="utf-8").splitlines()
-    except UnicodeDecodeError as exc:
-        raise RequestFileError(p, f"is not UTF-8 text ({exc.reason})") from None
-    records, columns = [], None
+    """JSON Lines: one object a line. The torque keys are required in every row; the optional keys may be
+    absent per row (no gaze: primary position, as for a file without gaze columns; no label: ``""``)."""
+    lines = _read_text(p).splitlines()
+    records: list[tuple[int, int, dict[str, Any]]] = []
     r = 0
     for k, text in enumerate(lines, start=1):
         if not text.strip():
@@ -180,24 +227,24 @@ def _read_jsonl(p: Path) -> RequestSet:
             raise RequestFileError(p, f"is not valid JSON ({exc.msg} at character {exc.pos + 1})", row=r, line=k) from None
         if not isinstance(obj, dict):
             raise RequestFileError(p, f"must be a JSON object, got {type(obj).__name__}", row=r, line=k)
-        keys = list(obj)
-        if columns is None:
-            columns = keys
-            _check_header(p, columns)
-        else:
-            for c in keys:
-                if c not in _KNOWN:
-                    raise RequestFileError(p, "unknown column", row=r, column=repr(c), line=k, choices=_KNOWN)
-            for c in columns:
-                if c not in obj:
-                    raise RequestFileError(p, "is missing (the first row has it)", row=r, column=c, line=k)
-            extra = [c for c in keys if c not in columns]
-            if extra:
-                raise RequestFileError(p, "is not in the first row; every row needs the same columns", row=r, column=extra[0], line=k)
+        for c in obj:
+            if c not in _KNOWN:
+                raise RequestFileError(p, "unknown column", row=r, column=repr(c), line=k, choices=_KNOWN)
+        for c in REQUEST_COLUMNS:
+            if c not in obj:
+                raise RequestFileError(p, "is missing (required in every row)", row=r, column=c, line=k, choices=_KNOWN)
+        have = [c in obj for c in GAZE_COLUMNS]
+        if any(have) and not all(have):
+            raise RequestFileError(p, "give both gaze keys or neither", row=r, column=GAZE_COLUMNS[have.index(False)], line=k)
         if LABEL_COLUMN in obj and obj[LABEL_COLUMN] is not None and not isinstance(obj[LABEL_COLUMN], str):
             raise RequestFileError(p, "must be a string", row=r, column=LABEL_COLUMN, line=k)
         records.append((r, k, obj))
-    return _records_to_set(p, columns or [], records, "jsonl", text=False)
+    columns = [c for c in _KNOWN if any(c in rec for _, _, rec in records)]
+    if GAZE_COLUMNS[0] in columns:
+        for _, _, rec in records:
+            for c in GAZE_COLUMNS:
+                rec.setdefault(c, 0.0)
+    return _records_to_set(p, columns, records, "jsonl", text=False)
 
 
 def _read_parquet(p: Path) -> RequestSet:

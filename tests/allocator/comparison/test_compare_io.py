@@ -197,3 +197,76 @@ def test_plots_are_real_pngs(written):
             assert im.format == "PNG" and im.size[0] >= min_size[0] and im.size[1] >= min_size[1], (name, im.size)
             px = np.asarray(im.convert("RGB"))
         assert px.std() > 10  # something was drawn, not a blank canvas
+
+
+# ------------------------------------------------------------------ files that lab tools and spreadsheets write
+EXCEL_HEADER = ["torque_x", "torque_y", "torque_z", "gaze_horizontal_deg", "gaze_vertical_deg", "label"]
+
+
+def _spreadsheet_text(delimiter, decimal="."):
+    lines = [delimiter.join(EXCEL_HEADER)]
+    for k, (t, g) in enumerate(zip(TORQUES, GAZES)):
+        cells = [repr(float(x)).replace(".", decimal) for x in (*t, *g)] + [f"r{k}"]
+        lines.append(delimiter.join(cells))
+    return "\r\n".join(lines) + "\r\n"
+
+
+@pytest.mark.parametrize("delimiter,decimal,bom,suffix", [
+    (",", ".", True, ".csv"),      # Excel "CSV UTF-8": a byte-order mark, CRLF
+    (";", ",", True, ".csv"),      # Excel CSV in a European locale: semicolons, decimal commas
+    (";", ".", False, ".csv"),
+    ("\t", ".", False, ".tsv"),    # tab-delimited text
+    ("\t", ",", True, ".csv"),     # tab-separated content in a .csv
+    ("|", ".", False, ".csv"),
+])
+def test_spreadsheet_exports_read_as_the_same_requests(tmp_path, delimiter, decimal, bom, suffix):
+    path = tmp_path / f"requests{suffix}"
+    path.write_bytes((b"\xef\xbb\xbf" if bom else b"") + _spreadsheet_text(delimiter, decimal).encode())
+    got = read_requests(path)
+    np.testing.assert_array_equal(got.torques, TORQUES)
+    np.testing.assert_array_equal(got.gazes, GAZES)
+    assert got.labels == ("r0", "r1", "r2")
+
+
+def test_a_header_no_delimiter_splits_is_refused_naming_what_was_seen(tmp_path):
+    path = tmp_path / "spaces.csv"
+    path.write_text("torque_x torque_y torque_z\n1 2 3\n")
+    with pytest.raises(RequestFileError) as e:
+        read_requests(path)
+    assert "does not name the columns" in str(e.value) and "semicolon" in str(e.value)
+
+
+def test_a_decimal_comma_in_a_comma_file_is_a_field_count_error_not_a_silent_misread(tmp_path):
+    path = tmp_path / "comma.csv"
+    path.write_text("torque_x,torque_y,torque_z\n1,5,2,3\n")
+    with pytest.raises(RequestFileError) as e:
+        read_requests(path)
+    assert e.value.row == 1 and "4 fields" in str(e.value)
+
+
+def test_non_utf8_text_is_refused_with_the_byte_and_the_fix(tmp_path):
+    path = tmp_path / "latin1.csv"
+    path.write_bytes("torque_x,torque_y,torque_z,label\n1,2,3,Müller\n".encode("latin-1"))
+    with pytest.raises(RequestFileError) as e:
+        read_requests(path)
+    assert "not UTF-8" in str(e.value) and "CSV UTF-8" in str(e.value)
+
+
+def test_jsonl_rows_may_omit_optional_keys(tmp_path):
+    rows = records()
+    del rows[0]["gaze_horizontal_deg"], rows[0]["gaze_vertical_deg"], rows[0]["label"]
+    del rows[2]["label"]
+    path = write_jsonl(tmp_path / "sparse.jsonl", rows)
+    path.write_bytes(b"\xef\xbb\xbf" + path.read_bytes())
+    got = read_requests(path)
+    np.testing.assert_array_equal(got.torques, TORQUES)
+    np.testing.assert_array_equal(got.gazes, [[0.0, 0.0], *GAZES[1:]])  # no gaze: primary position
+    assert got.labels == ("", "r1", "")
+
+
+def test_jsonl_half_a_gaze_in_a_row_is_refused(tmp_path):
+    rows = records()
+    del rows[1]["gaze_vertical_deg"]
+    with pytest.raises(RequestFileError) as e:
+        read_requests(write_jsonl(tmp_path / "half.jsonl", rows))
+    assert (e.value.row, e.value.column) == (2, "gaze_vertical_deg")
