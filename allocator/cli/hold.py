@@ -24,7 +24,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="Fick gaze in degrees: horizontal (+ adduction) then vertical (+ elevation)")
     g.add_argument("--motion-file", metavar="FILE", help="OpenSim .mot/.sto of the eye joint's coordinates: hold the "
                                                          "orientation of the row nearest --time")
-    p.add_argument("--time", type=float, default=0.0, metavar="S", help="row time for --motion-file (s; default 0)")
+    p.add_argument("--time", type=float, default=0.0, metavar="S", help="row time for --motion-file (s; default 0): "
+                   "the nearest row is held and named; a time outside the motion is an error")
     p.add_argument("--strategy", default="nonnegative_qp", help="pseudo_inverse | nonnegative_qp | min_activation")
     p.add_argument("--option", "-o", action="append", metavar="KEY=VALUE", help="strategy option (repeatable); "
                    "every strategy's options, with type, default and unit: eye-alloc strategies")
@@ -39,16 +40,19 @@ def run(args: argparse.Namespace) -> int:
     if args.motion_file:
         from ..opensim import read_motion
 
-        gaze = read_motion(args.motion_file, model).at(args.time)
+        motion = read_motion(args.motion_file, model)
+        row = motion.nearest_row(args.time)
+        gaze = motion.at(args.time)
+        where = f"{args.motion_file} row {row + 1} (t={motion.times_s[row]:g} s, nearest {args.time:g} s)"
     else:
         gaze = {"horizontal_deg": args.gaze[0], "vertical_deg": args.gaze[1]}
+        where = f"h={args.gaze[0]:g}°, v={args.gaze[1]:g}°"
     r = hold(gaze, strategy=args.strategy, model=model, physiology=parse_switch(args.physiology, "--physiology"),
              tissue=parse_switch(args.tissue, "--tissue"), **parse_options(args.option))
     if args.json:
         print(dumps(r.to_dict(), indent=2))
         return 0
     console = Console()
-    where = f"{args.motion_file} at t={args.time:g} s" if args.motion_file else f"h={args.gaze[0]:g}°, v={args.gaze[1]:g}°"
     t = Table(title=f"hold gaze {where} · {r.allocation.strategy} · model {r.allocation.model}")
     for col in ("muscle", "tension (N)", "active λF (N)", "passive (N)", "upper F (N)", "Δ length (mm)", "l̃"):
         t.add_column(col, justify="left" if col == "muscle" else "right")

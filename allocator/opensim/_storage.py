@@ -13,6 +13,8 @@ Written files use OpenSim's SI units: time in s, activations dimensionless in [0
 
 from __future__ import annotations
 
+import math
+
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -106,10 +108,21 @@ class Motion:
         """One ``{"matrix": ...}`` gaze per row (any API taking a gaze or a sequence of gazes)."""
         return [{"matrix": r.tolist()} for r in self.rotations]
 
+    def nearest_row(self, time_s: float) -> int:
+        """The index of the row nearest ``time_s`` (s). A time outside the recording — before its first row
+        or after its last by more than half the median sample interval — is refused (:class:`OptionError`
+        naming the time span), never answered silently with the first or last row."""
+        t = float(time_s)
+        h = 0.5 * float(np.median(np.diff(self.times_s))) if self.times_s.size > 1 else 0.0
+        lo, hi = float(self.times_s[0]), float(self.times_s[-1])
+        if not (math.isfinite(t) and lo - h <= t <= hi + h):
+            raise OptionError("time", f"{t:g} s is outside the motion {Path(self.source).name} "
+                                      f"({lo:g} to {hi:g} s, {self.times_s.size} rows)")
+        return int(np.argmin(np.abs(self.times_s - t)))
+
     def at(self, time_s: float) -> dict[str, Any]:
-        """The gaze of the row nearest ``time_s`` (s)."""
-        k = int(np.argmin(np.abs(self.times_s - float(time_s))))
-        return {"matrix": self.rotations[k].tolist()}
+        """The gaze of the row nearest ``time_s`` (s; within the motion's time span, :meth:`nearest_row`)."""
+        return {"matrix": self.rotations[self.nearest_row(time_s)].tolist()}
 
     def trajectory(self, dt_s: float = 1e-3) -> Any:
         """A :class:`allocator.dynamics.trajectories.Trajectory` through these orientations (rotation spline,

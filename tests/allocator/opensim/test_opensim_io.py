@@ -185,6 +185,14 @@ def test_cli_osim_mot_to_sto(tmp_path, capsys):
     assert rc == 0
     out = json.loads(capsys.readouterr().out)
     assert out["status"] in ("optimal", "unattainable")
+    # A time past the motion's last row is refused (it used to hold the last row in silence).
+    assert main(["hold", "--motion-file", str(tmp_path / "in.mot"), "--time", "5", "--model", "upat"]) == 2
+    err = capsys.readouterr().err
+    assert "time: 5 s is outside the motion in.mot (0 to 0.04 s, 41 rows)" in err
+    assert len(err.strip().splitlines()) == 1
+    # Within half a sample of the span is the edge row, and the table names the row it held.
+    assert main(["hold", "--motion-file", str(tmp_path / "in.mot"), "--time", "0.0404", "--model", "upat"]) == 0
+    assert "row 41 (t=0.04 s, nearest 0.0404 s)" in " ".join(capsys.readouterr().out.split())
 
 
 def _listing_motion(path, n=9):
