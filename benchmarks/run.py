@@ -47,7 +47,7 @@ CASES = ("feasible", "unattainable10", "gazes")
 #: ``section`` function (e.g. ``benchmarks/recruitment.py`` for the recruitment strategies,
 #: ``benchmarks/httpbench.py`` for the HTTP rows of issue 12, beside its ``run`` used below).
 OPTIONAL_SECTIONS = (("recruitment", "benchmarks.recruitment"), ("opensim", "benchmarks.opensim_bench"),
-                     ("http_issue12", "benchmarks.httpbench"))
+                     ("http_issue12", "benchmarks.httpbench"), ("gaze_map", "benchmarks.gaze_map"))
 #: Per-call baselines: requests timed per case (a prefix of the seeded set).
 SUBSAMPLE = {"daqp": 2000, "quadprog": 2000, "clarabel": 500, "osqp": 500, "cvxpy": 300}
 

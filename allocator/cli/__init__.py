@@ -13,7 +13,7 @@ from .. import AllocatorError
 
 __all__ = ["main", "build_parser"]
 
-_SUBCOMMANDS = ("allocate", "compare", "hold", "simulate", "reproduce", "strategies")
+_SUBCOMMANDS = ("allocate", "compare", "hold", "map", "simulate", "reproduce", "strategies")
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -8,7 +8,7 @@ from typing import Any
 from .. import OptionError
 from ..problem import parse_option_value
 
-__all__ = ["parse_options", "add_model_arguments", "add_gaze_argument"]
+__all__ = ["parse_options", "add_model_arguments", "add_gaze_argument", "add_strategy_arguments"]
 
 
 def parse_options(pairs: list[str] | None) -> dict[str, Any]:
@@ -27,6 +27,15 @@ def add_model_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--model", default=None, help="bundled geometry name (default: miller_demer), a JSON model file, "
                                                  "or an OpenSim .osim model (its eye muscles, see docs/opensim.md)")
     p.add_argument("--eye", choices=("right", "left"), default=None, help="eye (default: the model's, right)")
+
+
+def add_strategy_arguments(p: argparse.ArgumentParser, default: str = "nonnegative_qp") -> None:
+    """``--strategy`` (its help lists the registry's strategies, so a new one shows up here) and ``--option``."""
+    from ..formulations import STRATEGIES
+
+    p.add_argument("--strategy", default=default, help=f"{' | '.join(STRATEGIES)} (default {default})")
+    p.add_argument("--option", "-o", action="append", metavar="KEY=VALUE", help="strategy option (repeatable); "
+                   "every strategy's options, with type, default and unit: eye-alloc strategies")
 
 
 def add_gaze_argument(p: argparse.ArgumentParser) -> None:

@@ -8,7 +8,7 @@ from rich.console import Console
 from rich.table import Table
 
 from ..dynamics.hold import hold
-from ._common import add_model_arguments, load_model, parse_options
+from ._common import add_strategy_arguments, add_model_arguments, load_model, parse_options
 from ._dynamics_args import add_load_arguments, parse_switch
 from ._json import dumps
 
@@ -26,9 +26,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                                                          "orientation of the row nearest --time")
     p.add_argument("--time", type=float, default=0.0, metavar="S", help="row time for --motion-file (s; default 0): "
                    "the nearest row is held and named; a time outside the motion is an error")
-    p.add_argument("--strategy", default="nonnegative_qp", help="pseudo_inverse | nonnegative_qp | min_activation")
-    p.add_argument("--option", "-o", action="append", metavar="KEY=VALUE", help="strategy option (repeatable); "
-                   "every strategy's options, with type, default and unit: eye-alloc strategies")
+    add_strategy_arguments(p)
     add_load_arguments(p, physiology_default="on", tissue_default="on")
     add_model_arguments(p)
     p.add_argument("--json", action="store_true", help="print the result as JSON")

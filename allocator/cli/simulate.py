@@ -8,7 +8,7 @@ from pathlib import Path
 from ..dynamics.plots import plot_simulation
 from ..dynamics.simulate import FORMATS, simulate
 from ..dynamics.trajectories import INTERPOLATIONS, MOTIONS, load_profile, primitive_motion
-from ._common import add_model_arguments, load_model, parse_options
+from ._common import add_strategy_arguments, add_model_arguments, load_model, parse_options
 from ._dynamics_args import add_load_arguments, parse_switch
 from ._json import dumps
 
@@ -34,9 +34,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="angular acceleration (rad/s²), instead of --angle-deg")
     p.add_argument("--duration", type=float, default=0.1, help="duration (s; default 0.1, the paper's)")
     p.add_argument("--dt", type=float, default=1e-3, help="time step (s; default 0.001)")
-    p.add_argument("--strategy", default="nonnegative_qp", help="pseudo_inverse | nonnegative_qp | min_activation")
-    p.add_argument("--option", "-o", action="append", metavar="KEY=VALUE", help="strategy option (repeatable); "
-                   "every strategy's options, with type, default and unit: eye-alloc strategies")
+    add_strategy_arguments(p)
     add_load_arguments(p, physiology_default="off", tissue_default="off")
     add_model_arguments(p)
     p.add_argument("--out", required=True, metavar="FILE", help="output table, .parquet or .csv")
