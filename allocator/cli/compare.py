@@ -14,10 +14,10 @@ from rich.table import Table
 
 from .. import OptionError
 from ..comparison import (
-    DEFAULT_STRATEGIES,
     INPUT_FORMATS,
     SUITES,
     compare,
+    default_strategies,
     parse_strategies,
     read_requests,
     suite_requests,
@@ -58,8 +58,9 @@ def register(sub: argparse._SubParsersAction) -> None:
                                                            "from an .osim or 'upat'): holding torques K·φ along it "
                                                            "(--stiffness); Listing's-law orientations only")
     p.add_argument("--input-format", choices=INPUT_FORMATS, default=None, help="override the format from the extension")
-    p.add_argument("--strategies", nargs="+", metavar="SPEC", default=list(DEFAULT_STRATEGIES),
-                   help="strategy specs 'name' or 'name:key=value,...' (default: %(default)s)")
+    p.add_argument("--strategies", nargs="+", metavar="SPEC", default=None,
+                   help="strategy specs 'name' or 'name:key=value,...' (default: every strategy, "
+                        f"{' '.join(default_strategies())}, as POST /v1/compare)")
     p.add_argument("--out", required=True, metavar="DIR", help="output directory (created; files in it are replaced)")
     g = p.add_argument_group("suites")
     g.add_argument("--magnitude", type=float, default=1.0, help="primitives: torque magnitude, N·mm (default 1)")
@@ -179,7 +180,7 @@ def run(args: argparse.Namespace) -> int:
     model = load_model(args.model, args.eye)
     # Everything is validated and computed before the output directory is touched.
     requests = _requests(args, model)
-    specs = parse_strategies(args.strategies, model)
+    specs = parse_strategies(default_strategies() if args.strategies is None else args.strategies, model)
     out = Path(args.out)
     if out.exists() and not out.is_dir():
         raise OptionError("--out", f"{out} exists and is not a directory")

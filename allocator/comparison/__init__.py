@@ -18,14 +18,13 @@ from .gaze_field_output import plot_gaze_field, write_gaze_field
 from .io import INPUT_FORMATS, RequestFileError, read_requests, write_comparison
 from .requests import GAZE_COLUMNS, LABEL_COLUMN, REQUEST_COLUMNS, RequestSet, as_request_set
 from .runner import compare
-from .specs import DEFAULT_STRATEGIES, StrategySpec, format_strategy_spec, parse_strategies
+from .specs import StrategySpec, default_strategies, format_strategy_spec, parse_strategies
 from .suites import SUITES, gaze_grid_requests, primitive_requests, random_requests, suite_requests
 
 __all__ = [
     "ATTAINABLE_TOLERANCE",
     "AttainableSet",
     "Comparison",
-    "DEFAULT_STRATEGIES",
     "GAZE_COLUMNS",
     "GazeField",
     "INPUT_FORMATS",
@@ -39,6 +38,7 @@ __all__ = [
     "attainable_margins",
     "attainable_set",
     "compare",
+    "default_strategies",
     "force_bounds",
     "format_strategy_spec",
     "gaze_field",

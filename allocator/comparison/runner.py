@@ -16,7 +16,7 @@ from .._model import EyeModel
 from .attainable import attainable_margins, force_bounds
 from .comparison import Comparison
 from .requests import as_request_set
-from .specs import DEFAULT_STRATEGIES, parse_strategies
+from .specs import default_strategies, parse_strategies
 from .table import batch_columns, summarise
 
 __all__ = ["compare", "run_partition", "partition_indices"]
@@ -75,7 +75,7 @@ def _positive_int(field: str, v: Any) -> int:
 
 def compare(
     requests: Any,
-    strategies: Sequence[Any] | str = DEFAULT_STRATEGIES,
+    strategies: Sequence[Any] | str | None = None,
     *,
     model: EyeModel | str | None = None,
     eye: str | None = None,
@@ -92,7 +92,8 @@ def compare(
     a column mapping (see :func:`~allocator.comparison.requests.as_request_set`). ``strategies``: spec
     strings such as ``"nonnegative_qp"``, ``"nonnegative_qp:backend=osqp"``,
     ``"pseudo_inverse:group=depression"`` (the same strategy may appear with different options), or
-    ``(name, options)`` pairs. ``lower``/``upper`` (N) are the force bounds of the attainable set
+    ``(name, options)`` pairs; default (``None``) every registered strategy with default options
+    (:func:`~allocator.comparison.default_strategies`). ``lower``/``upper`` (N) are the force bounds of the attainable set
     (default 0 … the model's reference maximum force, those of the bounded strategies; the strategies keep their own options).
 
     Execution: the requests are split into ``partitions`` contiguous blocks (default 1) and every
@@ -108,7 +109,7 @@ def compare(
     t_start = time.perf_counter()
     m = resolve_model(model, eye)
     req = as_request_set(requests)
-    specs = parse_strategies(strategies, m)
+    specs = parse_strategies(default_strategies() if strategies is None else strategies, m)
     repeats = _positive_int("timing_repeats", timing_repeats)
     partitions = _positive_int("partitions", 1 if partitions is None else partitions)
     l, u = force_bounds(m, lower, upper)

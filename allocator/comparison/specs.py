@@ -13,10 +13,16 @@ from .._errors import AllocatorError, OptionError
 from .._model import EyeModel
 from ..formulations import make_strategy
 
-__all__ = ["StrategySpec", "parse_strategies", "format_strategy_spec", "DEFAULT_STRATEGIES"]
+__all__ = ["StrategySpec", "parse_strategies", "format_strategy_spec", "default_strategies"]
 
-#: The strategies compared when none are named.
-DEFAULT_STRATEGIES = ("pseudo_inverse", "nonnegative_qp", "min_activation")
+
+def default_strategies() -> tuple[str, ...]:
+    """The strategies compared when none are named: every registered strategy with default options, in
+    registry order (so a strategy registered at run time is compared too) — the default of
+    :func:`allocator.compare`, ``eye-alloc compare`` and ``POST /v1/compare`` alike."""
+    from ..formulations import STRATEGIES
+
+    return tuple(STRATEGIES)
 
 
 @dataclass(frozen=True)
@@ -73,7 +79,7 @@ def parse_strategies(items: Any, model: EyeModel | None = None) -> tuple[Strateg
     if isinstance(items, (str, StrategySpec)):
         items = [items]
     if not isinstance(items, Sequence) or not items:
-        raise OptionError("strategies", "must be a non-empty list of strategy specs", choices=DEFAULT_STRATEGIES)
+        raise OptionError("strategies", "must be a non-empty list of strategy specs", choices=default_strategies())
     out: list[StrategySpec] = []
     for k, item in enumerate(items):
         field = f"strategies[{k}]"
