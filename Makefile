@@ -25,7 +25,7 @@ test: $(STAMP)
 serve: $(STAMP)
 	$(BIN)/python -m service
 
-# Generated data, one command: the example requests are run through the app (openapi/examples/*.json,
+# Generated data, one command: the example requests are run through the app (service/openapi_examples/*.json,
 # every endpoint, hold included), then the spec that embeds them (openapi/openapi.json). Tests fail
 # when either is stale (tests/service/test_examples_drift.py, test_service_openapi.py).
 openapi: $(STAMP)

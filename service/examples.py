@@ -1,6 +1,6 @@
 """Request examples for the OpenAPI spec, and the generator of their response examples.
 
-The response examples are data: ``openapi/examples/<endpoint>.json``, real outputs of these requests
+The response examples are data: ``service/openapi_examples/<endpoint>.json``, real outputs of these requests
 (rounded to 6 significant digits, solve times set to :data:`FIXED_SOLVE_TIME_MS`), written by one
 generator, ``python -m service.examples`` (the first step of ``make openapi``), and loaded by the
 app for its spec. ``tests/service/test_examples_drift.py`` regenerates them and compares, leaving out
@@ -29,10 +29,9 @@ __all__ = [
     "machine_independent",
 ]
 
-EXAMPLES_DIR = Path(__file__).resolve().parent.parent / "openapi" / "examples"
-#: Where an installed (non-editable) package finds them: docker/Dockerfile copies openapi/examples here
-#: before ``pip install .`` (package data), since a wheel holds only what is inside its packages.
-PACKAGED_DIR = Path(__file__).resolve().parent / "openapi_examples"
+#: The response examples, package data (``service/openapi_examples/<endpoint>.json``), so that every install —
+#: editable, a wheel, the image — serves the same spec with its examples.
+EXAMPLES_DIR = Path(__file__).resolve().parent / "openapi_examples"
 #: Every ``solve_time_ms`` in the examples, ms: a timing is the machine's, not the example's.
 FIXED_SOLVE_TIME_MS = 0.1
 
@@ -142,9 +141,9 @@ _GET_KEYS = {"model": "gaze_10_deg_adduction", "strategies": "strategies", "heal
 
 @lru_cache(maxsize=None)
 def load_responses(name: str) -> dict[str, Any]:
-    """``openapi/examples/<name>.json``: {example key: response body}; ``{}`` before the first
+    """``service/openapi_examples/<name>.json``: {example key: response body}; ``{}`` before the first
     ``make openapi`` (the spec test then fails for the missing examples)."""
-    path = (PACKAGED_DIR if PACKAGED_DIR.is_dir() else EXAMPLES_DIR) / f"{name}.json"
+    path = EXAMPLES_DIR / f"{name}.json"
     return json.loads(path.read_text(encoding="utf-8")) if path.exists() else {}
 
 

@@ -1,7 +1,7 @@
 """Write (or check) the OpenAPI document the app serves: ``python -m service.openapi [--check] [PATH]``.
 
 ``make openapi`` writes the response examples (``python -m service.examples`` →
-``openapi/examples/*.json``) and then ``openapi/openapi.json``, which embeds them; the tests fail when
+``service/openapi_examples/*.json``) and then ``openapi/openapi.json``, which embeds them; the tests fail when
 that file differs from what the app serves at /openapi.json.
 """
 

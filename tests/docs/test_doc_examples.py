@@ -219,3 +219,11 @@ def _run_python_blocks(page: Path, tmp_path: Path, url: str | None) -> None:
                 exec(compile(body, f"{page.name}:{line}", "exec"), ns)
     finally:
         os.chdir(here)
+
+
+def test_python_m_doctest_reads_the_readme_as_written():
+    """``python -m doctest README.md`` (the whole file, fences and prose included) passes: each example's
+    expected output ends before its closing fence."""
+    p = subprocess.run([sys.executable, "-m", "doctest", "README.md"], cwd=ROOT, env=_env(), capture_output=True,
+                       text=True, timeout=300)
+    assert p.returncode == 0, p.stdout[-3000:]

@@ -1,4 +1,4 @@
-"""The response examples in openapi/examples/*.json are what the app returns today: one generator
+"""The response examples in service/openapi_examples/*.json are what the app returns today: one generator
 (``service.examples.generate``, what ``make openapi`` runs) is run again and its output compared with
 the checked-in files, with one tolerance, leaving out what depends on the machine (timings, the
 backends installed here)."""
@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import json
 import math
+from pathlib import Path
 
 import pytest
 
@@ -90,3 +91,17 @@ def test_the_spec_serves_the_files(client):
         # FastAPI writes the spec with exclude_none, so null fields of an example are not in it.
         want = _without_nulls(examples.load_responses(name))
         assert {k: v["value"] for k, v in served.items()} == want, name
+
+
+def test_the_examples_are_package_data_of_every_install():
+    """The response examples live inside the service package and pyproject ships them, so a wheel (not only
+    the editable checkout or the image) serves /openapi.json with its examples."""
+    import tomllib
+
+    from service import examples
+
+    assert examples.EXAMPLES_DIR.parent == Path(examples.__file__).resolve().parent
+    cfg = tomllib.loads((Path(examples.__file__).resolve().parents[1] / "pyproject.toml").read_text(encoding="utf-8"))
+    globs = cfg["tool"]["setuptools"]["package-data"]["service"]
+    files = sorted(examples.EXAMPLES_DIR.glob("*.json"))
+    assert files and all(any(f.relative_to(examples.EXAMPLES_DIR.parent).match(g) for g in globs) for f in files)
