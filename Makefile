@@ -27,7 +27,7 @@ test: $(STAMP)
 serve: $(STAMP)
 	$(BIN)/python -m service
 
-# Generated data, one command: the example requests are run through the app (openapi/examples/*.json,
+# Generated data, one command: the example requests are run through the app (service/openapi_examples/*.json,
 # every endpoint, hold included), then the spec that embeds them (openapi/openapi.json), then the
 # AsyncAPI document of /v1/stream that shares its schemas (openapi/asyncapi.json). Tests fail when any
 # is stale (tests/service/test_examples_drift.py, test_service_openapi.py, test_asyncapi.py).

@@ -1,6 +1,6 @@
 """Request examples for the OpenAPI spec, and their response examples as data.
 
-The response examples are data: ``openapi/examples/<endpoint>.json``, real outputs of these requests
+The response examples are data: ``service/openapi_examples/<endpoint>.json`` (package data), real outputs of these requests
 (rounded to 6 significant digits, solve times set to :data:`FIXED_SOLVE_TIME_S`), written by one
 generator, ``python -m service.examples`` (the first step of ``make openapi``; the generator is
 :mod:`service.examples_generator`, which sits above the app: the routers import this module), and
@@ -28,10 +28,9 @@ __all__ = [
     "load_responses",
 ]
 
-EXAMPLES_DIR = Path(__file__).resolve().parent.parent / "openapi" / "examples"
-#: Where an installed (non-editable) package finds them: docker/Dockerfile copies openapi/examples here
-#: before ``pip install .`` (package data), since a wheel holds only what is inside its packages.
-PACKAGED_DIR = Path(__file__).resolve().parent / "openapi_examples"
+#: The response examples, package data (``service/openapi_examples/<endpoint>.json``), so that every install —
+#: editable, a wheel, the image — serves the same spec with its examples.
+EXAMPLES_DIR = Path(__file__).resolve().parent / "openapi_examples"
 #: Every ``solve_time_s`` in the examples, s: a timing is the machine's, not the example's.
 FIXED_SOLVE_TIME_S = 0.0001
 
@@ -154,9 +153,9 @@ ENDPOINTS: dict[str, tuple[str, str, dict[str, dict[str, Any]] | None]] = {
 
 @lru_cache(maxsize=None)
 def load_responses(name: str) -> dict[str, Any]:
-    """``openapi/examples/<name>.json``: {example key: response body}; ``{}`` before the first
+    """``service/openapi_examples/<name>.json``: {example key: response body}; ``{}`` before the first
     ``make openapi`` (the spec test then fails for the missing examples)."""
-    path = (PACKAGED_DIR if PACKAGED_DIR.is_dir() else EXAMPLES_DIR) / f"{name}.json"
+    path = EXAMPLES_DIR / f"{name}.json"
     return json.loads(path.read_text(encoding="utf-8")) if path.exists() else {}
 
 
