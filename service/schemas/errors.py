@@ -14,7 +14,8 @@ __all__ = ["ErrorDetail", "ErrorResponse", "ErrorKind", "ERROR_KINDS"]
 #: here; tests/service/test_spec_properties.py checks that every kind the service raises is listed).
 ERROR_KINDS = (
     "validation_error", "invalid_input", "bad_request", "unauthorized", "not_found", "method_not_allowed",
-    "body_too_large", "unsupported_media_type", "batch_too_large", "over_cost_budget", "non_finite_result", "solve_timeout",
+    "body_too_large", "unsupported_media_type", "batch_too_large", "over_cost_budget", "over_memory_limit",
+    "non_finite_result", "solve_timeout",
     "server_busy", "http_error", "internal_error",
 )
 ErrorKind = Literal[ERROR_KINDS]  # type: ignore[valid-type]
