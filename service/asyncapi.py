@@ -37,12 +37,12 @@ def _summary(model: type) -> str:
 
 def document(openapi: dict[str, Any] | None = None) -> dict[str, Any]:
     """The AsyncAPI 3.0 document; ``openapi``: the OpenAPI document whose components it shares
-    (default: the app's, :func:`service.openapi.spec`)."""
+    (default: the app's, :func:`service.openapi_export.spec`)."""
     from pydantic.json_schema import models_json_schema
 
     import allocator
 
-    from .openapi import spec
+    from .openapi_export import spec
     from .schemas.stream import CLIENT_MESSAGES, SERVER_MESSAGES
 
     openapi = spec() if openapi is None else openapi

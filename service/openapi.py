@@ -1,4 +1,6 @@
-"""Write (or check) the OpenAPI document the app serves: ``python -m service.openapi [--check] [PATH]``.
+"""What the app's OpenAPI document adds to FastAPI's (servers, optional security, examples), and the
+entry point that writes or checks it: ``python -m service.openapi [--check] [PATH]``
+(:mod:`service.openapi_export`, which sits above the app: the app imports this module).
 
 ``make openapi`` writes the response examples (``python -m service.examples`` →
 ``service/openapi_examples/*.json``) and then ``openapi/openapi.json``, which embeds them; the tests fail when
@@ -7,9 +9,7 @@ that file differs from what the app serves at /openapi.json.
 
 from __future__ import annotations
 
-import argparse
 import copy
-import json
 import sys
 from pathlib import Path
 from typing import Any
@@ -86,35 +86,7 @@ def install(app: Any) -> None:
     app.openapi = openapi
 
 
-def spec() -> dict[str, Any]:
-    """The spec of an app with default settings (the spec does not depend on settings)."""
-    from .app import create_app
-    from .settings import Settings
+if __name__ == "__main__":  # `python -m service.openapi` (make openapi): the writer, above the app
+    from service.openapi_export import main
 
-    return create_app(Settings(api_token=None)).openapi()
-
-
-def render(doc: dict[str, Any]) -> str:
-    return json.dumps(doc, indent=2, ensure_ascii=False) + "\n"
-
-
-def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(description=__doc__)
-    p.add_argument("path", nargs="?", type=Path, default=DEFAULT_PATH)
-    p.add_argument("--check", action="store_true", help="exit 1 when the file differs from the app's spec")
-    args = p.parse_args(argv)
-    text = render(spec())
-    if args.check:
-        current = args.path.read_text() if args.path.exists() else ""
-        if current != text:
-            print(f"{args.path} is out of date: run `make openapi`", file=sys.stderr)
-            return 1
-        return 0
-    args.path.parent.mkdir(parents=True, exist_ok=True)
-    args.path.write_text(text)
-    print(f"wrote {args.path}")
-    return 0
-
-
-if __name__ == "__main__":
     sys.exit(main())

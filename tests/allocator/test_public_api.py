@@ -52,7 +52,7 @@ def test_every_public_module_exports_what_it_claims(name):
 
 
 def test_top_level_is_the_user_tier():
-    assert len(allocator.__all__) <= 35
+    assert len(allocator.__all__) <= 36  # 33 + the recording pipeline (2) + its error
     for n in TIER1_LOW_LEVEL:
         assert n not in allocator.__all__ and not hasattr(allocator, n), n
     for n in ("allocate", "allocate_batch", "strategies", "backends", "EyeModel", "bundled_models", "compare",

@@ -8,7 +8,7 @@ import json
 import re
 from pathlib import Path
 
-from service.openapi import DEFAULT_PATH, main, render, spec
+from service.openapi_export import DEFAULT_PATH, main, render, spec
 
 SPEC_FILE = Path(__file__).resolve().parents[2] / "openapi" / "openapi.json"
 OPERATION_IDS = {

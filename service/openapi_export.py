@@ -1,0 +1,54 @@
+"""Write (or check) the OpenAPI document the app serves: ``python -m service.openapi [--check] [PATH]``
+(that module's entry point calls :func:`main`).
+
+``make openapi`` writes the response examples (``python -m service.examples`` →
+``service/openapi_examples/*.json``) and then ``openapi/openapi.json``, which embeds them; the tests fail when
+that file differs from what the app serves at /openapi.json. This module sits above the app (it builds
+one); :mod:`service.openapi` sits below it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+from typing import Any
+
+from .openapi import DEFAULT_PATH
+
+__all__ = ["spec", "render", "main", "DEFAULT_PATH"]
+
+
+def spec() -> dict[str, Any]:
+    """The spec of an app with default settings (the spec does not depend on settings)."""
+    from .app import create_app
+    from .settings import Settings
+
+    return create_app(Settings(api_token=None)).openapi()
+
+
+def render(doc: dict[str, Any]) -> str:
+    return json.dumps(doc, indent=2, ensure_ascii=False) + "\n"
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__)
+    p.add_argument("path", nargs="?", type=Path, default=DEFAULT_PATH)
+    p.add_argument("--check", action="store_true", help="exit 1 when the file differs from the app's spec")
+    args = p.parse_args(argv)
+    text = render(spec())
+    if args.check:
+        current = args.path.read_text() if args.path.exists() else ""
+        if current != text:
+            print(f"{args.path} is out of date: run `make openapi`", file=sys.stderr)
+            return 1
+        return 0
+    args.path.parent.mkdir(parents=True, exist_ok=True)
+    args.path.write_text(text)
+    print(f"wrote {args.path}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
