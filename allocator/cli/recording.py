@@ -44,6 +44,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     f.add_argument("--order", type=int, default=2, help="SG polynomial / Butterworth order (default 2)")
     f.add_argument("--cutoff-hz", type=float, default=75.0, help="Butterworth cut-off, Hz (default 75)")
     f.add_argument("--margin-ms", type=float, default=50.0, help="trim at segment edges, ms (default 50)")
+    f.add_argument("--temporal", default=None, metavar="on|off|JSON",
+                   help="allocate each valid segment as one sequence (allocator.allocate_sequence; no state across "
+                        "gaps): on = its defaults, or a JSON object with smoothing (ρ ≥ 0), rate_limit_N_per_s (N/s), "
+                        "activation_ms (ms or \"upat\") and horizon (causal|whole), e.g. "
+                        "'{\"smoothing\": 1, \"activation_ms\": \"upat\"}' (default off: each sample on its own)")
     f.add_argument("--no-plots", action="store_true", help="skip the figures")
     f.add_argument("--no-validation", action="store_true", help="skip the comparison with measured tensions")
     f.add_argument("-q", "--quiet", action="store_true", help="no progress bar or summary")
@@ -53,6 +58,17 @@ def register(sub: argparse._SubParsersAction) -> None:
 def _on(value):
     """The switches default to on here (as for ``hold``): ``None`` (not given) → True."""
     return True if value is None else value
+
+
+def _temporal(text):
+    """``--temporal``: None/off → None (static), on → True, a JSON object → its options."""
+    v = parse_switch(text, "--temporal")
+    if isinstance(v, str):
+        from .. import OptionError
+
+        raise OptionError("--temporal", f"must be on, off or a JSON object, got {v!r}",
+                          choices=("on", "off", "JSON object"))
+    return None if v is False else v
 
 
 def run(args: argparse.Namespace) -> int:
@@ -72,6 +88,7 @@ def run(args: argparse.Namespace) -> int:
         physiology=_on(parse_switch(args.physiology, "--physiology")), tissue=_on(parse_switch(args.tissue, "--tissue")),
         filter={"method": args.filter, "window_ms": args.window_ms, "order": args.order, "cutoff_hz": args.cutoff_hz},
         margin_ms=args.margin_ms, validate=not args.no_validation, progress=not args.quiet, table_options=table,
+        temporal=_temporal(args.temporal),
         **parse_options(args.option))
     paths = r.write(args.out, plots=not args.no_plots)
     if args.quiet:

@@ -81,6 +81,16 @@ class Strategy:
     name: ClassVar[str]
     description: ClassVar[str]
     options_spec: ClassVar[tuple[OptionSpec, ...]]
+    #: The answer of each row is the optimum of a problem posed over the box lower ≤ F ≤ upper and
+    #: nothing else of the box: a smaller box that still contains the answer has the same answer (a
+    #: smaller feasible set that contains the optimum keeps it optimal, the lexicographic least
+    #: residual too). A caller whose box varies by row may then solve with a wider box and keep every
+    #: row whose answer lies in its own box (:mod:`allocator.recording.allocation`). Declared by the
+    #: strategy; False by default (e.g. a status that depends on the box, or bounds on activations).
+    box_optimal: ClassVar[bool] = False
+    #: :meth:`solve` takes ``resolved["lower"]``/``resolved["upper"]`` of shape (N, n), one box per
+    #: row (then :meth:`run_in_boxes` answers in one batch). Declared by the strategy; False by default.
+    row_boxes: ClassVar[bool] = False
 
     def __init__(self, **options: Any):
         specs = {s.name: s for s in self.options_spec}
@@ -174,6 +184,27 @@ class Strategy:
         raw = self.solve(problem, resolved)
         elapsed = time.perf_counter() - t0
         return finalise(self, problem, resolved, raw, elapsed)
+
+    def run_in_boxes(self, problem: AllocationProblem, resolved: dict[str, Any], lower: np.ndarray,
+                     upper: np.ndarray) -> BatchResult:
+        """Solve row r within its own box ``lower[r] ≤ F ≤ upper[r]`` ((N, n) N each, inside the box of
+        ``resolved``, :meth:`resolve`'s output) in one batch — for a strategy that declares
+        :attr:`row_boxes`. The result's per-muscle bound codes and its ``lower``/``upper`` are those of
+        ``resolved`` (the batch's shared box); forces, status, residual and certificate are the rows'
+        own. Raises :class:`OptionError` (field ``options.lower``) on a row whose box is empty."""
+        if not self.row_boxes:
+            raise NotImplementedError(f"strategy {self.name!r} does not take one box per row")
+        N, n = problem.torques.shape[0], problem.model.n_muscles
+        lo = np.ascontiguousarray(np.broadcast_to(np.asarray(lower, dtype=float), (N, n)))
+        hi = np.ascontiguousarray(np.broadcast_to(np.asarray(upper, dtype=float), (N, n)))
+        bad = np.argwhere(~(lo <= hi))
+        if bad.size:
+            r, i = (int(x) for x in bad[0])
+            raise OptionError(f"options.lower.{problem.model.muscles[i]}",
+                              f"row {r}: lower bound {lo[r, i]:g} N exceeds upper bound {hi[r, i]:g} N")
+        t0 = time.perf_counter()
+        raw = self.solve(problem, {**resolved, "lower": lo, "upper": hi})
+        return finalise(self, problem, resolved, raw, time.perf_counter() - t0)
 
 
 

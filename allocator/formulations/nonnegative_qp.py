@@ -79,6 +79,8 @@ QP_ROW_S = {"dual_newton": 3e-5, "daqp": 1.5e-3, "quadprog": 1.5e-3, "cvxpy": 1e
 
 class NonnegativeQP(Strategy):
     name = "nonnegative_qp"
+    box_optimal = True  # the lexicographic bounded QP over lower ≤ F ≤ upper
+    row_boxes = True  # the engine's BoundedQP takes (N, n) bounds (solve_qp_rows)
     description = (
         "Minimum effort Σ wᵢFᵢ² with G F = T and lower ≤ F ≤ upper; unattainable torques get the least "
         "torque error first, then the least effort (status 'unattainable')."

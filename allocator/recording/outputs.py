@@ -8,7 +8,8 @@ Columns (head frame; + adduction / elevation for h/v; torques N·mm; tensions N)
 ``omega_{x,y,z}_rad_s``, ``speed_deg_s``, ``alpha_{x,y,z}_rad_s2``, ``torque_<component>_{x,y,z}_n_mm``
 (inertial, tissue_viscous, tissue_elastic, passive_muscle, net, active), ``tension_<m>_N``,
 ``active_tension_<m>_N``, ``passive_tension_<m>_N``, ``force_<m>_N`` (LR-equivalent F), ``status``,
-``residual_{x,y,z}_n_mm``, ``residual_norm_n_mm``.
+``residual_{x,y,z}_n_mm``, ``residual_norm_n_mm``; with the temporal allocation ``limit_<m>`` (the limit
+bounding the muscle at the sample: rate, activation, upper, lower, or "" — :data:`allocator.temporal.LIMITS`).
 """
 
 from __future__ import annotations
@@ -48,6 +49,9 @@ def columns(r: Any) -> dict[str, np.ndarray]:
     for j, a in enumerate("xyz"):
         cols[f"residual_{a}_n_mm"] = r.residual_n_mm[:, j]
     cols["residual_norm_n_mm"] = np.linalg.norm(r.residual_n_mm, axis=1)
+    if getattr(r, "limits", None) is not None:
+        for i, m in enumerate(r.muscles):
+            cols[f"limit_{m}"] = r.limits[:, i]
     return cols
 
 

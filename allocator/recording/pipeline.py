@@ -9,7 +9,9 @@ Steps (each an option; defaults and their sources in the modules named):
 3. valid segments, never interpolated across (:mod:`.segments`);
 4. zero-phase differentiation and Listing's-law orientation → R, ω, α (:mod:`.kinematics`);
 5. torque components (:mod:`.loads`): inertia, tissue (viscous + elastic), passive muscle;
-6. allocation, one segment at a time, through the one call site :func:`.allocation.allocate_segment`;
+6. allocation, one segment at a time (no state across gaps), through the one call site
+   :func:`.allocation.allocate_segment`: each sample on its own, or with ``temporal`` the segment as one
+   sequence of :func:`allocator.allocate_sequence` (smoothing, rate limits, activation dynamics);
 7. saccades and the main sequence (:mod:`.saccades`), validation against measurements (:mod:`.validation`).
 """
 
@@ -27,7 +29,7 @@ from .._errors import OptionError
 from .._model import EyeModel
 from ..dynamics.physiology import parse_physiology
 from ..dynamics.tissue import parse_tissue
-from .allocation import allocate_segment
+from .allocation import allocate_segment, parse_temporal
 from .kinematics import FilterOptions, differentiate, orientation_kinematics, window_samples
 from .loads import loads
 from .recording import Recording, anatomical_angles
@@ -79,7 +81,8 @@ class RecordingResult:
     ``passive_muscle``, ``net``, ``active``), ``tensions_N``/``active_tensions_N``/``passive_tensions_N``
     (N, n) by :attr:`muscles`, ``status`` (N,), ``residual_n_mm`` (N, 3); ``segments`` [start, stop)
     index pairs; ``saccades`` (:func:`.saccades.detect_saccades`); ``validation`` (:mod:`.validation`);
-    ``manifest`` (inputs, options, versions, hash)."""
+    ``manifest`` (inputs, options, versions, hash); ``limits`` (N, n) object with ``temporal``: the limit
+    bounding each muscle (rate, activation, upper, lower or ""), else None."""
 
     recording: Recording
     muscles: tuple[str, ...]
@@ -100,6 +103,7 @@ class RecordingResult:
     saccades: list[dict]
     manifest: dict[str, Any]
     validation: dict[str, Any] = field(default_factory=dict)
+    limits: np.ndarray | None = None
 
     @property
     def times_s(self) -> np.ndarray:
@@ -149,6 +153,7 @@ def process_recording(
     validate: bool = True,
     progress: bool = False,
     table_options: dict[str, Any] | None = None,
+    temporal: Any = None,
     **options: Any,
 ) -> RecordingResult:
     """Muscle force histories from an eye-tracker recording (module docstring).
@@ -162,7 +167,10 @@ def process_recording(
     recorded eye is loaded by both. ``filter``: :class:`~.kinematics.FilterOptions` or its fields
     (default Savitzky–Golay order 2, 10 ms). ``margin_ms`` (default 50 ms), ``gap_factor`` (1.5),
     ``min_segment_ms`` (50 ms): :mod:`.segments`. ``validate``: compute the comparison with measured
-    tensions (:mod:`.validation`). ``progress``: a rich progress bar over the segments.
+    tensions (:mod:`.validation`). ``progress``: a rich progress bar over the segments. ``temporal``:
+    None/False (default: every sample allocated on its own), True (the temporal allocation's defaults)
+    or ``{"smoothing", "rate_limit_N_per_s", "activation_ms", "horizon"}`` as in
+    :func:`allocator.allocate_sequence` — each valid segment one sequence (:mod:`.allocation`).
     """
     t_start = time.perf_counter()
     if isinstance(source, Recording):
@@ -176,6 +184,7 @@ def process_recording(
     params = parse_physiology(physiology)
     tparams = parse_tissue(tissue, m.globe_radius_mm)
     fopts = filter if isinstance(filter, FilterOptions) else FilterOptions(**(filter or {}))
+    treq = parse_temporal(temporal)
     for name, v, lo in (("margin_ms", margin_ms, 0.0), ("gap_factor", gap_factor, 1.0), ("min_segment_ms", min_segment_ms, 0.0)):
         if isinstance(v, bool) or not isinstance(v, (int, float)) or not np.isfinite(v) or v < lo:
             raise OptionError(name, f"must be a number ≥ {lo:g}, got {v!r}")
@@ -195,6 +204,10 @@ def process_recording(
     status = np.full(N, "", dtype=object)
     resid = nan3()
     resolved = 0
+    limits = np.full((N, n), "", dtype=object) if treq is not None else None
+    how: set[str] = set()
+    switches = 0
+    tsettings: dict[str, Any] = {}
     from contextlib import nullcontext
 
     bar = _progress(progress, N)
@@ -215,12 +228,17 @@ def process_recording(
             t0 = time.perf_counter()
             fick = np.column_stack([h_s[a:b], v_s[a:b]])
             sa = allocate_segment(m, t, fick, R, ld.net, ld.active, strategy=strategy, options=options,
-                                  physiology=params, state=ld.state)
+                                  physiology=params, state=ld.state, temporal=treq)
             t_alloc += time.perf_counter() - t0
             forces[a:b], act[a:b], status[a:b], resid[a:b] = sa.forces, sa.active_tensions, sa.status, sa.residual
             pas[a:b] = ld.passive_tensions
             tens[a:b] = sa.active_tensions + ld.passive_tensions
             resolved += sa.resolved_per_sample
+            how.add(sa.physiology_boxes)
+            if limits is not None:
+                limits[a:b] = sa.limits
+                switches += sa.switches
+                tsettings = sa.settings
             if bar is not None:
                 bar.update(task, advance=b - a)
     speed = np.degrees(np.linalg.norm(omega, axis=1))
@@ -240,12 +258,12 @@ def process_recording(
                         "torsion (no torsion is measured by the tracker)",
                         "the globe is a uniform sphere: I α with no gyroscopic term"],
         "options": _options_dict(strategy=strategy, strategy_options=dict(options), model=m.name, eye=m.eye,
+                                 temporal=None if treq is None else treq.to_dict(),
                                  physiology=None if params is None else params, tissue=None if tparams is None else tparams,
                                  filter=fopts, margin_ms=margin_ms, gap_factor=gap_factor,
                                  min_segment_ms=min_segment_ms, margin_source="segments.py docstring",
                                  filter_window_samples=window_samples(fopts, rate)),
-        "allocation": {"call": "allocator.allocate_batch per segment, each sample independent (temporal allocation "
-                               "of issue 22 not yet used)", "resolved_per_sample": resolved},
+        "allocation": _allocation_manifest(treq, tsettings, how, resolved, switches, limits),
         "samples": {"total": N, "in_segments": int((seg >= 0).sum()), "excluded": counts},
         "model_max_force_N": dict(zip(m.muscles, map(float, m.max_force))),
         "segments": len(segments),
@@ -254,7 +272,8 @@ def process_recording(
         "timing_s": {"read": t_read, "allocate": t_alloc, "total": time.perf_counter() - t_start},
     }
     result = RecordingResult(rec, m.muscles, seg, np.array([REASONS[k] for k in reason], dtype=object), h_s, v_s,
-                             omega, alpha, torques, tens, act, pas, forces, status, resid, segments, sacc, manifest)
+                             omega, alpha, torques, tens, act, pas, forces, status, resid, segments, sacc, manifest,
+                             limits=limits)
     manifest["status_counts"] = result.status_counts()
     if validate:
         from .validation import validate as _validate
@@ -263,6 +282,32 @@ def process_recording(
                                            options=options))
     manifest["timing_s"]["total"] = time.perf_counter() - t_start
     return result
+
+
+#: How each segment met its per-sample physiology boxes (:class:`.allocation.SegmentAllocation`).
+BOX_HANDLING = {
+    "none": "no per-sample bounds (physiology off, or neither active bounds nor a tonic floor)",
+    "per_row": "one batch with each sample's own box (the strategy's run_in_boxes: the engine's per-row bounds)",
+    "re_solved": "the batch with the user's box, then the samples outside their own box re-solved with it",
+    "allocate_at": "every sample through allocator.dynamics.allocate_at",
+    "verified": "the sequence with the user's box; every sample's answer checked inside its own box (then exact)",
+}
+
+
+def _allocation_manifest(treq: Any, settings: dict[str, Any], how: set[str], resolved: int, switches: int,
+                         limits: np.ndarray | None) -> dict[str, Any]:
+    out: dict[str, Any] = {
+        "call": ("allocator.allocate_batch per segment, each sample on its own" if treq is None else
+                 "allocator.allocate_sequence per segment (no state across gaps; each starts from the static "
+                 "answer of its first sample)"),
+        "physiology_boxes": [BOX_HANDLING[h] for h in sorted(how)],
+        "resolved_per_sample": resolved,
+    }
+    if treq is not None:
+        out["temporal"] = {**treq.to_dict(), "resolved": settings}
+        out["switches"] = switches
+        out["limited_samples"] = {lab: int((limits == lab).any(axis=1).sum()) for lab in ("rate", "activation")}
+    return out
 
 
 def _progress(on: bool, total: int) -> Any:

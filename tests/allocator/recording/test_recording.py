@@ -227,7 +227,9 @@ def test_physiology_bounds_per_sample_match_allocate_at():
     rec = _rec(t, np.full_like(t, 20.0), np.full_like(t, -5.0))
     phys = {"tonic_activation": "collins1975"}
     r = process_recording(rec, validate=False, margin_ms=0, physiology=phys)
-    assert r.manifest["allocation"]["resolved_per_sample"] > 0
+    # nonnegative_qp declares row_boxes: one batch with each sample's own box, nothing re-solved
+    assert r.manifest["allocation"]["resolved_per_sample"] == 0
+    assert any("per-row bounds" in x for x in r.manifest["allocation"]["physiology_boxes"])
     h = hold({"horizontal_deg": -20.0, "vertical_deg": -5.0}, physiology=phys)
     np.testing.assert_allclose(r.tensions_N[50], h.tensions, rtol=1e-9, atol=1e-12)
     assert np.all(r.active_tensions_N > 0.0)  # the floor: no muscle falls slack
@@ -253,3 +255,148 @@ def test_validation_section_has_verdicts_for_every_claim():
     assert all(c["verdict"] in VERDICTS and c["assumptions"] for c in ids.values())
     # no tonic floor: primary position holds with no tension, far from Carpenter's ~10 g
     assert ids["primary_position"]["verdict"] == "refuted"
+
+
+def _moving(t, right=15.0, left=-10.0, down=-8.0):
+    """A right eye: fixation at ``right``°, a saccade to ``left``° (smoothed step), fixation, a tilt down."""
+    x = np.convolve(np.where(t < 0.25, right, left), np.ones(25) / 25, mode="same")
+    y = np.convolve(np.where(t < 0.45, 0.0, down), np.ones(25) / 25, mode="same")
+    return x, y
+
+
+@pytest.mark.parametrize("strategy, phys, boxes", [
+    ("nonnegative_qp", {"tonic_activation": "collins1975"}, "per-row bounds"),
+    ("min_activation", {"tonic_activation": "collins1975"}, "re-solved"),
+    ("min_activation", True, "re-solved"),
+])
+def test_per_sample_physiology_boxes_equal_allocate_at_on_every_sample(strategy, phys, boxes):
+    """Whichever way the strategy's declaration (row_boxes, box_optimal) picks, every sample is the
+    answer of allocate_at with that sample's own box (the definition of the physiology bounds)."""
+    from allocator.dynamics.allocation import allocate_at
+    from allocator.dynamics.physiology import parse_physiology
+    from allocator.model import resolve_model
+    from allocator.recording.kinematics import _rot
+
+    t = np.arange(0, 0.7, 0.001)
+    x, y = _moving(t)
+    k = slice(30, -30)
+    r = process_recording(_rec(t[k] - t[k][0], x[k], y[k]), validate=False, margin_ms=0, strategy=strategy,
+                          physiology=phys)
+    assert any(boxes in h for h in r.manifest["allocation"]["physiology_boxes"])
+    params = parse_physiology(phys)
+    m = resolve_model(None, "right")
+    for i in range(0, r.segment.size, 37):
+        if r.segment[i] < 0:
+            continue
+        R = _rot(np.radians(r.adduction_deg[i:i + 1]), np.radians(r.elevation_deg[i:i + 1]), False)[0]
+        a = allocate_at(m, R, r.torques["net"][i], strategy=strategy, physiology=params).allocation
+        np.testing.assert_allclose(r.active_tensions_N[i], a.tensions, rtol=1e-9, atol=1e-9)
+        assert r.status[i] == a.status
+
+
+def test_temporal_off_is_the_static_answer_and_rho_zero_agrees():
+    """temporal None and False are the static path (bitwise); the temporal allocation with every option
+    off (ρ = 0, no limits) is the per-sample answer to rounding."""
+    t = np.arange(0, 0.7, 0.001)
+    x, y = _moving(t, 8.0, -5.0, -4.0)  # no muscle near its maximum: the sequence stays in every sample's box
+    rec = _rec(t, x, y)
+    base = process_recording(rec, validate=False, margin_ms=0)
+    off = process_recording(rec, validate=False, margin_ms=0, temporal=False)
+    np.testing.assert_array_equal(base.tensions_N, off.tensions_N)
+    assert base.limits is None and "limit_LR" not in base.columns()
+    seq = process_recording(rec, validate=False, margin_ms=0, temporal={})
+    ok = seq.segment >= 0
+    np.testing.assert_allclose(seq.tensions_N[ok], base.tensions_N[ok], rtol=0, atol=1e-9)
+    assert (seq.status == base.status).all()
+    assert "allocate_sequence" in seq.manifest["allocation"]["call"]
+    assert any("checked inside its own box" in h for h in seq.manifest["allocation"]["physiology_boxes"])
+
+
+def test_temporal_rate_limit_per_segment_no_state_across_gaps():
+    from allocator.model import resolve_model
+
+    """A rate limit holds between consecutive samples of a segment; each segment starts afresh at the
+    static answer of its first sample (nothing carried over the gap); limits are labelled per sample."""
+    t = np.arange(0, 1.0, 0.001)
+    x, y = _moving(np.arange(0, 0.7, 0.001))
+    x = np.concatenate([x, np.full(300, -10.0)])
+    y = np.concatenate([y, np.full(300, -8.0)])
+    x[650:700] = np.nan  # a gap after the saccade and the tilt
+    rec = _rec(t, x, y)
+    rate = 5.0
+    r = process_recording(rec, validate=False, margin_ms=10, physiology=False,
+                          temporal={"rate_limit_N_per_s": rate})
+    static = process_recording(rec, validate=False, margin_ms=10, physiology=False)
+    assert len(r.segments) == 2
+    m = resolve_model(None, "right")
+    for a, b in r.segments:
+        F = r.forces_N[a:b]
+        dF = np.abs(np.diff(F, axis=0))
+        assert dF.max() <= rate * 0.001 + 1e-9
+        np.testing.assert_allclose(F[0], static.forces_N[a], atol=1e-9)  # the segment's own start
+    assert (r.limits[r.segment >= 0] == "rate").any()
+    assert set(np.unique(r.limits[r.segment >= 0])) <= {"", "rate", "upper", "lower"}
+    assert r.manifest["allocation"]["limited_samples"]["rate"] > 0
+    cols = r.columns()
+    assert all(f"limit_{mu}" in cols for mu in m.muscles)
+    assert r.manifest["allocation"]["temporal"]["resolved"]["rate_limit_N_per_s"]["LR"] == rate
+
+
+def test_temporal_smoothing_and_activation_on_the_real_recording():
+    """The real EyeLink recording (first 10 s), smoothed and with UPAT activation dynamics: every sample
+    certified optimal, physiology boxes verified, activation limits binding during saccades."""
+    rec = read_recording(EDF)
+    k = int(np.searchsorted(rec.times_s, 10.0))
+    part = Recording(times_s=rec.times_s[:k], rightward_deg=rec.rightward_deg[:k], upward_deg=rec.upward_deg[:k],
+                     eye=rec.eye, sample_rate_hz=rec.sample_rate_hz, blinks=rec.blinks[rec.blinks[:, 1] < 10.0],
+                     source={"name": "test_2_raw.edf[:10 s]"})
+    r = process_recording(part, validate=False, temporal={"smoothing": 1.0, "activation_ms": "upat"})
+    assert r.status_counts() == {"optimal": int((r.segment >= 0).sum())}
+    assert r.manifest["allocation"]["limited_samples"]["activation"] > 0
+    assert any("checked inside its own box" in h for h in r.manifest["allocation"]["physiology_boxes"])
+    # first-order activation (τ = 5 ms, exact over each step): F_max/λ·(1 − α) + α F_prev ≥ F ≥ α F_prev
+    from allocator.model import resolve_model
+
+    m = resolve_model(None, rec.eye)
+    fml = np.asarray(m.max_force) / np.asarray(m.lam)
+    for a, b in r.segments:
+        F, dt = r.forces_N[a:b], np.diff(r.times_s[a:b])[:, None]
+        al_ = np.exp(-dt / 0.005)
+        assert np.all(F[1:] >= al_ * F[:-1] - 1e-9) and np.all(F[1:] <= fml - (fml - F[:-1]) * al_ + 1e-9)
+
+
+def test_temporal_errors_name_the_field():
+    t = np.arange(0, 0.3, 0.001)
+    rec = _rec(t, np.full_like(t, 20.0), np.zeros_like(t))
+    with pytest.raises(al.OptionError) as e:
+        process_recording(rec, validate=False, temporal={"smothing": 1})
+    assert e.value.field == "temporal.smothing"
+    with pytest.raises(al.OptionError) as e:
+        process_recording(rec, validate=False, temporal={"smoothing": -1})
+    assert e.value.field == "smoothing"
+    with pytest.raises(al.OptionError) as e:
+        process_recording(rec, validate=False, strategy="pseudo_inverse", temporal=True)
+    assert e.value.field == "strategy"
+    # a tonic floor is a per-sample lower bound the sequence's one box does not carry: refused, never clipped
+    with pytest.raises(al.OptionError) as e:
+        process_recording(rec, validate=False, physiology={"tonic_activation": "collins1975"}, temporal={"smoothing": 1})
+    assert e.value.field == "temporal" and "physiology box" in str(e.value)
+
+
+def test_cli_temporal(tmp_path):
+    from allocator.cli import main
+
+    t = np.arange(0, 0.7, 0.001)
+    x, y = _moving(t)
+    p = tmp_path / "r.csv"
+    p.write_text("t,x,y\n" + "".join(f"{a:.3f},{b:.4f},{c:.4f}\n" for a, b, c in zip(t, x, y)))
+    out = tmp_path / "out"
+    assert main(["recording", str(p), "--eye", "right", "--time-column", "t", "--x-column", "x", "--y-column", "y",
+                 "--out", str(out), "--no-plots", "--no-validation", "-q",
+                 "--physiology", "off", "--temporal", '{"rate_limit_N_per_s": 5, "horizon": "whole"}']) == 0
+    import json
+
+    man = json.loads((out / "manifest.json").read_text())
+    assert man["allocation"]["temporal"]["horizon"] == "whole"
+    assert man["options"]["temporal"]["rate_limit_N_per_s"] == 5
+    assert "limit_LR" in (out / "samples.csv").read_text().splitlines()[0]
