@@ -514,7 +514,8 @@ def recording_one(req: Any, default_model: str) -> dict[str, Any]:
         r = process_recording(
             rec, strategy=req.strategy, model=model_for(req.model, req.eye, default_model),
             physiology=_switch(req.physiology), tissue=_switch(req.tissue), filter=req.filter.model_dump(),
-            margin_ms=req.margin_ms, validate=False, **_options(req.options))
+            margin_ms=req.margin_ms, validate=False,
+            temporal=None if req.temporal is None else req.temporal.model_dump(), **_options(req.options))
     cols = r.columns()
     cols["t_s"] = cols["t_s"] + t[0]
     return {"muscles": list(r.muscles), "samples": {k: _json_column(np.asarray(v)) for k, v in cols.items()},

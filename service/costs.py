@@ -181,7 +181,7 @@ def _solve_cost(kind: str, body: dict[str, Any], entry: dict[str, Any], rows: in
     if kind == "recording":
         name = entry.get("strategy")
         return recording_cost(*c, rows, m, name if isinstance(name, str) else DEFAULT_STRATEGY,
-                              body.get("physiology", True))
+                              body.get("physiology", True), body.get("temporal"))
     return c
 
 

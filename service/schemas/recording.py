@@ -14,11 +14,14 @@ from typing import Any, Literal
 
 from pydantic import Field
 
+from allocator.temporal import HORIZONS
+
 from .common import RequestModel, ResponseModel, finite
 from .hold import Physiology, Tissue
 from .allocate import TargetFields
+from .sequence import TemporalConfig
 
-__all__ = ["RecordingFields", "RecordingResponse", "FilterFields", "MAX_RECORDING_SAMPLES"]
+__all__ = ["RecordingFields", "RecordingResponse", "FilterFields", "RecordingTemporal", "MAX_RECORDING_SAMPLES"]
 
 #: Samples per request at most (a 20 s recording at 1 kHz; the cost budget may refuse fewer).
 MAX_RECORDING_SAMPLES = 20_000
@@ -33,6 +36,13 @@ class FilterFields(RequestModel):
     window_ms: finite(gt=0.0, le=1000.0) = Field(10.0, description="Savitzky–Golay window, ms (default 10).")
     order: int = Field(2, ge=1, le=8, strict=True, description="SG polynomial order (≥ 2) or Butterworth order, dimensionless.")
     cutoff_hz: finite(gt=0.0, le=10000.0) = Field(75.0, description="Butterworth cut-off, Hz (default 75).")
+
+
+class RecordingTemporal(TemporalConfig):
+    """The temporal allocation of each valid segment (``allocator.allocate_sequence``; no state across gaps)."""
+
+    horizon: Literal[HORIZONS] = Field(  # type: ignore[valid-type]
+        "causal", description="'causal': step after step; 'whole': one QP over each segment (offline, zero lag).")
 
 
 class RecordingFields(TargetFields):
@@ -52,6 +62,10 @@ class RecordingFields(TargetFields):
     tissue: Tissue = True
     filter: FilterFields = Field(default_factory=FilterFields)
     margin_ms: finite(ge=0.0, le=10000.0) = Field(50.0, description="Trim at segment edges, ms (default 50).")
+    temporal: RecordingTemporal | None = Field(
+        None, description="Allocate each valid segment as one sequence with smoothing, rate limits and activation "
+        "dynamics (as POST /v1/allocate/sequence's temporal, plus horizon); null (default): each sample on its own. "
+        "The samples' limit labels are then the columns limit_<muscle>.")
 
 
 class RecordingResponse(ResponseModel):

@@ -77,7 +77,58 @@ def test_per_sample_solves_are_priced_as_such():
     body = dict(BODY, times_s=[0.001 * k for k in range(n)], rightward_deg=[0.0] * n, upward_deg=[0.0] * n)
     cheap = estimate("recording", body, batch_limit=10**6, budget_s=1e9).seconds
     dear = estimate("recording", dict(body, strategy="pseudo_inverse"), batch_limit=10**6, budget_s=1e9).seconds
-    tonic = estimate("recording", dict(body, physiology={"tonic_activation": 0.05}), batch_limit=10**6, budget_s=1e9).seconds
+    tonic = estimate("recording", dict(body, strategy="min_activation", physiology={"tonic_activation": 0.05}),
+                     batch_limit=10**6, budget_s=1e9).seconds
     assert dear > 50 * cheap and tonic > 50 * cheap
+    # nonnegative_qp takes each sample's own box in one batch (Strategy.row_boxes): a tonic floor costs no re-solve
+    qp_tonic = estimate("recording", dict(body, physiology={"tonic_activation": 0.05}), batch_limit=10**6,
+                        budget_s=1e9).seconds
+    assert qp_tonic < 2 * cheap
     assert estimate("recording", dict(body, strategy="pseudo_inverse", physiology=False), batch_limit=10**6,
                     budget_s=1e9).seconds < 2 * cheap
+
+
+def test_temporal_matches_the_library(client):
+    """Each valid segment one sequence (allocate_sequence): the service's answer is the library's."""
+    temporal = {"smoothing": 2.0, "rate_limit_N_per_s": 50.0}
+    r = client.post("/v1/recording", json=dict(BODY, temporal=temporal, physiology=False))
+    assert r.status_code == 200, r.text
+    d = r.json()
+    t = np.asarray(BODY["times_s"], float)
+    rec = Recording(times_s=t - t[0], rightward_deg=np.array([np.nan if x is None else x for x in BODY["rightward_deg"]]),
+                    upward_deg=np.array([np.nan if x is None else x for x in BODY["upward_deg"]]), eye=BODY["eye"],
+                    sample_rate_hz=1000.0, source={"name": "request"})
+    lib = process_recording(rec, validate=False, margin_ms=BODY.get("margin_ms", 50.0), physiology=False,
+                            temporal=temporal)
+    for i, m in enumerate(lib.muscles):
+        np.testing.assert_allclose(d["samples"][f"tension_{m}_N"], lib.tensions_N[:, i], rtol=1e-12)
+        assert d["samples"][f"limit_{m}"] == list(lib.limits[:, i])
+    assert d["manifest"]["allocation"]["temporal"]["resolved"]["smoothing"] == 2.0
+
+
+@pytest.mark.parametrize(("temporal", "field"), [
+    ({"smothing": 1.0}, "temporal.smothing"),
+    ({"smoothing": -1.0}, "temporal.smoothing"),
+    ({"horizon": "future"}, "temporal.horizon"),
+])
+def test_bad_temporal_is_422_naming_the_field(client, temporal, field):
+    r = client.post("/v1/recording", json=dict(BODY, temporal=temporal))
+    assert r.status_code == 422, r.text
+    assert any(e["field"].startswith(field) for e in r.json()["detail"]), r.json()
+
+
+def test_temporal_cost_is_the_sequence_price():
+    """A whole-horizon recording is priced by the temporal allocation's own declaration on top."""
+    from allocator.recording import recording_cost
+    from allocator.temporal import sequence_cost
+
+    base = recording_cost(0.01, 1000, 5000, 6, "nonnegative_qp", True)
+    whole = recording_cost(0.01, 1000, 5000, 6, "nonnegative_qp", True, {"horizon": "whole"})
+    seq = sequence_cost(0.01, 1000, 5000, 6, "whole")
+    assert whole[0] == pytest.approx(base[0] - 0.01 + seq[0]) and whole[1] == base[1] - 1000 + seq[1]
+    # nonnegative_qp takes one box per row, min_activation re-solves the samples outside theirs; a tonic floor
+    # with min_activation, and any bounds with a strategy that declares neither, are priced per sample
+    tonic = {"tonic_activation": 0.05}
+    assert recording_cost(0.01, 1000, 10, 6, "nonnegative_qp", tonic) == recording_cost(0.01, 1000, 10, 6, "nonnegative_qp", False)
+    assert recording_cost(0.01, 1000, 10, 6, "min_activation", tonic)[0] > recording_cost(0.01, 1000, 10, 6, "min_activation", True)[0]
+    assert recording_cost(0.01, 1000, 10, 6, "pseudo_inverse", True)[0] > recording_cost(0.01, 1000, 10, 6, "pseudo_inverse", False)[0]
