@@ -2,8 +2,9 @@
 
 Workload: ``eyelinkio``'s ``test_2_raw.edf`` (EyeLink 1000, 1000 Hz, left eye, 124.7 s, 19 blinks).
 Stages timed in one run: read (the EDF API through eyelinkio), ``process_recording`` (segments,
-differentiation, torques, allocation; validation off and on), writing the tables (Parquet + CSV), the
-``.sto`` and the plots. Target: read + process ≤ 10 s (issue 23). Ratios: each stage against the
+differentiation, torques, allocation; validation off and on; the temporal allocation per segment,
+:data:`TEMPORAL`; a tonic floor, i.e. per-sample boxes in one batch), writing the tables (Parquet +
+CSV), the ``.sto`` and the plots. Target: read + process ≤ 10 s (issue 23). Ratios: each stage against the
 recording's own duration (real-time factor) and against the allocation alone.
 
 ``python -m benchmarks.recording [--quick] [--figure]``: ``--quick`` takes the first 20 s;
@@ -24,6 +25,8 @@ import numpy as np
 __all__ = ["available", "section", "section_markdown", "filter_figure"]
 
 TARGET_S = 10.0
+#: The temporal stage: each segment one causal sequence, smoothed, with UPAT activation dynamics.
+TEMPORAL = {"smoothing": 1.0, "activation_ms": "upat"}
 
 
 def available() -> bool:
@@ -55,7 +58,9 @@ def section(ctx: dict | None = None) -> dict:
 
     quick = bool((ctx or {}).get("quick"))
     log = (ctx or {}).get("log", print)
-    process_recording(_head(read_recording(_file("test_2_raw.edf")), 1.0), validate=False)  # compile kernels
+    head = _head(read_recording(_file("test_2_raw.edf")), 1.0)
+    process_recording(head, validate=False)  # compile kernels
+    process_recording(head, validate=False, temporal=TEMPORAL)  # and the causal sequence's
     t0 = time.perf_counter()
     rec = read_recording(_file("test_2_raw.edf"))
     t_read = time.perf_counter() - t0
@@ -67,6 +72,12 @@ def section(ctx: dict | None = None) -> dict:
     t0 = time.perf_counter()
     process_recording(rec, validate=True)
     t_proc_val = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    rt = process_recording(rec, validate=False, temporal=TEMPORAL)
+    t_temporal = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    process_recording(rec, validate=False, physiology={"tonic_activation": "collins1975"})
+    t_tonic = time.perf_counter() - t0
     with tempfile.TemporaryDirectory() as d:
         t0 = time.perf_counter()
         r.write(d, plots=False, formats=("parquet", "csv"))
@@ -80,11 +91,17 @@ def section(ctx: dict | None = None) -> dict:
     alloc = r.manifest["timing_s"]["allocate"]
     out = {"duration_s": rec.duration_s, "samples": rec.n_samples, "read_s": t_read, "process_s": t_proc,
            "process_with_validation_s": t_proc_val, "allocate_s": alloc, "tables_s": t_tables, "sto_s": t_sto,
-           "plots_s": t_plots, "read_plus_process_s": t_read + t_proc, "target_s": TARGET_S, "quick": quick}
+           "plots_s": t_plots, "read_plus_process_s": t_read + t_proc, "target_s": TARGET_S, "quick": quick,
+           "process_temporal_s": t_temporal, "allocate_temporal_s": rt.manifest["timing_s"]["allocate"],
+           "process_tonic_floor_s": t_tonic,
+           # the CLI's work in one process (read, process with validation, every file and plot), without start-up
+           "end_to_end_s": t_read + t_proc_val + t_tables + t_sto + t_plots}
     log(f"recording: {rec.n_samples} samples ({rec.duration_s:.1f} s): read {t_read:.2f} s, process {t_proc:.2f} s "
         f"(allocation {alloc:.2f} s = {alloc / t_proc:.0%}), +validation {t_proc_val:.2f} s, tables {t_tables:.2f} s, "
         f".sto {t_sto:.2f} s, plots {t_plots:.2f} s; read+process {t_read + t_proc:.2f} s "
-        f"= {(t_read + t_proc) / rec.duration_s:.3f}× real time (target ≤ {TARGET_S:g} s for 2 min)")
+        f"= {(t_read + t_proc) / rec.duration_s:.3f}× real time (target ≤ {TARGET_S:g} s for 2 min); "
+        f"temporal {TEMPORAL} {t_temporal:.2f} s, tonic floor {t_tonic:.2f} s; end to end "
+        f"{t_read + t_proc_val + t_tables + t_sto + t_plots:.2f} s")
     return out
 
 
@@ -94,8 +111,11 @@ def section_markdown(res: dict) -> list[str]:
             f"{', quick: first 20 s' if res['quick'] else ''}).", "",
             "| stage | s | × real time |", "|---|---|---|"] + [
         f"| {k} | {res[k]:.2f} | {res[k] / res['duration_s']:.4f} |"
-        for k in ("read_s", "process_s", "allocate_s", "process_with_validation_s", "tables_s", "sto_s", "plots_s",
-                  "read_plus_process_s")] + ["", f"Target: read + process ≤ {res['target_s']:g} s."]
+        for k in ("read_s", "process_s", "allocate_s", "process_with_validation_s", "process_temporal_s",
+                  "allocate_temporal_s", "process_tonic_floor_s", "tables_s", "sto_s", "plots_s",
+                  "read_plus_process_s", "end_to_end_s")] + [
+        "", f"Target: read + process ≤ {res['target_s']:g} s (end_to_end_s: read, process with validation, "
+        "tables, .sto and plots, the CLI's work without its start-up)."]
 
 
 def filter_figure(path: str | Path = "docs/recording-filter.png", windows=(5, 10, 15, 20, 30)) -> Path:

@@ -400,3 +400,58 @@ def test_cli_temporal(tmp_path):
     assert man["allocation"]["temporal"]["horizon"] == "whole"
     assert man["options"]["temporal"]["rate_limit_N_per_s"] == 5
     assert "limit_LR" in (out / "samples.csv").read_text().splitlines()[0]
+
+
+def test_parquet_table_reads_and_names_the_bad_row(tmp_path):
+    """Parquet in degrees reads to the same samples as the CSV; a non-number cell names its row."""
+    pa = pytest.importorskip("pyarrow")
+    import pyarrow.parquet as pq
+
+    t = np.arange(200) * 0.001
+    x, y = 5.0 + 10.0 * t, -3.0 + 0.0 * t
+    pq.write_table(pa.table({"time_s": t, "rightward_deg": x, "upward_deg": y}), tmp_path / "g.parquet")
+    rec = read_recording(tmp_path / "g.parquet", eye="right")
+    np.testing.assert_array_equal(rec.rightward_deg, x)
+    np.testing.assert_allclose(rec.times_s, t, atol=1e-12)
+    bad = [str(v) for v in x]
+    bad[41] = "n/a"
+    pq.write_table(pa.table({"time_s": t, "rightward_deg": bad, "upward_deg": y}), tmp_path / "b.parquet")
+    with pytest.raises(RecordingError, match="row 42"):
+        read_recording(tmp_path / "b.parquet", eye="right")
+
+
+def test_listing_law_orientation_and_exact_omega_alpha_of_a_quadratic_oblique_trace():
+    """Quadratic gaze traces (which the order-2 Savitzky–Golay filter differentiates exactly): the
+    orientation is Listing's (rotation vector with no torsional component, the library's gaze
+    rotation) and ω, α equal those of the analytic R(t) by central differences in time
+    ([ω]× = Ṙ Rᵀ, α = ω̇ in the head frame)."""
+    from scipy.spatial.transform import Rotation
+
+    from allocator.recording.kinematics import _rot
+
+    t = np.arange(0, 0.3, 0.001)
+    right = 12.0 - 40.0 * t + 60.0 * t * t  # right eye: rightward is abduction, h = −rightward
+    up = -6.0 + 30.0 * t + 20.0 * t * t
+    r = process_recording(_rec(t, right, up), validate=False, margin_ms=0, physiology=False)
+    ok = np.flatnonzero(r.segment >= 0)
+    np.testing.assert_allclose(r.adduction_deg[ok], -right[ok], atol=1e-9)
+    np.testing.assert_allclose(r.elevation_deg[ok], up[ok], atol=1e-9)
+
+    def R_of(tt):
+        return _rot(np.radians(-(12.0 - 40.0 * tt + 60.0 * tt * tt)), np.radians(-6.0 + 30.0 * tt + 20.0 * tt * tt), False)
+
+    R = R_of(t[ok])
+    rv = Rotation.from_matrix(R).as_rotvec()
+    assert np.abs(rv[:, 1]).max() < 1e-12  # +y is torsion (extorsion) in the head frame: Listing's plane
+    h = 1e-5
+
+    def omega(tt):
+        Rd = (R_of(tt + h) - R_of(tt - h)) / (2 * h)
+        S = Rd @ np.swapaxes(R_of(tt), 1, 2)
+        return np.stack([S[:, 2, 1], S[:, 0, 2], S[:, 1, 0]], axis=1)
+
+    w = omega(t[ok])
+    a = (omega(t[ok] + 1e-4) - omega(t[ok] - 1e-4)) / 2e-4
+    np.testing.assert_allclose(r.omega_rad_s[ok], w, rtol=0, atol=1e-6 * np.abs(w).max())
+    np.testing.assert_allclose(r.alpha_rad_s2[ok], a, rtol=0, atol=1e-4 * np.abs(a).max())
+    assert np.abs(w[:, 1]).max() > 1e-3  # the half-angle rule: ω leaves Listing's plane at a tertiary gaze
