@@ -27,6 +27,7 @@ import numpy as np
 from .._api import resolve_model
 from .._errors import OptionError
 from .._model import EyeModel
+from ..formulations import DEFAULT_STRATEGY
 from ..dynamics.physiology import parse_physiology
 from ..dynamics.tissue import parse_tissue
 from .allocation import allocate_segment, parse_temporal
@@ -142,7 +143,7 @@ def process_recording(
     format: str | None = None,
     eye: str | None = None,
     screen: dict[str, Any] | None = None,
-    strategy: str = "nonnegative_qp",
+    strategy: str = DEFAULT_STRATEGY,
     model: EyeModel | str | None = None,
     physiology: Any = True,
     tissue: Any = True,

@@ -19,6 +19,8 @@ from allocator.formulations import STRATEGIES
 ROOT = Path(__file__).resolve().parents[2]
 GENERIC = ["allocator/_api.py", "allocator/_small.py", "allocator/formulations/_base.py",
            "allocator/formulations/_results.py", "allocator/formulations/_one_row.py"]
+#: The recording pipeline's allocation and price read the strategies' declarations (box_optimal, row_boxes).
+RECORDING = ["allocator/recording/allocation.py", "allocator/recording/cost.py", "allocator/recording/pipeline.py"]
 SERVICE = sorted(str(p.relative_to(ROOT)) for p in (ROOT / "service").rglob("*.py")
                  if p.name not in ("costs.py", "examples.py"))
 
@@ -40,7 +42,7 @@ def _offences(path: Path) -> list[str]:
     return out
 
 
-@pytest.mark.parametrize("rel", GENERIC + SERVICE)
+@pytest.mark.parametrize("rel", GENERIC + RECORDING + SERVICE)
 def test_generic_modules_name_no_strategy(rel):
     path = ROOT / rel
     assert _offences(path) == []
