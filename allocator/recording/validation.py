@@ -58,7 +58,8 @@ def validate(result: Any, *, strategy: str, model: Any, physiology: Any, tissue:
     kw = dict(strategy=strategy, model=model, physiology=physiology, tissue=tissue, **options)
     assumptions = (f"strategy {strategy} {options or ''}; physiology {result.manifest['options']['physiology']}; "
                    f"tissue {result.manifest['options']['tissue']}; no tonic floor unless physiology.tonic_activation "
-                   "is set; head-fixed")
+                   "is set; head-fixed; fixation tensions are hold's (static), the saccade tensions the recording's "
+                   f"own allocation (temporal: {result.manifest['options'].get('temporal')})")
     gaze = np.arange(-45.0, 45.1, 5.0)  # + = adduction
     curve = {m: [_hold_g(float(h), m, **kw) for h in gaze] for m in ("LR", "MR") if m in model.muscles}
     claims = []
