@@ -98,6 +98,10 @@ def run(args: argparse.Namespace) -> int:
     c.print(f"{man['input']['source']['name']}: {man['input']['eye']} eye, {man['input']['n_samples']} samples, "
             f"{man['segments']} segments, {man['samples']['in_segments']} in segments; {man['saccades_detected']} saccades")
     c.print(f"status: {man['status_counts']}")
+    al = man["allocation"]
+    if "temporal" in al:
+        c.print(f"temporal ({al['temporal']['horizon']}): {al['switches']} active-set switches; samples bound by a "
+                f"rate limit {al['limited_samples']['rate']}, by activation dynamics {al['limited_samples']['activation']}")
     if r.validation:
         t = Table(title="validation against measured tensions (no tuning)")
         for col in ("claim", "measured", "ours", "verdict"):
