@@ -25,10 +25,16 @@ strategy (:class:`allocator.formulations.Strategy`), never by its name here:
   activations): every sample through ``allocate_at``;
 * temporal: ``allocate_sequence`` takes one box for the sequence (:mod:`allocator.temporal._box`), so
   the segment is solved with the user's box and every sample's answer is then checked against its own
-  box. When all lie inside, the answer is exactly the one with per-sample boxes (by induction along
+  box. While all lie inside, the answer is exactly the one with per-sample boxes (by induction along
   the steps for the causal horizon — same answer at step t, so the same previous forces at t + 1 — and
-  directly for the whole horizon's single QP), for a ``box_optimal`` strategy. When one does not, the
-  run stops with an :class:`~allocator.OptionError` naming the sample: nothing is clipped.
+  directly for the whole horizon's single QP), for a ``box_optimal`` strategy. At the first causal step
+  k that leaves its box, the steps before k are kept, step k is solved on its own with its own box
+  (``allocate_sequence`` on sample k, ``initial`` = F_{k−1}, ``dt_s`` = t_k − t_{k−1}: the very step
+  of a per-sample-box sequence) and the sequence resumes at k + 1 from F_k (counted,
+  ``resolved_per_sample``). When that cannot be done — the whole horizon, ``min_activation``'s
+  hysteresis (no ``initial``), previous forces outside step k's box (``allocate_sequence`` refuses such
+  an ``initial``), unequal sample intervals where the sequence resumes — the run stops with an
+  :class:`~allocator.OptionError` naming the sample: nothing is clipped.
 """
 
 from __future__ import annotations
@@ -95,7 +101,7 @@ class SegmentAllocation:
     ``status`` (N,) object, ``residual`` (N, 3) N·mm (requested active torque − produced),
     ``resolved_per_sample`` how many samples were re-solved with their own physiology box;
     ``physiology_boxes`` how the per-sample boxes were met (module docstring: ``none``, ``per_row``,
-    ``re_solved``, ``allocate_at``, ``verified``); with ``temporal``: ``limits`` (N, n) object (the limit
+    ``re_solved``, ``allocate_at``, ``verified``, ``stepped``); with ``temporal``: ``limits`` (N, n) object (the limit
     bounding each muscle: rate, activation, upper, lower or ""), ``switches`` (active-set changes) and
     ``settings`` (the temporal options as resolved)."""
 
@@ -188,35 +194,93 @@ def allocate_segment(
     return SegmentAllocation(F, act, status, resid, N, "allocate_at")
 
 
+def _box_error(model, times_s, k: int, F: np.ndarray, lo: np.ndarray, hi: np.ndarray, why: str) -> OptionError:
+    i = int(np.flatnonzero((F > hi + BOX_TOL_N) | (F < lo - BOX_TOL_N))[0])
+    return OptionError(
+        "temporal",
+        f"at t = {float(times_s[k]):.4f} s muscle {model.muscles[i]}'s force {F[i]:.6g} N leaves its physiology box "
+        f"[{lo[i]:.6g}, {hi[i]:.6g}] N and {why}; the temporal allocation takes one box per sequence — turn "
+        "physiology's bounds off (physiology={'active': false, 'tonic_activation': 0}) or the temporal allocation off",
+        choices=("physiology.active", "physiology.tonic_activation", "temporal"))
+
+
 def _temporal(model, times_s, fick_deg, active_torque, strategy, options, physiology, state,
               temporal: TemporalRequest, bounded: bool) -> SegmentAllocation:
+    """The segment as causal/whole sequences (module docstring). With per-sample physiology boxes and
+    the causal horizon, a step whose answer leaves its own box is solved again as one step of its own
+    (``allocate_sequence`` on that sample with its own box as the bounds, ``initial`` = the previous
+    step's forces and ``dt_s`` = the step) — exactly the per-sample-box step — and the sequence resumes
+    after it from those forces; counted in ``resolved_per_sample``."""
     from ..temporal import allocate_sequence
 
-    s = allocate_sequence(active_torque, gazes=fick_deg, times_s=times_s, strategy=strategy, model=model,
-                          smoothing=temporal.smoothing, rate_limit_N_per_s=temporal.rate_limit_N_per_s,
-                          activation_ms=temporal.activation_ms, horizon=temporal.horizon, **options)
-    b = s.batch
-    F = np.array(b.forces, dtype=float)
-    how = "none"
-    if bounded:
-        strat, resolved, _ = _resolved(strategy, options, model)
-        if not type(strat).box_optimal:  # pragma: no cover - allocate_sequence takes box-optimal strategies only
-            raise OptionError("temporal", f"strategy {strategy!r} does not declare its answer the optimum over its box")
-        lo, hi = _boxes(model, resolved["lower"], resolved["upper"], physiology, state, F.shape[0])
-        rows = _outside(F, lo, hi)
-        if rows.size:
-            k = int(rows[0])
-            i = int(np.flatnonzero((F[k] > hi[k] + BOX_TOL_N) | (F[k] < lo[k] - BOX_TOL_N))[0])
-            m = model.muscles[i]
-            raise OptionError(
-                "temporal",
-                f"at t = {float(times_s[k]):.4f} s (and {rows.size - 1} other samples of the segment) muscle {m}'s "
-                f"force {F[k, i]:.6g} N leaves its physiology box [{lo[k, i]:.6g}, {hi[k, i]:.6g}] N: the temporal "
-                "allocation takes one box per sequence, so per-sample physiology bounds are met only when the "
-                "sequence's answer already lies inside them; turn physiology's bounds off "
-                "(physiology={'active': false, 'tonic_activation': 0}) or the temporal allocation off",
-                choices=("physiology.active", "physiology.tonic_activation", "temporal"))
-        how = "verified"
-    return SegmentAllocation(F, np.array(b.tensions, dtype=float), np.array(b.status, dtype=object),
-                             np.array(b.residual, dtype=float), 0, how, np.array(s.limits, dtype=object),
-                             s.switches, dict(s.settings, horizon=s.horizon))
+    N, n = active_torque.shape[0], model.n_muscles
+    t = np.asarray(times_s, dtype=float)
+    base = dict(strategy=strategy, model=model, smoothing=temporal.smoothing,
+                rate_limit_N_per_s=temporal.rate_limit_N_per_s, activation_ms=temporal.activation_ms,
+                horizon=temporal.horizon)
+
+    def run(a: int, b: int, initial, opts: dict):
+        if a == 0:
+            steps = {"times_s": t[a:b]}
+        else:
+            first = float(t[a] - t[a - 1])
+            if b - a == 1:
+                steps = {"dt_s": first}
+            else:
+                d = np.diff(t[a:b])
+                if abs(d[0] - first) > 1e-9 * first:
+                    raise OptionError("temporal", f"at t = {t[a]:.4f} s the sequence resumes after a re-solved step "
+                                                  "and needs equal sample intervals there")
+                steps = {"times_s": t[a:b]}
+        return allocate_sequence(active_torque[a:b], gazes=fick_deg[a:b], initial=initial, **steps, **base, **opts)
+
+    s = run(0, N, None, options)  # allocate_sequence checks the strategy and the temporal options first
+    if not bounded:
+        return SegmentAllocation(np.array(s.batch.forces, dtype=float), np.array(s.batch.tensions, dtype=float),
+                                 np.array(s.batch.status, dtype=object), np.array(s.batch.residual, dtype=float), 0,
+                                 "none", np.array(s.limits, dtype=object), s.switches, dict(s.settings, horizon=s.horizon))
+    strat, resolved, _ = _resolved(strategy, options, model)
+    if not type(strat).box_optimal:  # pragma: no cover - allocate_sequence takes box-optimal strategies only
+        raise OptionError("temporal", f"strategy {strategy!r} does not declare its answer the optimum over its box")
+    lo, hi = _boxes(model, resolved["lower"], resolved["upper"], physiology, state, N)
+    F, act = np.zeros((N, n)), np.zeros((N, n))
+    status, resid = np.empty(N, dtype=object), np.zeros((N, 3))
+    limits = np.full((N, n), "", dtype=object)
+    switched = np.zeros(N, dtype=bool)
+    settings: dict[str, Any] = {}
+    redone = 0
+
+    def keep(s, a: int, m: int) -> None:
+        b = s.batch
+        F[a:a + m], act[a:a + m] = np.asarray(b.forces)[:m], np.asarray(b.tensions)[:m]
+        status[a:a + m], resid[a:a + m] = np.asarray(b.status, dtype=object)[:m], np.asarray(b.residual)[:m]
+        limits[a:a + m], switched[a:a + m] = np.asarray(s.limits, dtype=object)[:m], np.asarray(s.switched)[:m]
+
+    pos = 0
+    while True:
+        settings = dict(s.settings, horizon=s.horizon)
+        rows = _outside(np.asarray(s.batch.forces, dtype=float), lo[pos:], hi[pos:])
+        if not rows.size:
+            keep(s, pos, N - pos)
+            break
+        k = pos + int(rows[0])
+        keep(s, pos, k - pos)
+        if temporal.horizon != "causal":
+            raise _box_error(model, t, k, np.asarray(s.batch.forces)[k - pos], lo[k], hi[k],
+                             "the whole horizon solves the segment as one problem (no step can be re-solved alone)")
+        own = {**options, "lower": lo[k].tolist(), "upper": hi[k].tolist()}
+        try:
+            one = run(k, k + 1, None if k == 0 else F[k - 1], own)
+        except OptionError as exc:
+            if not exc.field.startswith("initial"):
+                raise
+            raise _box_error(model, t, k, np.asarray(s.batch.forces)[k - pos], lo[k], hi[k],
+                             f"the step cannot be re-solved on its own ({exc.field}: {exc.reason})") from None
+        keep(one, k, 1)
+        redone += 1
+        pos = k + 1
+        if pos >= N:
+            break
+        s = run(pos, N, F[k].copy(), options)
+    return SegmentAllocation(F, act, status, resid, redone, "stepped" if redone else "verified", limits,
+                             int(switched.sum()), settings)

@@ -292,6 +292,9 @@ BOX_HANDLING = {
     "re_solved": "the batch with the user's box, then the samples outside their own box re-solved with it",
     "allocate_at": "every sample through allocator.dynamics.allocate_at",
     "verified": "the sequence with the user's box; every sample's answer checked inside its own box (then exact)",
+    "stepped": ("the sequence with the user's box, every sample checked inside its own box; each causal step "
+                "outside it re-solved as one step with its own box from the previous forces, the sequence resumed "
+                "after it"),
 }
 
 

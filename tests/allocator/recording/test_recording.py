@@ -377,10 +377,46 @@ def test_temporal_errors_name_the_field():
     with pytest.raises(al.OptionError) as e:
         process_recording(rec, validate=False, strategy="pseudo_inverse", temporal=True)
     assert e.value.field == "strategy"
-    # a tonic floor is a per-sample lower bound the sequence's one box does not carry: refused, never clipped
+    # a muscle at its maximum while its length-scaled bound falls: the previous forces lie outside the next
+    # step's own box, which allocate_sequence refuses as an initial: refused with the sample named, never clipped
+    t = np.arange(0, 0.7, 0.001)
+    x, y = _moving(t)
     with pytest.raises(al.OptionError) as e:
-        process_recording(rec, validate=False, physiology={"tonic_activation": "collins1975"}, temporal={"smoothing": 1})
-    assert e.value.field == "temporal" and "physiology box" in str(e.value)
+        process_recording(_rec(t, x, y), validate=False, margin_ms=0, temporal={"smoothing": 1})
+    assert e.value.field == "temporal" and "physiology box" in str(e.value) and "t = " in str(e.value)
+    with pytest.raises(al.OptionError) as e:
+        process_recording(_rec(t, x, y), validate=False, margin_ms=0, temporal={"horizon": "whole"})
+    assert e.value.field == "temporal" and "whole horizon" in str(e.value)
+
+
+def test_temporal_steps_outside_their_physiology_box_are_re_solved_exactly():
+    """A tonic floor (a per-sample lower bound) with smoothing and a rate limit on a fixation: every step the
+    sequence answers outside its own box is solved as one step with that box and the sequence resumes — the
+    same forces as one sequence whose bounds are that (here constant) box."""
+    from allocator.dynamics.physiology import parse_physiology
+    from allocator.temporal import allocate_sequence
+
+    t = np.arange(0, 0.12, 0.001)
+    rec = _rec(t, np.full_like(t, 20.0), np.full_like(t, -5.0))
+    phys = {"tonic_activation": "collins1975"}
+    temporal = {"smoothing": 2.0, "rate_limit_N_per_s": 40.0}
+    r = process_recording(rec, validate=False, margin_ms=0, physiology=phys, temporal=temporal)
+    assert r.manifest["allocation"]["resolved_per_sample"] > 0
+    assert any("re-solved as one step" in h for h in r.manifest["allocation"]["physiology_boxes"])
+    h = hold({"horizontal_deg": -20.0, "vertical_deg": -5.0}, physiology=phys)
+    # the fixation's own box, as allocate_at builds it
+    from allocator.model import resolve_model
+
+    m = resolve_model(None, "right")
+    st = parse_physiology(phys)
+    ok = r.segment >= 0
+    fml = np.asarray(m.max_force) / np.asarray(m.lam)
+    upper = np.minimum(fml, h.upper)
+    lower = st.tonic_activation * h.upper
+    ref = allocate_sequence(r.torques["active"][ok], gazes=np.column_stack([r.adduction_deg[ok], r.elevation_deg[ok]]),
+                            times_s=r.times_s[ok], model=m, lower=lower.tolist(), upper=upper.tolist(), **temporal)
+    np.testing.assert_allclose(r.forces_N[ok], ref.forces, rtol=0, atol=1e-8)
+    assert np.all(r.active_tensions_N[ok] > 0.0)
 
 
 def test_cli_temporal(tmp_path):
