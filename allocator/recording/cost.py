@@ -9,7 +9,8 @@ recording's own work per sample.
   its own: static allocation with physiology bounds (active bounds or a tonic floor) and a strategy that
   declares neither :attr:`~allocator.formulations.Strategy.row_boxes` (one batch with per-row boxes) nor
   :attr:`~allocator.formulations.Strategy.box_optimal` (only the samples outside their box re-solved),
-  or a tonic floor with a strategy that is only ``box_optimal`` (then most samples leave the user's box):
+  or a tonic floor with a strategy that is only ``box_optimal`` (then most samples leave the user's box),
+  or a tonic floor with the temporal allocation (every step re-solved as a step of its own, ≈ 4 ms each):
   measured 3.5 ms (one-row batches) to 13 ms (``allocate_at``) per sample;
 * :data:`PER_SAMPLE_BYTES` per sample and muscle: the columns kept for the outputs (times, gaze, ω, α, the
   torque components, tensions, status, residual), a few copies of each.
@@ -36,12 +37,14 @@ def _declares(strategy: str, attribute: str) -> bool:
 def resolved_per_sample(strategy: str, physiology: Any, temporal: Any = None) -> bool:
     """Whether every sample may be a solve of its own: ``physiology`` as a request gives it (True/None
     for the defaults, False for none, or a mapping of :class:`allocator.dynamics.HillParameters`
-    fields); ``temporal`` as a request gives it (None/False = static; the temporal allocation re-solves
-    nothing)."""
-    if physiology is False or (temporal is not None and temporal is not False):
+    fields); ``temporal`` as a request gives it (None/False = static)."""
+    if physiology is False:
         return False
     tonic = physiology.get("tonic_activation", 0) if isinstance(physiology, dict) else 0
     active = physiology.get("active", True) if isinstance(physiology, dict) else True
+    if temporal is not None and temporal is not False:
+        # a tonic floor puts most steps outside the sequence's one box: each re-solved as a step of its own
+        return bool(tonic)
     if not (tonic or active is not False) or _declares(strategy, "row_boxes"):
         return False
     return bool(tonic) or not _declares(strategy, "box_optimal")
