@@ -8,10 +8,10 @@ which is a result with status ``unattainable`` and its residual)::
         ├── ModelError            an eye-model file or dictionary is invalid
         ├── GazeError             a gaze is malformed or out of range
         ├── TorqueError           a torque array has the wrong shape or non-finite entries
-        ├── OptionError           an option is unknown for the strategy, or its value is invalid
-        │   ├── UnknownStrategyError   the strategy name is not registered
-        │   ├── UnknownBackendError    the backend is not known, or its package failed to import
-        │   └── UnknownMuscleError     a muscle name is not one of the model's muscles
+        └── OptionError           an option is unknown for the strategy, or its value is invalid
+            ├── UnknownStrategyError   the strategy name is not registered
+            ├── UnknownBackendError    the backend is not known, or its package failed to import
+            └── UnknownMuscleError     a muscle name is not one of the model's muscles
         └── RecordingError        a tracker recording file is malformed (names the file and line)
 
 A backend that fails on a row is not an exception either: the row is re-solved by the reference

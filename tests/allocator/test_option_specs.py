@@ -79,7 +79,7 @@ def test_errors_keep_field_reason_and_choices_apart():
 def test_the_exception_tree_docstring_draws_every_error():
     doc = inspect.getdoc(_errors)
     classes = [c for _, c in inspect.getmembers(_errors, inspect.isclass) if issubclass(c, allocator.AllocatorError)]
-    assert len(classes) == 9  # RecordingError (the recording readers) is the ninth
+    assert len(classes) == 8
     for c in classes:
         assert c.__name__ in doc
         assert getattr(allocator, c.__name__) is c  # every error is public
