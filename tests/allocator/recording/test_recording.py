@@ -227,7 +227,9 @@ def test_physiology_bounds_per_sample_match_allocate_at():
     rec = _rec(t, np.full_like(t, 20.0), np.full_like(t, -5.0))
     phys = {"tonic_activation": "collins1975"}
     r = process_recording(rec, validate=False, margin_ms=0, physiology=phys)
-    assert r.manifest["allocation"]["resolved_per_sample"] > 0
+    # nonnegative_qp declares row_boxes: one batch with each sample's own box, nothing re-solved
+    assert r.manifest["allocation"]["resolved_per_sample"] == 0
+    assert any("per-row bounds" in x for x in r.manifest["allocation"]["physiology_boxes"])
     h = hold({"horizontal_deg": -20.0, "vertical_deg": -5.0}, physiology=phys)
     np.testing.assert_allclose(r.tensions_N[50], h.tensions, rtol=1e-9, atol=1e-12)
     assert np.all(r.active_tensions_N > 0.0)  # the floor: no muscle falls slack
@@ -253,3 +255,239 @@ def test_validation_section_has_verdicts_for_every_claim():
     assert all(c["verdict"] in VERDICTS and c["assumptions"] for c in ids.values())
     # no tonic floor: primary position holds with no tension, far from Carpenter's ~10 g
     assert ids["primary_position"]["verdict"] == "refuted"
+
+
+def _moving(t, right=15.0, left=-10.0, down=-8.0):
+    """A right eye: fixation at ``right``°, a saccade to ``left``° (smoothed step), fixation, a tilt down."""
+    x = np.convolve(np.where(t < 0.25, right, left), np.ones(25) / 25, mode="same")
+    y = np.convolve(np.where(t < 0.45, 0.0, down), np.ones(25) / 25, mode="same")
+    return x, y
+
+
+@pytest.mark.parametrize("strategy, phys, boxes", [
+    ("nonnegative_qp", {"tonic_activation": "collins1975"}, "per-row bounds"),
+    ("min_activation", {"tonic_activation": "collins1975"}, "re-solved"),
+    ("min_activation", True, "re-solved"),
+])
+def test_per_sample_physiology_boxes_equal_allocate_at_on_every_sample(strategy, phys, boxes):
+    """Whichever way the strategy's declaration (row_boxes, box_optimal) picks, every sample is the
+    answer of allocate_at with that sample's own box (the definition of the physiology bounds)."""
+    from allocator.dynamics.allocation import allocate_at
+    from allocator.dynamics.physiology import parse_physiology
+    from allocator.model import resolve_model
+    from allocator.recording.kinematics import _rot
+
+    t = np.arange(0, 0.7, 0.001)
+    x, y = _moving(t)
+    k = slice(30, -30)
+    r = process_recording(_rec(t[k] - t[k][0], x[k], y[k]), validate=False, margin_ms=0, strategy=strategy,
+                          physiology=phys)
+    assert any(boxes in h for h in r.manifest["allocation"]["physiology_boxes"])
+    params = parse_physiology(phys)
+    m = resolve_model(None, "right")
+    for i in range(0, r.segment.size, 37):
+        if r.segment[i] < 0:
+            continue
+        R = _rot(np.radians(r.adduction_deg[i:i + 1]), np.radians(r.elevation_deg[i:i + 1]), False)[0]
+        a = allocate_at(m, R, r.torques["net"][i], strategy=strategy, physiology=params).allocation
+        np.testing.assert_allclose(r.active_tensions_N[i], a.tensions, rtol=1e-9, atol=1e-9)
+        assert r.status[i] == a.status
+
+
+def test_temporal_off_is_the_static_answer_and_rho_zero_agrees():
+    """temporal None and False are the static path (bitwise); the temporal allocation with every option
+    off (ρ = 0, no limits) is the per-sample answer to rounding."""
+    t = np.arange(0, 0.7, 0.001)
+    x, y = _moving(t, 8.0, -5.0, -4.0)  # no muscle near its maximum: the sequence stays in every sample's box
+    rec = _rec(t, x, y)
+    base = process_recording(rec, validate=False, margin_ms=0)
+    off = process_recording(rec, validate=False, margin_ms=0, temporal=False)
+    np.testing.assert_array_equal(base.tensions_N, off.tensions_N)
+    assert base.limits is None and "limit_LR" not in base.columns()
+    seq = process_recording(rec, validate=False, margin_ms=0, temporal={})
+    ok = seq.segment >= 0
+    np.testing.assert_allclose(seq.tensions_N[ok], base.tensions_N[ok], rtol=0, atol=1e-9)
+    assert (seq.status == base.status).all()
+    assert "allocate_sequence" in seq.manifest["allocation"]["call"]
+    assert any("checked inside its own box" in h for h in seq.manifest["allocation"]["physiology_boxes"])
+
+
+def test_temporal_rate_limit_per_segment_no_state_across_gaps():
+    from allocator.model import resolve_model
+
+    """A rate limit holds between consecutive samples of a segment; each segment starts afresh at the
+    static answer of its first sample (nothing carried over the gap); limits are labelled per sample."""
+    t = np.arange(0, 1.0, 0.001)
+    x, y = _moving(np.arange(0, 0.7, 0.001))
+    x = np.concatenate([x, np.full(300, -10.0)])
+    y = np.concatenate([y, np.full(300, -8.0)])
+    x[650:700] = np.nan  # a gap after the saccade and the tilt
+    rec = _rec(t, x, y)
+    rate = 5.0
+    r = process_recording(rec, validate=False, margin_ms=10, physiology=False,
+                          temporal={"rate_limit_N_per_s": rate})
+    static = process_recording(rec, validate=False, margin_ms=10, physiology=False)
+    assert len(r.segments) == 2
+    m = resolve_model(None, "right")
+    for a, b in r.segments:
+        F = r.forces_N[a:b]
+        dF = np.abs(np.diff(F, axis=0))
+        assert dF.max() <= rate * 0.001 + 1e-9
+        np.testing.assert_allclose(F[0], static.forces_N[a], atol=1e-9)  # the segment's own start
+    assert (r.limits[r.segment >= 0] == "rate").any()
+    assert set(np.unique(r.limits[r.segment >= 0])) <= {"", "rate", "upper", "lower"}
+    assert r.manifest["allocation"]["limited_samples"]["rate"] > 0
+    cols = r.columns()
+    assert all(f"limit_{mu}" in cols for mu in m.muscles)
+    assert r.manifest["allocation"]["temporal"]["resolved"]["rate_limit_N_per_s"]["LR"] == rate
+
+
+def test_temporal_smoothing_and_activation_on_the_real_recording():
+    """The real EyeLink recording (first 10 s), smoothed and with UPAT activation dynamics: every sample
+    certified optimal, physiology boxes verified, activation limits binding during saccades."""
+    rec = read_recording(EDF)
+    k = int(np.searchsorted(rec.times_s, 10.0))
+    part = Recording(times_s=rec.times_s[:k], rightward_deg=rec.rightward_deg[:k], upward_deg=rec.upward_deg[:k],
+                     eye=rec.eye, sample_rate_hz=rec.sample_rate_hz, blinks=rec.blinks[rec.blinks[:, 1] < 10.0],
+                     source={"name": "test_2_raw.edf[:10 s]"})
+    r = process_recording(part, validate=False, temporal={"smoothing": 1.0, "activation_ms": "upat"})
+    assert r.status_counts() == {"optimal": int((r.segment >= 0).sum())}
+    assert r.manifest["allocation"]["limited_samples"]["activation"] > 0
+    assert any("checked inside its own box" in h for h in r.manifest["allocation"]["physiology_boxes"])
+    # first-order activation (τ = 5 ms, exact over each step): F_max/λ·(1 − α) + α F_prev ≥ F ≥ α F_prev
+    from allocator.model import resolve_model
+
+    m = resolve_model(None, rec.eye)
+    fml = np.asarray(m.max_force) / np.asarray(m.lam)
+    for a, b in r.segments:
+        F, dt = r.forces_N[a:b], np.diff(r.times_s[a:b])[:, None]
+        al_ = np.exp(-dt / 0.005)
+        assert np.all(F[1:] >= al_ * F[:-1] - 1e-9) and np.all(F[1:] <= fml - (fml - F[:-1]) * al_ + 1e-9)
+
+
+def test_temporal_errors_name_the_field():
+    t = np.arange(0, 0.3, 0.001)
+    rec = _rec(t, np.full_like(t, 20.0), np.zeros_like(t))
+    with pytest.raises(al.OptionError) as e:
+        process_recording(rec, validate=False, temporal={"smothing": 1})
+    assert e.value.field == "temporal.smothing"
+    with pytest.raises(al.OptionError) as e:
+        process_recording(rec, validate=False, temporal={"smoothing": -1})
+    assert e.value.field == "smoothing"
+    with pytest.raises(al.OptionError) as e:
+        process_recording(rec, validate=False, strategy="pseudo_inverse", temporal=True)
+    assert e.value.field == "strategy"
+    # a muscle at its maximum while its length-scaled bound falls: the previous forces lie outside the next
+    # step's own box, which allocate_sequence refuses as an initial: refused with the sample named, never clipped
+    t = np.arange(0, 0.7, 0.001)
+    x, y = _moving(t)
+    with pytest.raises(al.OptionError) as e:
+        process_recording(_rec(t, x, y), validate=False, margin_ms=0, temporal={"smoothing": 1})
+    assert e.value.field == "temporal" and "physiology box" in str(e.value) and "t = " in str(e.value)
+    with pytest.raises(al.OptionError) as e:
+        process_recording(_rec(t, x, y), validate=False, margin_ms=0, temporal={"horizon": "whole"})
+    assert e.value.field == "temporal" and "whole horizon" in str(e.value)
+
+
+def test_temporal_steps_outside_their_physiology_box_are_re_solved_exactly():
+    """A tonic floor (a per-sample lower bound) with smoothing and a rate limit on a fixation: every step the
+    sequence answers outside its own box is solved as one step with that box and the sequence resumes — the
+    same forces as one sequence whose bounds are that (here constant) box."""
+    from allocator.dynamics.physiology import parse_physiology
+    from allocator.temporal import allocate_sequence
+
+    t = np.arange(0, 0.12, 0.001)
+    rec = _rec(t, np.full_like(t, 20.0), np.full_like(t, -5.0))
+    phys = {"tonic_activation": "collins1975"}
+    temporal = {"smoothing": 2.0, "rate_limit_N_per_s": 40.0}
+    r = process_recording(rec, validate=False, margin_ms=0, physiology=phys, temporal=temporal)
+    assert r.manifest["allocation"]["resolved_per_sample"] > 0
+    assert any("re-solved as one step" in h for h in r.manifest["allocation"]["physiology_boxes"])
+    h = hold({"horizontal_deg": -20.0, "vertical_deg": -5.0}, physiology=phys)
+    # the fixation's own box, as allocate_at builds it
+    from allocator.model import resolve_model
+
+    m = resolve_model(None, "right")
+    st = parse_physiology(phys)
+    ok = r.segment >= 0
+    fml = np.asarray(m.max_force) / np.asarray(m.lam)
+    upper = np.minimum(fml, h.upper)
+    lower = st.tonic_activation * h.upper
+    ref = allocate_sequence(r.torques["active"][ok], gazes=np.column_stack([r.adduction_deg[ok], r.elevation_deg[ok]]),
+                            times_s=r.times_s[ok], model=m, lower=lower.tolist(), upper=upper.tolist(), **temporal)
+    np.testing.assert_allclose(r.forces_N[ok], ref.forces, rtol=0, atol=1e-8)
+    assert np.all(r.active_tensions_N[ok] > 0.0)
+
+
+def test_cli_temporal(tmp_path):
+    from allocator.cli import main
+
+    t = np.arange(0, 0.7, 0.001)
+    x, y = _moving(t)
+    p = tmp_path / "r.csv"
+    p.write_text("t,x,y\n" + "".join(f"{a:.3f},{b:.4f},{c:.4f}\n" for a, b, c in zip(t, x, y)))
+    out = tmp_path / "out"
+    assert main(["recording", str(p), "--eye", "right", "--time-column", "t", "--x-column", "x", "--y-column", "y",
+                 "--out", str(out), "--no-plots", "--no-validation", "-q",
+                 "--physiology", "off", "--temporal", '{"rate_limit_N_per_s": 5, "horizon": "whole"}']) == 0
+    import json
+
+    man = json.loads((out / "manifest.json").read_text())
+    assert man["allocation"]["temporal"]["horizon"] == "whole"
+    assert man["options"]["temporal"]["rate_limit_N_per_s"] == 5
+    assert "limit_LR" in (out / "samples.csv").read_text().splitlines()[0]
+
+
+def test_parquet_table_reads_and_names_the_bad_row(tmp_path):
+    """Parquet in degrees reads to the same samples as the CSV; a non-number cell names its row."""
+    pa = pytest.importorskip("pyarrow")
+    import pyarrow.parquet as pq
+
+    t = np.arange(200) * 0.001
+    x, y = 5.0 + 10.0 * t, -3.0 + 0.0 * t
+    pq.write_table(pa.table({"time_s": t, "rightward_deg": x, "upward_deg": y}), tmp_path / "g.parquet")
+    rec = read_recording(tmp_path / "g.parquet", eye="right")
+    np.testing.assert_array_equal(rec.rightward_deg, x)
+    np.testing.assert_allclose(rec.times_s, t, atol=1e-12)
+    bad = [str(v) for v in x]
+    bad[41] = "n/a"
+    pq.write_table(pa.table({"time_s": t, "rightward_deg": bad, "upward_deg": y}), tmp_path / "b.parquet")
+    with pytest.raises(RecordingError, match="row 42"):
+        read_recording(tmp_path / "b.parquet", eye="right")
+
+
+def test_listing_law_orientation_and_exact_omega_alpha_of_a_quadratic_oblique_trace():
+    """Quadratic gaze traces (which the order-2 Savitzky–Golay filter differentiates exactly): the
+    orientation is Listing's (rotation vector with no torsional component, the library's gaze
+    rotation) and ω, α equal those of the analytic R(t) by central differences in time
+    ([ω]× = Ṙ Rᵀ, α = ω̇ in the head frame)."""
+    from scipy.spatial.transform import Rotation
+
+    from allocator.recording.kinematics import _rot
+
+    t = np.arange(0, 0.3, 0.001)
+    right = 12.0 - 40.0 * t + 60.0 * t * t  # right eye: rightward is abduction, h = −rightward
+    up = -6.0 + 30.0 * t + 20.0 * t * t
+    r = process_recording(_rec(t, right, up), validate=False, margin_ms=0, physiology=False)
+    ok = np.flatnonzero(r.segment >= 0)
+    np.testing.assert_allclose(r.adduction_deg[ok], -right[ok], atol=1e-9)
+    np.testing.assert_allclose(r.elevation_deg[ok], up[ok], atol=1e-9)
+
+    def R_of(tt):
+        return _rot(np.radians(-(12.0 - 40.0 * tt + 60.0 * tt * tt)), np.radians(-6.0 + 30.0 * tt + 20.0 * tt * tt), False)
+
+    R = R_of(t[ok])
+    rv = Rotation.from_matrix(R).as_rotvec()
+    assert np.abs(rv[:, 1]).max() < 1e-12  # +y is torsion (extorsion) in the head frame: Listing's plane
+    h = 1e-5
+
+    def omega(tt):
+        Rd = (R_of(tt + h) - R_of(tt - h)) / (2 * h)
+        S = Rd @ np.swapaxes(R_of(tt), 1, 2)
+        return np.stack([S[:, 2, 1], S[:, 0, 2], S[:, 1, 0]], axis=1)
+
+    w = omega(t[ok])
+    a = (omega(t[ok] + 1e-4) - omega(t[ok] - 1e-4)) / 2e-4
+    np.testing.assert_allclose(r.omega_rad_s[ok], w, rtol=0, atol=1e-6 * np.abs(w).max())
+    np.testing.assert_allclose(r.alpha_rad_s2[ok], a, rtol=0, atol=1e-4 * np.abs(a).max())
+    assert np.abs(w[:, 1]).max() > 1e-3  # the half-angle rule: ω leaves Listing's plane at a tertiary gaze
