@@ -23,7 +23,7 @@ from allocator.solvers import kernel_report, warm_up
 
 from .dependencies import SolveSlots, require_json_body, require_token
 from .errors import install_error_handlers
-from . import openapi as openapi_document
+from . import openapi_document
 from .middleware import BodyLimitMiddleware, InternalErrorMiddleware, TokenMiddleware
 from .routers import allocate, batch, compare, docs, health, hold, model, recording, sequence, stream, strategies
 from .schemas.requests import RequestSchemas, request_schemas

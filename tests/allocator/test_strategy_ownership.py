@@ -1,7 +1,7 @@
 """Strategies own their whole contract: outside a strategy's own module no code dispatches on its
 name (issue 20 item 3). The generic modules — the public API, the fast path's driver, the strategy
-interface and its shared helpers, the service (except ``service/costs.py``, being rewritten to read
-the strategies' cost declarations, and ``service/examples.py``, whose example requests are data) —
+interface and its shared helpers, the service (its cost gate ``service/costs.py`` included: it reads
+the strategies' cost declarations; except ``service/examples.py``, whose example requests are data) —
 hold no string constant equal to a registered strategy's name and no comparison of a ``name`` with
 constants. (The registry, ``allocator/formulations/__init__.py``, names the default strategy: that
 is its job.) Docstrings and descriptions may mention a strategy (they contain the name,
@@ -20,7 +20,7 @@ ROOT = Path(__file__).resolve().parents[2]
 GENERIC = ["allocator/_api.py", "allocator/_small.py", "allocator/formulations/_base.py",
            "allocator/formulations/_results.py", "allocator/formulations/_one_row.py"]
 SERVICE = sorted(str(p.relative_to(ROOT)) for p in (ROOT / "service").rglob("*.py")
-                 if p.name not in ("costs.py", "examples.py"))
+                 if p.name != "examples.py")
 
 
 def _offences(path: Path) -> list[str]:

@@ -50,13 +50,14 @@ def test_tier1_is_allocator_all():
 def test_tier2_rows_are_the_submodules_all():
     rows = _tier2()
     assert set(rows) >= {"model", "geometry", "problem", "certify", "groups", "solvers", "formulations",
-                         "comparison", "dynamics", "reproduction"}
+                         "comparison", "dynamics", "reproduction", "temporal", "recording"}
     for mod, names in rows.items():
         public = importlib.import_module(f"allocator.{mod}").__all__
         assert sorted(names) == sorted(public), (mod, sorted(set(names) ^ set(public)))
 
 
 @pytest.mark.parametrize("mod", ["model", "geometry", "problem", "certify", "groups", "solvers", "formulations",
-                                 "comparison", "dynamics", "reproduction"])
+                                 "comparison", "dynamics", "reproduction", "temporal",
+                                 "recording"])
 def test_every_public_submodule_has_a_row(mod):
     assert mod in _tier2()
