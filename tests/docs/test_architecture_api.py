@@ -61,3 +61,34 @@ def test_tier2_rows_are_the_submodules_all():
                                  "recording"])
 def test_every_public_submodule_has_a_row(mod):
     assert mod in _tier2()
+
+
+PATH_DOCS = ("architecture.md", "extending.md")
+_PATH = re.compile(r"`([\w./-]+(?:\.py|\.json|\.md|/))`")
+
+
+def _named_paths(page: str) -> list[str]:
+    """The file and directory paths a page names in code spans (``allocator/_small.py``, ``routers/``,
+    ``_qp_kernel.py``), URL paths (``/v1/…``) left out."""
+    text = (DOC.parent / page).read_text(encoding="utf-8")
+    return sorted({p for p in _PATH.findall(text) if not p.startswith("/") and "*" not in p})
+
+
+@pytest.mark.parametrize("page", PATH_DOCS)
+def test_every_module_path_a_page_names_exists(page):
+    """After hand merges the maps must not name a module that moved or went: a path with a slash exists
+    from the repository root or inside ``allocator/``, ``service/`` or ``tests/`` (the pages shorten
+    ``allocator/formulations/…`` to ``formulations/…`` inside a package's row); a bare file name exists
+    somewhere in the packages, the tests or the benchmarks."""
+    root = DOC.parent.parent
+    missing = []
+    for p in _named_paths(page):
+        if "/" in p:
+            ok = any((root / base / p).exists() for base in ("", "allocator", "allocator/formulations", "service",
+                                                              "tests"))
+        else:
+            ok = any(next((root / d).rglob(p), None) is not None
+                     for d in ("allocator", "service", "tests", "benchmarks", "docs"))
+        if not ok:
+            missing.append(p)
+    assert missing == [], f"{page} names paths that do not exist: {missing}"
