@@ -5,6 +5,15 @@ two-phase driver (:mod:`._qp_two_phase`). It answers the rows a backend did not 
   (scipy's BVLS, an exact active-set method) on √a-scaled rows;
 * least effort: the dual active-set QP ``daqp`` (primal tolerance 1e-12: its default 1e-6 would let
   bounds be violated by that much), Clarabel if daqp gives no answer.
+
+Why a second implementation beside the compiled kernel (:mod:`._qp_kernel`, the one production
+solve): it is the independent solve the certificate and the tests compare with
+(``tests/allocator/formulations/test_engine_agreement.py``), and it answers what the kernel hands back.
+Counted by ``python -m benchmarks.qp_tiers`` (docs/numerics.md, "Tiers"; 2000 rows per seeded set):
+0 rows on the attainable, unattainable, per-row-gaze, pinned, left-eye, 12-muscle and
+per-row-bounds-with-linear-term sets; 134 rows with a parallel seventh column and 264 with coplanar
+columns — unattainable torques whose geometry is not in general position, where facet enumeration
+does not apply.
 """
 
 from __future__ import annotations

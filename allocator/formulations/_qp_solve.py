@@ -4,6 +4,11 @@ with the reference, and certify every answer (one certificate, :mod:`allocator._
 Statuses per row: ``optimal`` (certified, torque within tolerance), ``unattainable`` (certified
 lexicographic solution, residual above the tolerance), ``solver_error`` (nothing certified: the
 forces are the reference's uncertified answer, or the lower bounds when it had none — always finite).
+
+The Clarabel second opinion (the same two-phase solve by an interior-point method) is tried only on a
+row the reference did not certify: BVLS works on √a-scaled rows and loses digits when the axis
+weights span many decades (``tests/allocator/formulations/test_numerics.py``: 12 decades). Measured:
+0 rows on every seeded set of ``benchmarks/qp_sets.py`` (docs/numerics.md, "Tiers").
 """
 
 from __future__ import annotations
