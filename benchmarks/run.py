@@ -251,3 +251,7 @@ def main(argv: list[str] | None = None) -> int:
     (args.out / "results.md").write_text(md)
     print(md)
     return 0
+
+
+if __name__ == "__main__":  # ``python -m benchmarks.run`` is ``python -m benchmarks``
+    raise SystemExit(main())
