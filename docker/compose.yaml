@@ -7,7 +7,8 @@
 #   docker compose -f docker/compose.yaml --profile dask down
 #
 # Settings come from the shell (or an .env file next to this one): the service's variables below are
-# passed through only when set, otherwise the service's defaults apply (README, section "Container").
+# passed through only when set, otherwise the service's defaults apply (docs/container.md, section
+# "Environment variables").
 name: eye-alloc
 
 x-image: &image
