@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from .. import OptionError
 from ..dynamics.plots import plot_simulation
 from ..dynamics.simulate import FORMATS, simulate
 from ..dynamics.trajectories import INTERPOLATIONS, MOTIONS, load_profile, primitive_motion
@@ -26,9 +27,10 @@ def register(sub: argparse._SubParsersAction) -> None:
                                                        "(gaze) or alpha_x/y/z_rad_s2 (acceleration); or an OpenSim "
                                                        ".mot/.sto of the eye joint's coordinates (model from an .osim "
                                                        "or 'upat')")
-    p.add_argument("--interpolation", choices=INTERPOLATIONS, default=INTERPOLATIONS[0],
-                   help="gaze-profile interpolation: pchip (default; shape-preserving, at rest at the first and "
-                        "last key, no overshoot, held segments held) or spline (C² rotation spline, overshoots)")
+    p.add_argument("--interpolation", choices=INTERPOLATIONS, default=None,
+                   help="interpolation of a gaze profile or an OpenSim motion: pchip (default; shape-preserving, at "
+                        "rest at the first and last key, no overshoot, held segments held) or spline (C² rotation "
+                        "spline, overshoots); refused with --motion or an acceleration profile")
     p.add_argument("--angle-deg", type=float, default=10.0, help="rotation reached at the end (deg; default 10)")
     p.add_argument("--acceleration", type=float, default=None, metavar="RAD_S2",
                    help="angular acceleration (rad/s²), instead of --angle-deg")
@@ -49,12 +51,15 @@ def register(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     model = load_model(args.model, args.eye)
     if args.motion:
+        if args.interpolation is not None:
+            raise OptionError("--interpolation", "applies to --profile (a gaze profile or an OpenSim motion); "
+                                                 "--motion is a constant acceleration, not interpolated")
         traj = primitive_motion(args.motion, angle_deg=args.angle_deg, acceleration_rad_s2=args.acceleration,
                                 duration_s=args.duration, dt_s=args.dt, eye=model.eye)
     elif Path(args.profile).suffix.lower() in (".mot", ".sto"):
         from ..opensim import read_motion
 
-        traj = read_motion(args.profile, model).trajectory(dt_s=args.dt)
+        traj = read_motion(args.profile, model).trajectory(dt_s=args.dt, interpolation=args.interpolation or INTERPOLATIONS[0])
     else:
         traj = load_profile(args.profile, dt_s=args.dt, eye=model.eye, interpolation=args.interpolation)
     r = simulate(traj, strategy=args.strategy, model=model, physiology=parse_switch(args.physiology, "--physiology"),

@@ -287,10 +287,14 @@ def gaze_profile(times_s: Any, gazes: Any, *, dt_s: float = 1e-3, eye: str = "ri
                                   f"{n} steps of {dt_s:g} s")
 
 
-def load_profile(path: str | Path, *, dt_s: float = 1e-3, eye: str = "right", interpolation: str = "pchip") -> Trajectory:
+def load_profile(path: str | Path, *, dt_s: float = 1e-3, eye: str = "right",
+                 interpolation: str | None = None) -> Trajectory:
     """Read a profile table (``.csv`` or ``.parquet``) with a ``t_s`` column and either
     ``horizontal_deg, vertical_deg`` (gaze profile) or ``alpha_x_rad_s2, alpha_y_rad_s2, alpha_z_rad_s2``
-    (acceleration held from each row's time to the next; the last row's acceleration is unused)."""
+    (acceleration held from each row's time to the next; the last row's acceleration is unused).
+
+    ``interpolation`` (gaze profiles: :func:`gaze_profile`'s, default ``"pchip"``) is refused
+    (:class:`OptionError`) for an acceleration profile, which is held step by step, not interpolated."""
     import pyarrow.csv as pacsv
     import pyarrow.parquet as pq
 
@@ -306,9 +310,12 @@ def load_profile(path: str | Path, *, dt_s: float = 1e-3, eye: str = "right", in
         raise OptionError("profile", "needs a t_s column (s)", choices=("t_s",))
     if {"horizontal_deg", "vertical_deg"} <= set(cols):
         return gaze_profile(cols["t_s"], np.stack([cols["horizontal_deg"], cols["vertical_deg"]], axis=1),
-                            dt_s=dt_s, eye=eye, name=p.stem, interpolation=interpolation)
+                            dt_s=dt_s, eye=eye, name=p.stem, interpolation=interpolation or INTERPOLATIONS[0])
     acc_cols = ("alpha_x_rad_s2", "alpha_y_rad_s2", "alpha_z_rad_s2")
     if set(acc_cols) <= set(cols):
+        if interpolation is not None:
+            raise OptionError("interpolation", f"{p.name} is an acceleration profile (held from each row to the next, "
+                                               "not interpolated); interpolation applies to gaze profiles only")
         acc = np.stack([cols[c] for c in acc_cols], axis=1)[:-1]
         return acceleration_profile(acc, times_s=cols["t_s"], name=p.stem)
     raise OptionError("profile", f"columns {sorted(cols)} are neither a gaze nor an acceleration profile",

@@ -124,12 +124,14 @@ class Motion:
         """The gaze of the row nearest ``time_s`` (s; within the motion's time span, :meth:`nearest_row`)."""
         return {"matrix": self.rotations[self.nearest_row(time_s)].tolist()}
 
-    def trajectory(self, dt_s: float = 1e-3) -> Any:
-        """A :class:`allocator.dynamics.trajectories.Trajectory` through these orientations (rotation spline,
-        as :func:`allocator.dynamics.trajectories.gaze_profile`)."""
+    def trajectory(self, dt_s: float = 1e-3, interpolation: str = "pchip") -> Any:
+        """A :class:`allocator.dynamics.trajectories.Trajectory` through these orientations, steps of ``dt_s``
+        (s), interpolated as :func:`allocator.dynamics.trajectories.gaze_profile` does: ``"pchip"`` (default;
+        shape-preserving, at rest at the first and last row) or ``"spline"`` (scipy's C² rotation spline)."""
         from ..dynamics.trajectories import gaze_profile
 
-        return gaze_profile(self.times_s, self.rotations, dt_s=dt_s, eye=self.eye, name=Path(self.source).stem)
+        return gaze_profile(self.times_s, self.rotations, dt_s=dt_s, eye=self.eye, name=Path(self.source).stem,
+                            interpolation=interpolation)
 
 
 def read_motion(path: str | Path, model: Any) -> Motion:

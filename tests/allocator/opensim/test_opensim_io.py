@@ -195,6 +195,35 @@ def test_cli_osim_mot_to_sto(tmp_path, capsys):
     assert "row 41 (t=0.04 s, nearest 0.0404 s)" in " ".join(capsys.readouterr().out.split())
 
 
+def test_mot_profile_follows_the_interpolation_asked_for(tmp_path, capsys):
+    """``--interpolation`` applies to an OpenSim motion as to a gaze profile: pchip starts at rest, the
+    rotation spline does not; the CLI's summary names the one used. Where nothing is interpolated
+    (``--motion``, an acceleration profile) the option is refused, never ignored."""
+    t = np.linspace(0, 0.04, 9)
+    s = t / 0.04
+    write_storage(tmp_path / "in.mot", t, {"r_eye_add_abd": 8 * (10 * s**3 - 15 * s**4 + 6 * s**5),
+                                            "r_eye_sup_inf": 0 * t, "r_eye_inc_exc": 0 * t}, in_degrees=True)
+    motion = read_motion(tmp_path / "in.mot", _load())
+    pchip, spline = motion.trajectory(1e-3), motion.trajectory(1e-3, interpolation="spline")
+    assert np.allclose(pchip.omega0, 0, atol=1e-12)
+    assert np.linalg.norm(spline.omega0) > 1e-3
+    assert not np.allclose(pchip.acceleration, spline.acceleration)
+    summaries = {}
+    for interp in ("pchip", "spline"):
+        assert main(["simulate", "--profile", str(tmp_path / "in.mot"), "--model", "upat", "--interpolation", interp,
+                     "--out", str(tmp_path / f"{interp}.csv"), "--no-plot"]) == 0
+        summaries[interp] = json.loads(capsys.readouterr().out)
+        assert f"({interp} interpolation)" in summaries[interp]["trajectory"]["description"]
+    assert summaries["pchip"]["max_tension_N"] != summaries["spline"]["max_tension_N"]
+    assert main(["simulate", "--motion", "adduction", "--interpolation", "spline", "--out", str(tmp_path / "m.csv")]) == 2
+    assert "--interpolation: applies to --profile" in capsys.readouterr().err
+    (tmp_path / "acc.csv").write_text("t_s,alpha_x_rad_s2,alpha_y_rad_s2,alpha_z_rad_s2\n0,0,0,1\n0.01,0,0,1\n")
+    assert main(["simulate", "--profile", str(tmp_path / "acc.csv"), "--interpolation", "pchip",
+                 "--out", str(tmp_path / "a.csv"), "--no-plot"]) == 2
+    assert "interpolation: acc.csv is an acceleration profile" in capsys.readouterr().err
+    assert main(["simulate", "--profile", str(tmp_path / "acc.csv"), "--out", str(tmp_path / "a.csv"), "--no-plot"]) == 0
+
+
 def _listing_motion(path, n=9):
     """A .mot whose orientations obey Listing's law: the Listing matrices decomposed in UPAT's joint order
     (add_abd about superior, then sup_inf about the turned temporal axis, then inc_exc about anterior)."""
