@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import threading
 import time
 from pathlib import Path
 from typing import Any
@@ -23,8 +22,10 @@ from ..comparison import (
     suite_requests,
     write_comparison,
 )
+from ..comparison.runner import partition_indices
 from ..comparison.table import SUMMARY_HEADERS, SUMMARY_NOTE, summary_cells
 from ._common import load_model
+from ._progress import Progress
 
 __all__ = ["register"]
 
@@ -98,35 +99,27 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
-class _Progress:
-    """A rich progress bar on stderr that appears only when the run lasts longer than a second."""
+class _AllocationRows:
+    """The library's call-count progress of :func:`compare` as rows allocated of strategies × requests.
 
-    def __init__(self, enabled: bool, delay_s: float = 1.0):
-        self._bar = None
-        self._task = None
-        self._timer = None
-        console = Console(stderr=True)
-        if not enabled or not console.is_terminal:  # nothing on a pipe or in a log file
-            return
-        from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+    In-process the calls run in order (strategy-major, blocks in order), so the rows are exact; on a
+    Dask cluster calls finish in any order and the rows are the calls' share of the total (blocks differ
+    by at most one row)."""
 
-        self._bar = Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
-                             console=console, transient=True)
-        self._task = self._bar.add_task("allocating", total=None)
-        self._timer = threading.Timer(delay_s, self._bar.start)
-        self._timer.daemon = True
-        self._timer.start()
+    def __init__(self, bar: Progress, labels: list[str], n_rows: int, partitions: int, dask: bool):
+        self.bar, self.labels, self.n, self.dask = bar, labels, n_rows, dask
+        sizes = [b.size for b in partition_indices(n_rows, partitions)] * len(labels)
+        self.cum = [sum(sizes[:k]) for k in range(len(sizes) + 1)]
 
     def __call__(self, done: int, total: int, what: str) -> None:
-        if self._bar is not None:
-            self._bar.update(self._task, completed=done, total=total, description=f"allocating · finished {what}")
-
-    def close(self) -> None:
-        if self._timer is not None:
-            self._timer.cancel()
-            self._timer.join()  # a start already under way finishes before the stop below
-        if self._bar is not None:
-            self._bar.stop()
+        rows_total = self.n * len(self.labels)
+        if self.dask:
+            rows = round(rows_total * done / total) if total else 0
+            self.bar(rows, rows_total, "allocating on the Dask cluster · rows")
+            return
+        running = self.labels[min(done, total - 1) * len(self.labels) // total] if total else ""
+        self.bar(self.cum[done] if done < len(self.cum) else rows_total, rows_total,
+                 f"allocating · rows · {running}" if done < total else "allocating · rows · done")
 
 
 def _summary_table(result: Any, console: Console) -> Table:
@@ -184,22 +177,27 @@ def run(args: argparse.Namespace) -> int:
     out = Path(args.out)
     if out.exists() and not out.is_dir():
         raise OptionError("--out", f"{out} exists and is not a directory")
-    progress = _Progress(enabled=not args.quiet)
+    progress = Progress(enabled=not args.quiet)
     try:
+        progress.phase(f"attainable set · {len(requests):,} requests")
+        rows = _AllocationRows(progress, [s.label for s in specs], len(requests),
+                               1 if args.partitions is None else args.partitions, args.dask is not None)
         result = compare(requests, specs, model=model, upper=args.upper, partitions=args.partitions,
-                         timing_repeats=args.timing_repeats, dask=args.dask, progress=progress)
+                         timing_repeats=args.timing_repeats, dask=args.dask, progress=rows)
+        arguments = {k: v for k, v in vars(args).items() if k != "func"}
+        plot_gaze = None if args.plot_gaze is None else {"horizontal_deg": args.plot_gaze[0],
+                                                         "vertical_deg": args.plot_gaze[1]}
+        written = write_comparison(result, out, plots=not args.no_plots, plot_gaze=plot_gaze, progress=progress,
+                                   manifest_extra={"cli_arguments": arguments,
+                                                   "cli_wall_time_s": time.perf_counter() - t0})
+        if args.sto:
+            from ..opensim import comparison_storages, read_motion
+
+            progress.phase("writing .sto files")
+            times = read_motion(args.motion_file, model).times_s if args.motion_file else None
+            written = [*written, *comparison_storages(result, out, times_s=times)]
     finally:
         progress.close()
-    arguments = {k: v for k, v in vars(args).items() if k != "func"}
-    plot_gaze = None if args.plot_gaze is None else {"horizontal_deg": args.plot_gaze[0],
-                                                     "vertical_deg": args.plot_gaze[1]}
-    written = write_comparison(result, out, plots=not args.no_plots, plot_gaze=plot_gaze,
-                               manifest_extra={"cli_arguments": arguments, "cli_wall_time_s": time.perf_counter() - t0})
-    if args.sto:
-        from ..opensim import comparison_storages, read_motion
-
-        times = read_motion(args.motion_file, model).times_s if args.motion_file else None
-        written = [*written, *comparison_storages(result, out, times_s=times)]
     if not args.quiet:
         console = Console()
         console.print(_summary_table(result, console))

@@ -12,6 +12,7 @@ from ..dynamics.trajectories import INTERPOLATIONS, MOTIONS, load_profile, primi
 from ._common import add_strategy_arguments, add_model_arguments, load_model, parse_options
 from ._dynamics_args import add_load_arguments, parse_switch
 from ._json import dumps
+from ._progress import Progress
 
 __all__ = ["register"]
 
@@ -62,18 +63,26 @@ def run(args: argparse.Namespace) -> int:
         traj = read_motion(args.profile, model).trajectory(dt_s=args.dt, interpolation=args.interpolation or INTERPOLATIONS[0])
     else:
         traj = load_profile(args.profile, dt_s=args.dt, eye=model.eye, interpolation=args.interpolation)
-    r = simulate(traj, strategy=args.strategy, model=model, physiology=parse_switch(args.physiology, "--physiology"),
-                 tissue=parse_switch(args.tissue, "--tissue"), **parse_options(args.option))
-    out = r.write(args.out, args.format)
-    summary = r.summary()
-    summary["table"] = str(out)
-    if args.sto:
-        from ..opensim import simulation_storage
+    progress = Progress(enabled=True)
+    try:
+        r = simulate(traj, strategy=args.strategy, model=model,
+                     physiology=parse_switch(args.physiology, "--physiology"),
+                     tissue=parse_switch(args.tissue, "--tissue"), progress=progress, **parse_options(args.option))
+        progress.phase(f"writing {Path(args.out).name}")
+        out = r.write(args.out, args.format)
+        summary = r.summary()
+        summary["table"] = str(out)
+        if args.sto:
+            from ..opensim import simulation_storage
 
-        summary["sto"] = str(simulation_storage(r, model, args.sto, what="both"))
-    if not args.no_plot:
-        png = Path(args.plot) if args.plot else Path(args.out).with_suffix(".png")
-        summary["plot"] = str(plot_simulation(r, png))
+            progress.phase(f"writing {Path(args.sto).name}")
+            summary["sto"] = str(simulation_storage(r, model, args.sto, what="both"))
+        if not args.no_plot:
+            png = Path(args.plot) if args.plot else Path(args.out).with_suffix(".png")
+            progress.phase(f"plotting {png.name}")
+            summary["plot"] = str(plot_simulation(r, png))
+    finally:
+        progress.close()
     # A gaze or acceleration profile has no single intended axis: on/off-axis angles are undefined.
     no_axis = "undefined: the trajectory has no single intended axis (a profile, not a primitive motion)"
     print(dumps(summary, reasons={k: no_axis for k in ("final_on_axis_deg", "final_off_axis_deg",

@@ -88,10 +88,13 @@ def run_tasks(
     progress: Callable[[int, int, str], None] | None = None,
     names: Sequence[str] | None = None,
 ) -> list[dict[str, Any]]:
-    """Submit ``fn(*args)`` for every task, report progress as they finish, return results in task order."""
+    """Submit ``fn(*args)`` for every task, report progress (``(0, total, "")`` once submitted, then as
+    they finish), return results in task order."""
     from distributed import as_completed
 
     futures = [client.submit(fn, *args, pure=False) for args in tasks]
+    if progress is not None:
+        progress(0, len(futures), "")
     index = {f.key: k for k, f in enumerate(futures)}
     out: list[dict[str, Any] | None] = [None] * len(futures)
     done = 0

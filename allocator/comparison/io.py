@@ -23,7 +23,7 @@ import json
 import math
 import platform
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable
 
 import numpy as np
 
@@ -285,14 +285,24 @@ def _csv_value(v: Any) -> str:
     return str(v)
 
 
-def _write_csv(path: Path, columns: dict[str, np.ndarray], names: list[str]) -> None:
+#: ``write_comparison`` reports CSV rows written every this many rows.
+CSV_PROGRESS_ROWS = 10_000
+
+
+def _write_csv(path: Path, columns: dict[str, np.ndarray], names: list[str],
+               progress: Callable[[int, int], None] | None = None) -> None:
     n = len(columns[names[0]])
     lists = [columns[c].tolist() for c in names]
     with open(path, "w", newline="", encoding="utf-8") as f:
         w = csv.writer(f)
         w.writerow(names)
-        for i in range(n):
-            w.writerow([_csv_value(col[i]) for col in lists])
+        for start in range(0, n, CSV_PROGRESS_ROWS):
+            if progress is not None:
+                progress(start, n)
+            for i in range(start, min(n, start + CSV_PROGRESS_ROWS)):
+                w.writerow([_csv_value(col[i]) for col in lists])
+        if progress is not None:
+            progress(n, n)
 
 
 def _library_versions() -> dict[str, str]:
@@ -338,10 +348,13 @@ def manifest(comparison: Comparison, files: list[str], extra: dict[str, Any] | N
 
 
 def write_comparison(comparison: Comparison, out_dir: str | Path, *, plots: bool = True,
-                     manifest_extra: dict[str, Any] | None = None, plot_gaze: Any = None) -> list[Path]:
+                     manifest_extra: dict[str, Any] | None = None, plot_gaze: Any = None,
+                     progress: Callable[[int, int, str], None] | None = None) -> list[Path]:
     """Write ``results.parquet``, ``results.csv``, ``summary.csv``, ``summary.md``, the PNG plots and
     ``manifest.json`` into ``out_dir`` (created if needed). ``plot_gaze``: Fick gaze mapping at which
-    ``attainable_set.png`` draws the set (default primary position). Returns the paths written."""
+    ``attainable_set.png`` draws the set (default primary position). ``progress(done, total, what)``:
+    rows of ``results.parquet`` (0 before, all after) and of ``results.csv`` (every
+    :data:`CSV_PROGRESS_ROWS` rows), then plots drawn of plots to draw. Returns the paths written."""
     import pyarrow.parquet as pq
 
     from .table import SUMMARY_SCHEMA
@@ -349,9 +362,14 @@ def write_comparison(comparison: Comparison, out_dir: str | Path, *, plots: bool
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     written: list[Path] = []
+    report = progress if progress is not None else (lambda done, total, what: None)
+    n_rows = len(next(iter(comparison.rows.values()))) if comparison.rows else 0
+    report(0, n_rows, "writing results.parquet · rows")
     pq.write_table(comparison.to_arrow(), out / "results.parquet")
+    report(n_rows, n_rows, "writing results.parquet · rows")
     written.append(out / "results.parquet")
-    _write_csv(out / "results.csv", comparison.rows, [c for c, _, _ in comparison.row_schema()])
+    _write_csv(out / "results.csv", comparison.rows, [c for c, _, _ in comparison.row_schema()],
+               progress=lambda done, total: report(done, total, "writing results.csv · rows"))
     written.append(out / "results.csv")
     _write_csv(out / "summary.csv", comparison.summary, [c for c, _, _ in SUMMARY_SCHEMA])
     written.append(out / "summary.csv")
@@ -360,7 +378,8 @@ def write_comparison(comparison: Comparison, out_dir: str | Path, *, plots: bool
     if plots:
         from .plots import write_plots
 
-        written += write_plots(comparison, out, gaze=plot_gaze)
+        written += write_plots(comparison, out, gaze=plot_gaze,
+                               progress=None if progress is None else lambda d, t, w: report(d, t, f"plots · {w}"))
     files = [p.name for p in written] + ["manifest.json"]
     (out / "manifest.json").write_text(json.dumps(manifest(comparison, files, manifest_extra), indent=2), encoding="utf-8")
     written.append(out / "manifest.json")

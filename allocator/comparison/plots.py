@@ -24,7 +24,7 @@ from __future__ import annotations
 
 from collections import Counter
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable
 
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
@@ -282,10 +282,19 @@ def plot_attainable_set(c: Comparison, path: Path, gaze: Any = None) -> Path:
     return _save(fig, path)
 
 
-def write_plots(c: Comparison, out_dir: Path, *, gaze: Any = None) -> list[Path]:
+def write_plots(c: Comparison, out_dir: Path, *, gaze: Any = None,
+                progress: Callable[[int, int, str], None] | None = None) -> list[Path]:
     """Every plot; ``gaze`` is where ``attainable_set.png`` draws the set (default primary position).
+    ``progress(done, total, what)``: plots drawn of plots to draw, ``what`` the next file.
     Returns the paths written."""
-    out = [plot_tensions(c, out_dir / "tensions.png"), plot_residuals(c, out_dir / "residuals.png"),
-           plot_active_counts(c, out_dir / "active_count.png"),
-           plot_attainable_set(c, out_dir / "attainable_set.png", gaze=gaze)]
+    steps = [("tensions.png", lambda p: plot_tensions(c, p)), ("residuals.png", lambda p: plot_residuals(c, p)),
+             ("active_count.png", lambda p: plot_active_counts(c, p)),
+             ("attainable_set.png", lambda p: plot_attainable_set(c, p, gaze=gaze))]
+    out = []
+    for k, (name, draw) in enumerate(steps):
+        if progress is not None:
+            progress(k, len(steps), name)
+        out.append(draw(out_dir / name))
+    if progress is not None:
+        progress(len(steps), len(steps), "done")
     return [p for p in out if p is not None]

@@ -104,7 +104,9 @@ def compare(
     different batch, so the plan (not the cluster size) decides the blocks, and a Dask run writes the
     same numbers as an in-process run with the same ``partitions``. ``timing_repeats`` ≥ 1 times each
     call that many times (the first result is kept) for the µs-per-request percentiles.
-    ``progress(done, total, what)`` is called after each call.
+    ``progress(done, total, what)``: called with ``done = 0`` when the calls start (after the attainable
+    set) and after each call (``done`` of ``total`` = strategies × blocks calls, ``what`` the finished
+    call's strategy label).
     """
     t_start = time.perf_counter()
     m = resolve_model(model, eye)
@@ -133,6 +135,8 @@ def compare(
     if dask is None:
         def local(tasks, names):
             out = []
+            if progress is not None:
+                progress(0, len(tasks), "")
             for k, args in enumerate(tasks):
                 out.append(run_partition(*args))
                 if progress is not None:

@@ -22,7 +22,7 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable
 
 import numpy as np
 
@@ -215,6 +215,10 @@ class SimulationResult:
         return p
 
 
+#: :func:`simulate` reports its progress every this many steps.
+PROGRESS_STEPS = 100
+
+
 def simulate(
     trajectory: Trajectory,
     *,
@@ -223,6 +227,7 @@ def simulate(
     eye: str | None = None,
     physiology: Any = False,
     tissue: Any = False,
+    progress: Callable[[int, int, str], None] | None = None,
     **options: Any,
 ) -> SimulationResult:
     """Simulate ``trajectory`` with the chosen strategy allocating at every step (module docstring).
@@ -230,6 +235,8 @@ def simulate(
     ``physiology``/``tissue``: off by default (the paper's plain I θ̈ = T); ``True`` or a mapping turns
     them on (see :func:`.physiology.parse_physiology`, :func:`.tissue.parse_tissue`). ``options`` are the
     strategy's. Inertia: uniform solid sphere of the model's globe (7.5 g, 11.99 mm → 0.4313 kg·mm²).
+    ``progress(done, total, what)``: steps simulated of the trajectory's steps, before the first and
+    every :data:`PROGRESS_STEPS` steps after.
     """
     if not isinstance(trajectory, Trajectory):
         raise OptionError("trajectory", f"must be a Trajectory, got {type(trajectory).__name__}")
@@ -261,7 +268,10 @@ def simulate(
     lengths = np.zeros((N + 1, n))
     rest = rest_lengths(m)
     t0 = time.perf_counter()
+    what = f"simulating · steps of {trajectory.name}"
     for k in range(N):
+        if progress is not None and k % PROGRESS_STEPS == 0:
+            progress(k, N, what)
         R = rots[k].as_matrix()
         dt = float(dts[k])
         alpha = trajectory.acceleration[k]
@@ -286,6 +296,8 @@ def simulate(
         omega[k + 1] = w1
         t_visc[k] = -c_visc * w1
     elapsed = time.perf_counter() - t0
+    if progress is not None:
+        progress(N, N, what)
 
     R_all = Rotation.concatenate(rots)
     mats = R_all.as_matrix()

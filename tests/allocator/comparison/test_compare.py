@@ -174,7 +174,8 @@ def test_dask_local_cluster_equals_in_process_run(model):
                                   progress=lambda d, t, w: seen.append((d, t)))
     assert dask1.execution["engine"] == "dask" and dask1.execution["workers"] == 2
     assert dask3.execution["partitions"] == 3 and local1.execution["engine"] == "in-process"
-    assert seen[-1] == (9, 9) and len(seen) == 9  # strategies × partitions tasks
+    # Once when the calls start, then after each of the strategies × partitions calls.
+    assert seen[0] == (0, 9) and seen[-1] == (9, 9) and len(seen) == 10
     _same_numbers(local1, dask1)
     _same_numbers(local3, dask3)
 
