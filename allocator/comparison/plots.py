@@ -14,7 +14,10 @@
   position, said in the title) in 3-D and in three projections, with the requests *at that gaze*
   drawn in it (inside ●, outside ×); and, in a panel of its own, every request's margin (N·mm,
   signed distance to the boundary of the set at the request's own gaze; > 0 inside), so that
-  requests at other gazes are judged against their own set and not against the picture.
+  requests at other gazes are judged against their own set and not against the picture. Beyond
+  :data:`DENSE_POINTS` requests markers would hide the set: the 3-D view draws a fixed sample, the
+  projections the requests' density (hexagons, log colour scale, with a colour bar) under the set's
+  outline with the share outside as a number, and the margins become a histogram.
 
 Axes are named anatomically (+x elevation, +y extorsion / intorsion, +z adduction / abduction for a
 right / left eye: the head frame of ``docs/model-and-frame.md``).
@@ -36,9 +39,12 @@ from .attainable import attainable_set
 from .comparison import Comparison
 
 __all__ = ["write_plots", "plot_tensions", "plot_tension_distributions", "plot_residuals", "plot_active_counts",
-           "plot_attainable_set", "axis_names", "MAX_TENSION_PANELS"]
+           "plot_attainable_set", "axis_names", "MAX_TENSION_PANELS", "DENSE_POINTS"]
 
 MAX_TENSION_PANELS = 12
+#: Above this many requests (at the drawn gaze, or in all for the margins) ``attainable_set.png`` draws a
+#: fixed sample in 3-D, hexagon densities with the outside share in the projections, a histogram of margins.
+DENSE_POINTS = 2000
 _DPI = 110
 _FLOOR = 1e-12  # residuals below this are drawn at it on the log axis
 _MARKERS = ("o", "s", "^", "D", "v", "P", "X", "*")
@@ -84,6 +90,7 @@ def plot_tensions(c: Comparison, path: Path) -> Path:
     colours = _colours(len(strategies))
     ten = {s: c.tensions(s) for s in strategies}
     status = {s: c.rows_for(s)["status"] for s in strategies}
+    gazes = c.requests.gaze_array  # (N, 2) Fick h, v (deg): each panel names its request's gaze
     for i in range(N):
         ax = axes[i]
         for k, s in enumerate(strategies):
@@ -91,7 +98,9 @@ def plot_tensions(c: Comparison, path: Path) -> Path:
                    label=s, hatch=None if status[s][i] == "optimal" else "//", edgecolor="white", linewidth=0.3)
         ax.axhline(0.0, color="black", linewidth=0.6)
         T = c.requests.torques[i]
-        ax.set_title(f"{labels[i]}  T = [{T[0]:.3g}, {T[1]:.3g}, {T[2]:.3g}] N·mm", fontsize=9)
+        h, v = gazes[i]
+        ax.set_title(f"{labels[i]}  T = [{T[0]:.3g}, {T[1]:.3g}, {T[2]:.3g}] N·mm\n"
+                     f"gaze h = {h:+g}°, v = {v:+g}°", fontsize=9)
         ax.set_xticks(x, c.muscles)
         ax.set_ylabel("tension λF (N)")
         ax.grid(axis="y", alpha=0.3)
@@ -132,9 +141,12 @@ def plot_tension_distributions(c: Comparison, path: Path) -> Path:
     ax.set_xlabel("muscle")
     ax.set_ylabel("tension λF (N)")
     ax.grid(axis="y", alpha=0.3)
-    ax.legend([Patch(facecolor=col, alpha=0.75) for col in colours], strategies, fontsize=8, loc="upper right",
-              title="strategy", title_fontsize=8)
-    fig.suptitle(f"Tension distribution per muscle over {N} requests · model {c.model.name} ({c.model.eye} eye)\n"
+    # Below the axes, not over the boxes.
+    fig.legend([Patch(facecolor=col, alpha=0.75) for col in colours], strategies, fontsize=8,
+               loc="outside lower center", ncols=min(K, 4), title="strategy", title_fontsize=8)
+    n_gazes = len(np.unique(c.requests.gaze_array, axis=0))
+    fig.suptitle(f"Tension distribution per muscle over {N} requests at {n_gazes} gaze{'s' if n_gazes != 1 else ''}"
+                 f" · model {c.model.name} ({c.model.eye} eye)\n"
                  "box: quartiles and median · whiskers: 5th–95th percentile · ◆ mean", fontsize=10)
     return _save(fig, path)
 
@@ -225,6 +237,7 @@ def plot_attainable_set(c: Comparison, path: Path, gaze: Any = None) -> Path:
     inside = c.attainable
     ins, out = here & inside, here & ~inside
     names = axis_names(c.model.eye)
+    dense = int(here.sum()) > DENSE_POINTS  # too many requests for markers: a sample in 3-D, density in 2-D
     fig = Figure(figsize=(11, 11.5), layout="constrained")
     grid = fig.add_gridspec(3, 2, height_ratios=(1, 1, 0.8))
     ax3 = fig.add_subplot(grid[0, 0], projection="3d")
@@ -232,48 +245,81 @@ def plot_attainable_set(c: Comparison, path: Path, gaze: Any = None) -> Path:
         poly = Poly3DCollection([S.vertices[f] for f in S.faces], alpha=0.18, facecolor="tab:blue",
                                 edgecolor="tab:blue", linewidth=0.4)
         ax3.add_collection3d(poly)
-    ax3.scatter(*T[ins].T, s=8, color="tab:green", depthshade=False)
-    if out.any():
-        ax3.scatter(*T[out].T, s=14, color="tab:red", marker="x", depthshade=False)
+    shown = np.flatnonzero(here)
+    if dense:  # a fixed sample: the same picture on every run
+        shown = np.sort(np.random.default_rng(0).choice(shown, DENSE_POINTS, replace=False))
+    s_in, s_out = shown[inside[shown]], shown[~inside[shown]]
+    ax3.scatter(*T[s_in].T, s=8 if not dense else 2, color="tab:green", depthshade=False)
+    if s_out.size:
+        ax3.scatter(*T[s_out].T, s=14 if not dense else 4, color="tab:red", marker="x", depthshade=False,
+                    linewidths=1.0 if not dense else 0.5)
     lim = max(np.abs(S.vertices).max(), np.abs(T[here]).max() if here.any() else 0.0) * 1.05
     for setter in (ax3.set_xlim, ax3.set_ylim, ax3.set_zlim):
         setter(-lim, lim)
     ax3.set_xlabel(f"T{names[0]} (N·mm)", fontsize=8)
     ax3.set_ylabel(f"T{names[1]} (N·mm)", fontsize=8)
     ax3.set_zlabel(f"T{names[2]} (N·mm)", fontsize=8)
-    ax3.set_title(f"volume {S.volume:.4g} (N·mm)³", fontsize=9)
+    ax3.set_title(f"volume {S.volume:.4g} (N·mm)³" + (f" · a sample of {DENSE_POINTS} of the {int(here.sum())} "
+                                                       "requests at this gaze" if dense else ""), fontsize=9)
+    share = 100.0 * out.sum() / max(1, here.sum())
+    hexes = None
     for k, (a, b) in enumerate(((0, 2), (0, 1), (1, 2))):
         ax = fig.add_subplot(grid[(k + 1) // 2, (k + 1) % 2])
         P = S.vertices[:, [a, b]]
         if np.linalg.matrix_rank(P - P.mean(axis=0)) == 2:
             hull = ConvexHull(P)
-            ax.fill(*P[hull.vertices].T, color="tab:blue", alpha=0.18, label="attainable set (projection)")
-        ax.scatter(T[ins, a], T[ins, b], s=8, color="tab:green", label="inside")
-        if out.any():
-            ax.scatter(T[out, a], T[out, b], s=14, color="tab:red", marker="x", label="outside")
+            ring = P[np.append(hull.vertices, hull.vertices[0])]
+            if dense:  # the outline over the density, so both stay visible
+                ax.plot(*ring.T, color="tab:red", linewidth=1.4, zorder=3)
+            else:
+                ax.fill(*P[hull.vertices].T, color="tab:blue", alpha=0.18, label="attainable set (projection)")
+        if dense:
+            hexes = ax.hexbin(T[here, a], T[here, b], gridsize=45, bins="log", mincnt=1, cmap="viridis",
+                              linewidths=0.0, zorder=2)
+            ax.text(0.02, 0.98, f"outside: {share:.1f} % ({int(out.sum())} of {int(here.sum())})\n"
+                                "red line: the set's projection",
+                    transform=ax.transAxes, va="top", fontsize=8,
+                    bbox={"facecolor": "white", "alpha": 0.8, "edgecolor": "0.7"}, zorder=4)
+        else:
+            ax.scatter(T[ins, a], T[ins, b], s=8, color="tab:green", label="inside")
+            if out.any():
+                ax.scatter(T[out, a], T[out, b], s=14, color="tab:red", marker="x", label="outside")
         ax.set_xlabel(f"T{names[a]} (N·mm)")
         ax.set_ylabel(f"T{names[b]} (N·mm)")
         ax.set_aspect("equal", adjustable="datalim")
         ax.grid(alpha=0.3)
-        if k == 0:
+        if k == 0 and not dense:
             ax.legend(fontsize=8, loc="upper right")
+    if hexes is not None:
+        fig.colorbar(hexes, ax=fig.axes[1:4], shrink=0.6, label="requests per hexagon (log scale)")
     axm = fig.add_subplot(grid[2, :])
-    idx = np.arange(len(T))
     m = c.margin
-    axm.axhline(0.0, color="black", linewidth=0.8)
-    size = 10 if len(T) <= 2000 else 2
-    axm.scatter(idx[inside], m[inside], s=size, color="tab:green", label="inside its own set (margin ≥ 0)",
-                rasterized=len(T) > 2000)
-    if (~inside).any():
-        axm.scatter(idx[~inside], m[~inside], s=size * 1.4, color="tab:red", marker="x",
-                    label="outside its own set", rasterized=len(T) > 2000)
-    axm.set_xlabel("request (row order)")
-    axm.set_ylabel("margin (N·mm)")
+    n_out = int((~inside).sum())
+    all_share = 100.0 * n_out / max(1, len(T))
+    if len(T) <= DENSE_POINTS:
+        idx = np.arange(len(T))
+        axm.axhline(0.0, color="black", linewidth=0.8)
+        axm.scatter(idx[inside], m[inside], s=10, color="tab:green", label="inside its own set (margin ≥ 0)")
+        if (~inside).any():
+            axm.scatter(idx[~inside], m[~inside], s=14, color="tab:red", marker="x", label="outside its own set")
+        axm.set_xlabel("request (row order)")
+        axm.set_ylabel("margin (N·mm)")
+        axm.legend(fontsize=8, loc="lower right")
+    else:  # a histogram of the margins: 10⁵ markers would be a carpet
+        edges = np.histogram_bin_edges(m[np.isfinite(m)], bins=120)
+        axm.hist(m[inside], bins=edges, color="tab:green", label="inside its own set (margin ≥ 0)")
+        if n_out:
+            axm.hist(m[~inside], bins=edges, color="tab:red", label=f"outside its own set: {all_share:.1f} %")
+        axm.axvline(0.0, color="black", linewidth=0.8)
+        axm.set_yscale("log")
+        axm.set_xlabel("margin (N·mm)")
+        axm.set_ylabel("requests")
+        axm.legend(fontsize=8, loc="upper left")
     axm.grid(alpha=0.3)
-    axm.legend(fontsize=8, loc="lower right")
     n_gazes = len(np.unique(c.requests.gaze_array, axis=0))
     axm.set_title("Each request's margin: signed distance to the boundary of the attainable set at the request's "
-                  f"own gaze ({n_gazes} gaze{'s' if n_gazes != 1 else ''} in this run)", fontsize=9)
+                  f"own gaze ({n_gazes} gaze{'s' if n_gazes != 1 else ''} in this run; outside: {n_out} of "
+                  f"{len(T)}, {all_share:.1f} %)", fontsize=9)
     where = "primary position (h = 0°, v = 0°)" if not hv.any() else f"gaze h = {hv[0]:+g}°, v = {hv[1]:+g}°"
     drawn = f"{int(here.sum())} of {len(T)} requests are at this gaze and drawn in it"
     fig.suptitle(f"Attainable torque set at {where} · forces {S.lower.min():g}–{S.upper.max():g} N · "

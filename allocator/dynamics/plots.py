@@ -13,7 +13,8 @@ __all__ = ["plot_simulation"]
 
 def plot_simulation(result: Any, path: str | Path, title: str | None = None) -> Path:
     """Six panels: tensions, muscle length changes (Fig. 7b), off-axis rotation; each muscle's torque
-    about x, y, z with their sum (Figs 8, 10, 12)."""
+    about x, y, z with their sum (Figs 8, 10, 12). Legends sit outside the panels, never over the data:
+    one for the muscles (and the sum) right of the figure, the off-axis panel's right of that panel."""
     plt = pyplot()
     t = result.times
     ts = t[:-1]
@@ -45,7 +46,9 @@ def plot_simulation(result: Any, path: str | Path, title: str | None = None) -> 
     ax[0, 2].set_ylabel("angle (deg)")
     for a in ax[0]:
         a.set_xlabel("time (s)")
-        a.legend(fontsize=8)
-    ax[1, 0].legend(fontsize=8)
+    ax[0, 2].legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0)
+    handles, labels = ax[1, 0].get_legend_handles_labels()
+    fig.legend(handles, ["sum of the muscles' torques" if lab == "sum" else lab for lab in labels],
+               loc="outside right center", fontsize=8, title="muscle", title_fontsize=8)
     fig.suptitle(title or f"{result.trajectory['name']} — {result.strategy} {result.options or ''}")
     return save_png(fig, path)

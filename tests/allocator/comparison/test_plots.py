@@ -79,3 +79,76 @@ def test_residuals_keep_coinciding_strategies_visible(grid, tmp_path):
 def test_axis_names_are_anatomical():
     assert axis_names("right") == ("x elevation", "y extorsion", "z adduction")
     assert axis_names("left") == ("x elevation", "y intorsion", "z abduction")
+
+
+def _drawn(monkeypatch, module):
+    """The figures a plot function draws (its save function captured, the PNG still written)."""
+    figs = []
+    real = module._save if hasattr(module, "_save") else module.save_png
+
+    def keep(fig, path, *a, **kw):
+        figs.append(fig)
+        return real(fig, path, *a, **kw)
+
+    monkeypatch.setattr(module, "_save" if hasattr(module, "_save") else "save_png", keep)
+    return figs
+
+
+def _legends_clear_of_axes(fig):
+    """No legend box overlaps the area of an axes that shows data (a legend outside its axes)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    canvas = FigureCanvasAgg(fig)  # pyplot's close leaves a figure without a drawing canvas
+    canvas.draw()
+    r = canvas.get_renderer()
+    boxes = [lg.get_window_extent(r) for lg in [*fig.legends, *(a.get_legend() for a in fig.axes if a.get_legend())]]
+    return all(not b.overlaps(a.get_window_extent(r)) for b in boxes for a in fig.axes if a.get_visible())
+
+
+def test_tension_panels_name_their_gaze_and_legends_stay_off_the_data(monkeypatch, tmp_path):
+    import allocator.comparison.plots as plots
+
+    figs = _drawn(monkeypatch, plots)
+    small = compare(gaze_grid_suite(limit_deg=10.0, step_deg=10.0), ["nonnegative_qp", "pseudo_inverse"])
+    plot_tensions(small, tmp_path / "t9.png")
+    titles = [a.get_title() for a in figs[-1].axes if a.get_visible()]
+    for (h, v), title in zip(small.requests.gaze_array, titles):
+        assert f"gaze h = {h:+g}°, v = {v:+g}°" in title
+    assert _legends_clear_of_axes(figs[-1])
+    big = compare(gaze_grid_suite(limit_deg=20.0, step_deg=10.0), ["nonnegative_qp", "pseudo_inverse"])
+    plot_tensions(big, tmp_path / "t25.png")
+    assert "over 25 requests at 25 gazes" in figs[-1]._suptitle.get_text()
+    assert _legends_clear_of_axes(figs[-1])
+
+
+def test_many_requests_draw_density_with_the_outside_share(monkeypatch, tmp_path):
+    import allocator.comparison.plots as plots
+
+    figs = _drawn(monkeypatch, plots)
+    n = plots.DENSE_POINTS + 500
+    c = compare(random_suite(n=n, seed=4, outside_fraction=0.2), ["pseudo_inverse"])
+    title, px = _png(plot_attainable_set(c, tmp_path / "dense.png"))
+    n_out = int((~c.attainable).sum())
+    assert f"{n} of {n} requests are at this gaze" in title and px.std() > 10
+    fig = figs[-1]
+    texts = [t.get_text() for a in fig.axes for t in a.texts]
+    share = f"outside: {100 * n_out / n:.1f} % ({n_out} of {n})"
+    assert sum(share in t for t in texts) == 3  # one per projection
+    from matplotlib.collections import PolyCollection
+
+    assert sum(isinstance(col, PolyCollection) for a in fig.axes for col in a.collections) >= 3  # hexbins
+    assert f"a sample of {plots.DENSE_POINTS} of the {n} requests" in fig.axes[0].get_title()
+    assert any(f"outside: {n_out} of {n}, " in a.get_title() for a in fig.axes)  # the margins' panel
+
+
+def test_simulation_legends_stay_off_the_data(monkeypatch, tmp_path):
+    import allocator.dynamics.plots as dplots
+    from allocator.dynamics import primitive_motion, simulate
+
+    figs = _drawn(monkeypatch, dplots)
+    r = simulate(primitive_motion("depression", dt_s=2e-3), strategy="pseudo_inverse",
+                 muscles_off=["LR", "MR", "SR", "IO"])
+    dplots.plot_simulation(r, tmp_path / "dep.png")
+    fig = figs[-1]
+    assert len(fig.legends) == 1 and "sum of the muscles' torques" in [t.get_text() for t in fig.legends[0].texts]
+    assert _legends_clear_of_axes(fig)
