@@ -51,6 +51,14 @@ class Comparison:
     def __len__(self) -> int:
         return int(len(self.rows["request"]))
 
+    def __str__(self) -> str:
+        """A short summary with units: the title and one row per strategy (:meth:`summary_markdown`)."""
+        return self.summary_markdown().strip()
+
+    def __repr__(self) -> str:
+        return (f"Comparison(requests={len(self.requests)}, strategies={self.labels!r}, model={self.model.name!r}, "
+                f"eye={self.model.eye!r}, outside_attainable={int((~self.attainable).sum())})")
+
     def rows_for(self, strategy: str) -> dict[str, np.ndarray]:
         """The N per-request rows of one strategy label."""
         if strategy not in self.labels:

@@ -109,6 +109,34 @@ class SimulationResult:
         vals, counts = np.unique(self.status.astype(str), return_counts=True)
         return {str(v): int(c) for v, c in zip(vals, counts)}
 
+    def __str__(self) -> str:
+        """A short summary with units: trajectory, strategy and model, steps and statuses, final rotation
+        (deg), off-axis and tracking errors (deg) where defined, worst residual (N·mm), peak tension per
+        muscle (N)."""
+        counts = ", ".join(f"{k} {v}" for k, v in self.status_counts().items())
+        from .._rounding import round_array  # round-off (1e-17°) shown as 0, not as machine-dependent digits
+
+        rot = ", ".join(f"{v:.3g}" for v in round_array(self.rotation_from_start_deg[-1]).tolist())
+        lines = [f"simulation of {self.trajectory.get('name', '?')} · {self.strategy} · model {self.model}, "
+                 f"{self.eye} eye · {self.n_steps} steps to t = {float(self.times[-1]):g} s · {counts}",
+                 f"final rotation from start [{rot}] deg (head frame)"]
+        angles = []
+        if np.isfinite(self.off_axis_angle_deg[-1]):
+            angles.append(f"off-axis {float(round_array(self.off_axis_angle_deg[-1])):.3g} deg")
+        if np.isfinite(self.tracking_error_deg[-1]):
+            angles.append(f"tracking error {float(round_array(self.tracking_error_deg[-1])):.3g} deg")
+        res = float(np.linalg.norm(self.residual_n_mm, axis=1).max())
+        angles.append(f"largest residual {res:.3g} N·mm" if res >= 1e-12 else "largest residual < 1e-12 N·mm")
+        lines.append(" · ".join(angles))
+        width = max(len(m) for m in self.muscles)
+        lines.append("peak tension (N):")
+        lines += [f"  {m:<{width}}  {v:9.6f}" for m, v in zip(self.muscles, self.tensions_N.max(axis=0).tolist())]
+        return "\n".join(lines)
+
+    def __repr__(self) -> str:
+        return (f"SimulationResult(trajectory={self.trajectory.get('name')!r}, strategy={self.strategy!r}, "
+                f"model={self.model!r}, eye={self.eye!r}, n_steps={self.n_steps}, status={self.status_counts()!r})")
+
     def summary(self) -> dict[str, Any]:
         """Headline numbers (JSON-ready): final angles (deg), worst residual (N·mm), statuses."""
         res = np.linalg.norm(self.residual_n_mm, axis=1)
