@@ -21,8 +21,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from matplotlib.backends.backend_agg import FigureCanvasAgg
-from matplotlib.figure import Figure
 
 from .._result import STATUSES
 from .gaze_field import QUANTITIES, GazeField
@@ -74,7 +72,9 @@ def _title(f: GazeField, what: str) -> str:
     return f"{what}\n{load}\n{f.strategy} · {f.model} ({f.eye} eye) · {f.shape[0]}×{f.shape[1]} gazes"
 
 
-def _save(fig: Figure, path: Path) -> Path:
+def _save(fig: Any, path: Path) -> Path:
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
     FigureCanvasAgg(fig)
     fig.savefig(path, dpi=_DPI, metadata={"Title": fig._suptitle.get_text() if fig._suptitle else "",
                                           "Software": "eye-muscle-allocator (matplotlib Agg)"})
@@ -83,8 +83,9 @@ def _save(fig: Figure, path: Path) -> Path:
 
 def plot_gaze_field(f: GazeField, path: str | Path, quantity: str = "tension") -> Path:
     """Draw ``quantity`` (one of :data:`~allocator.comparison.gaze_field.QUANTITIES`) of the field to ``path``."""
-    from matplotlib import colormaps
+    from matplotlib import colormaps  # matplotlib where it draws: 1 s of import a CLI allocation never pays
     from matplotlib.colors import BoundaryNorm, ListedColormap, Normalize, TwoSlopeNorm
+    from matplotlib.figure import Figure
 
     if quantity not in QUANTITIES:
         from .._errors import OptionError

@@ -261,24 +261,33 @@ _DESCRIPTIONS = {
 }
 
 
-@lru_cache(maxsize=1)
-def _registry() -> dict[str, Backend]:
-    reg: dict[str, Backend] = {"dual_newton": DualNewton()}
-    try:
-        import qpsolvers
+@lru_cache(maxsize=None)
+def _backend(name: str) -> Backend | None:
+    """The backend ``name`` (a :data:`KNOWN_BACKENDS` entry) if its package imports here, else None.
 
-        for b in _QPSOLVERS:
-            if b in qpsolvers.available_solvers:
-                reg[b] = RowBackend(b, _DESCRIPTIONS[b])
-    except ImportError:  # pragma: no cover - qpsolvers is a dependency
-        pass
-    try:
-        cp = importlib.import_module("cvxpy")
-        if "CLARABEL" in cp.installed_solvers():
-            reg["cvxpy"] = RowBackend("cvxpy", _DESCRIPTIONS["cvxpy"])
-    except ImportError:  # pragma: no cover
-        pass
-    return reg
+    Each check imports only that backend's package, when it is first asked for: the default
+    ``dual_newton`` imports nothing, so one CLI allocation or a service worker never pays for
+    qpsolvers (scipy.sparse, 0.5 s) or cvxpy (scipy.stats, 1 s) it does not use."""
+    if name == DEFAULT_BACKEND:
+        return DualNewton()
+    if name in _QPSOLVERS:
+        try:
+            import qpsolvers
+        except ImportError:  # pragma: no cover - qpsolvers is a dependency
+            return None
+        return RowBackend(name, _DESCRIPTIONS[name]) if name in qpsolvers.available_solvers else None
+    if name == "cvxpy":
+        try:
+            cp = importlib.import_module("cvxpy")
+        except ImportError:  # pragma: no cover
+            return None
+        return RowBackend("cvxpy", _DESCRIPTIONS["cvxpy"]) if "CLARABEL" in cp.installed_solvers() else None
+    return None
+
+
+def _registry() -> dict[str, Backend]:
+    """Every installed backend, default first (imports every backend's package)."""
+    return {b: be for b in KNOWN_BACKENDS if (be := _backend(b)) is not None}
 
 
 def available_backends() -> tuple[str, ...]:
@@ -293,10 +302,10 @@ def canonical_backend(name: Any, field: str = "options.backend") -> str:
         name = ALIASES.get(name, name)
     if not isinstance(name, str) or name not in KNOWN_BACKENDS:
         raise UnknownBackendError(field, f"unknown backend {name!r}", choices=available_backends() + tuple(ALIASES))
-    if name not in _registry():
+    if _backend(name) is None:
         raise UnknownBackendError(field, f"backend {name!r} is not installed", choices=available_backends() + tuple(ALIASES))
     return name
 
 
 def get_backend(name: str) -> Backend:
-    return _registry()[canonical_backend(name)]
+    return _backend(canonical_backend(name))  # type: ignore[return-value]  # canonical: installed

@@ -201,8 +201,8 @@ def test_third_party_backend_resolution_is_not_cached(model, monkeypatch):
     from allocator import UnknownBackendError
 
     allocate([1.0, 0.0, 0.0], model=model, backend="osqp")
-    only_default = {"dual_newton": qb._registry()["dual_newton"]}
-    monkeypatch.setattr(qb, "_registry", lambda: only_default)
+    default = qb._backend("dual_newton")
+    monkeypatch.setattr(qb, "_backend", lambda name: default if name == "dual_newton" else None)  # osqp gone
     with pytest.raises(UnknownBackendError):
         allocate([1.0, 0.0, 0.0], model=model, backend="osqp")
 
