@@ -292,17 +292,23 @@ CSV_PROGRESS_ROWS = 10_000
 def _write_csv(path: Path, columns: dict[str, np.ndarray], names: list[str],
                progress: Callable[[int, int], None] | None = None) -> None:
     n = len(columns[names[0]])
-    lists = [columns[c].tolist() for c in names]
+    arrays = [np.asarray(columns[c]) for c in names]
+    # One formatter per column, chosen from its dtype (the text _csv_value writes for each cell).
+    formats = [repr if a.dtype.kind == "f" else _BOOL_TEXT.__getitem__ if a.dtype.kind == "b"
+               else str if a.dtype.kind in "iuU" else _csv_value for a in arrays]
     with open(path, "w", newline="", encoding="utf-8") as f:
         w = csv.writer(f)
         w.writerow(names)
         for start in range(0, n, CSV_PROGRESS_ROWS):
             if progress is not None:
                 progress(start, n)
-            for i in range(start, min(n, start + CSV_PROGRESS_ROWS)):
-                w.writerow([_csv_value(col[i]) for col in lists])
+            stop = min(n, start + CSV_PROGRESS_ROWS)
+            w.writerows(zip(*[list(map(fmt, a[start:stop].tolist())) for fmt, a in zip(formats, arrays)]))
         if progress is not None:
             progress(n, n)
+
+
+_BOOL_TEXT = {True: "true", False: "false"}
 
 
 def _library_versions() -> dict[str, str]:
