@@ -27,12 +27,15 @@ from __future__ import annotations
 import math
 import time
 import warnings
+from typing import TYPE_CHECKING
 
 import numpy as np
-import scipy.sparse as sp
 
 from .._errors import OptionError
 from ..formulations._qp_backends import available_backends
+
+if TYPE_CHECKING:  # scipy.sparse where the QP is built: 0.2–0.5 s a service worker's start need not pay
+    import scipy.sparse as sp
 
 __all__ = ["solve_whole", "WHOLE_BACKENDS", "WHOLE_MAX_STEPS"]
 
@@ -49,6 +52,8 @@ _OSQP = dict(eps_abs=1e-10, eps_rel=1e-10, max_iter=200_000, polish=True, verbos
 def _blocks(N: int, n: int, diag: np.ndarray, off: np.ndarray | None) -> sp.csc_matrix:
     """Sparse (N·n, N·n) with diagonal entries ``diag`` (N·n,) and sub/super-diagonal blocks ``off``
     (N − 1)·n (each muscle couples only to itself at the neighbouring step)."""
+    import scipy.sparse as sp
+
     if off is None or N < 2:
         return sp.diags(diag, format="csc")
     return sp.diags([off, diag, off], [-n, 0, n], format="csc")
@@ -56,6 +61,8 @@ def _blocks(N: int, n: int, diag: np.ndarray, off: np.ndarray | None) -> sp.csc_
 
 def _pair(N: int, n: int, a: np.ndarray, b: np.ndarray) -> sp.csr_matrix:
     """Rows k·n + i for k ≥ 1: aₖᵢ Fₖ,ᵢ + bₖᵢ Fₖ₋₁,ᵢ (a, b (N − 1, n)); (N − 1)·n rows."""
+    import scipy.sparse as sp
+
     m = (N - 1) * n
     rows = np.arange(m)
     cols = np.arange(n, N * n)
@@ -71,6 +78,8 @@ def solve_whole(G: np.ndarray, T: np.ndarray, dt: np.ndarray, w: np.ndarray, l: 
     """The whole-horizon answer: (F (N, n) N, status (N,) object, backend (N,) object, certificate (N,)
     NaN (not certified per step), elapsed s). G (N|1, 3, n) mm, T (N, 3) N·mm, dt (N,) s (dt[0] from
     ``initial``), w, l, u, rate, fml (n,), a (3,), (τ_act, τ_deact) s or None."""
+    import scipy.sparse as sp
+
     from qpsolvers import Problem, solve_problem
 
     if backend not in WHOLE_BACKENDS:

@@ -42,3 +42,8 @@ def test_a_qpsolvers_backend_loads_qpsolvers_only_when_asked_for():
     code = ("import allocator\nallocator.allocate([0, 0, 1], backend='daqp')")
     loaded = _loaded_after(code)
     assert "qpsolvers" in loaded and "cvxpy" not in loaded
+
+
+def test_a_service_worker_starts_without_the_heavy_packages():
+    # The app is built (routes, schemas, cost model) without any solver package beyond the default's.
+    assert _loaded_after("from service.app import create_app\ncreate_app()") == {"fastapi"}
