@@ -22,7 +22,7 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable
 
 import numpy as np
 
@@ -108,6 +108,34 @@ class SimulationResult:
     def status_counts(self) -> dict[str, int]:
         vals, counts = np.unique(self.status.astype(str), return_counts=True)
         return {str(v): int(c) for v, c in zip(vals, counts)}
+
+    def __str__(self) -> str:
+        """A short summary with units: trajectory, strategy and model, steps and statuses, final rotation
+        (deg), off-axis and tracking errors (deg) where defined, worst residual (N·mm), peak tension per
+        muscle (N)."""
+        counts = ", ".join(f"{k} {v}" for k, v in self.status_counts().items())
+        from .._rounding import round_array  # round-off (1e-17°) shown as 0, not as machine-dependent digits
+
+        rot = ", ".join(f"{v:.3g}" for v in round_array(self.rotation_from_start_deg[-1]).tolist())
+        lines = [f"simulation of {self.trajectory.get('name', '?')} · {self.strategy} · model {self.model}, "
+                 f"{self.eye} eye · {self.n_steps} steps to t = {float(self.times[-1]):g} s · {counts}",
+                 f"final rotation from start [{rot}] deg (head frame)"]
+        angles = []
+        if np.isfinite(self.off_axis_angle_deg[-1]):
+            angles.append(f"off-axis {float(round_array(self.off_axis_angle_deg[-1])):.3g} deg")
+        if np.isfinite(self.tracking_error_deg[-1]):
+            angles.append(f"tracking error {float(round_array(self.tracking_error_deg[-1])):.3g} deg")
+        res = float(np.linalg.norm(self.residual_n_mm, axis=1).max())
+        angles.append(f"largest residual {res:.3g} N·mm" if res >= 1e-12 else "largest residual < 1e-12 N·mm")
+        lines.append(" · ".join(angles))
+        width = max(len(m) for m in self.muscles)
+        lines.append("peak tension (N):")
+        lines += [f"  {m:<{width}}  {v:9.6f}" for m, v in zip(self.muscles, self.tensions_N.max(axis=0).tolist())]
+        return "\n".join(lines)
+
+    def __repr__(self) -> str:
+        return (f"SimulationResult(trajectory={self.trajectory.get('name')!r}, strategy={self.strategy!r}, "
+                f"model={self.model!r}, eye={self.eye!r}, n_steps={self.n_steps}, status={self.status_counts()!r})")
 
     def summary(self) -> dict[str, Any]:
         """Headline numbers (JSON-ready): final angles (deg), worst residual (N·mm), statuses."""
@@ -215,6 +243,10 @@ class SimulationResult:
         return p
 
 
+#: :func:`simulate` reports its progress every this many steps.
+PROGRESS_STEPS = 100
+
+
 def simulate(
     trajectory: Trajectory,
     *,
@@ -223,6 +255,7 @@ def simulate(
     eye: str | None = None,
     physiology: Any = False,
     tissue: Any = False,
+    progress: Callable[[int, int, str], None] | None = None,
     **options: Any,
 ) -> SimulationResult:
     """Simulate ``trajectory`` with the chosen strategy allocating at every step (module docstring).
@@ -230,6 +263,8 @@ def simulate(
     ``physiology``/``tissue``: off by default (the paper's plain I θ̈ = T); ``True`` or a mapping turns
     them on (see :func:`.physiology.parse_physiology`, :func:`.tissue.parse_tissue`). ``options`` are the
     strategy's. Inertia: uniform solid sphere of the model's globe (7.5 g, 11.99 mm → 0.4313 kg·mm²).
+    ``progress(done, total, what)``: steps simulated of the trajectory's steps, before the first and
+    every :data:`PROGRESS_STEPS` steps after.
     """
     if not isinstance(trajectory, Trajectory):
         raise OptionError("trajectory", f"must be a Trajectory, got {type(trajectory).__name__}")
@@ -261,7 +296,10 @@ def simulate(
     lengths = np.zeros((N + 1, n))
     rest = rest_lengths(m)
     t0 = time.perf_counter()
+    what = f"simulating · steps of {trajectory.name}"
     for k in range(N):
+        if progress is not None and k % PROGRESS_STEPS == 0:
+            progress(k, N, what)
         R = rots[k].as_matrix()
         dt = float(dts[k])
         alpha = trajectory.acceleration[k]
@@ -286,6 +324,8 @@ def simulate(
         omega[k + 1] = w1
         t_visc[k] = -c_visc * w1
     elapsed = time.perf_counter() - t0
+    if progress is not None:
+        progress(N, N, what)
 
     R_all = Rotation.concatenate(rots)
     mats = R_all.as_matrix()
