@@ -469,7 +469,10 @@ def start_stream_sequence(config: Any, temporal: Any, model: EyeModel) -> Any:
 def stream_sequence_block(req: Any, state: Any) -> tuple[dict[str, Any], Any]:
     """One stream block through the connection's causal sequence: (the answer's arrays, the state
     advanced past the block). It may run in a solver process, where ``state`` is a copy: the caller
-    keeps the returned state, and only on success, so a failed block leaves the session as it was."""
+    keeps the returned state, and only on success, so a failed block leaves the session as it was.
+    On the event loop too: the block advances a copy, so a failure after the solve (a non-finite
+    answer) leaves ``state`` untouched."""
+    state = state.copy()
     s = _sequence(req, None, state)
     names = s.muscles
     return checked({

@@ -128,6 +128,17 @@ class SequenceState:
         self.forces = self.nu = self.time_s = None
         self.steps = 0
 
+    def copy(self) -> SequenceState:
+        """An independent copy (the model, strategy options and settings are shared: they are never
+        changed): a caller that must keep the state as it was if a step fails works on the copy and
+        keeps it only on success."""
+        c = SequenceState.__new__(SequenceState)
+        c.__dict__.update(self.__dict__)
+        c.options = dict(self.options)
+        c.forces = None if self.forces is None else self.forces.copy()
+        c.nu = None if self.nu is None else self.nu.copy()
+        return c
+
 
 def start_sequence(*, strategy: str = "nonnegative_qp", model: EyeModel | str | None = None, eye: str | None = None,
                    smoothing: Any = 0.0, rate_limit_N_per_s: Any = None, activation_ms: Any = None,

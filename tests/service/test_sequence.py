@@ -107,3 +107,63 @@ def test_a_temporal_config_takes_only_the_bounded_qp(client):
         ws.send_text(json.dumps({"type": "config", "strategy": "min_activation", "temporal": {"smoothing": 1}}))
         m = json.loads(ws.receive_text())
         assert m["type"] == "error" and "nonnegative_qp" in m["message"]
+
+
+def test_stream_sessions_in_solver_processes(monkeypatch):
+    """Every block in a killable solver process (nothing counts as cheap): the state is pickled there
+    with the block and comes back advanced; the block with a time not after the last fails in the
+    solver process and must leave the session's state as it was."""
+    from service import costs
+
+    monkeypatch.setattr(costs, "INLINE_S", -1.0)
+    T, gz, t = saccade(21, N=60)
+    with make_client() as c, c.websocket_connect("/v1/stream") as ws:
+        _check(*_run_stream(ws.send_text, ws.receive_text, T, gz, t), T, gz, t)
+
+
+def test_the_session_state_pickles_and_continues():
+    import pickle
+
+    from allocator.temporal import start_sequence
+
+    T, gz, t = pursuit(22, N=40)
+    st = start_sequence(**TEMPORAL)
+    allocate_sequence(T[:15], gazes=gz[:15], times_s=t[:15], state=st)
+    copy = pickle.loads(pickle.dumps(st))
+    a = allocate_sequence(T[15:], gazes=gz[15:], times_s=t[15:], state=st)
+    b = allocate_sequence(T[15:], gazes=gz[15:], times_s=t[15:], state=copy)
+    np.testing.assert_array_equal(a.forces, b.forces)
+    np.testing.assert_allclose(b.forces, allocate_sequence(T, gazes=gz, times_s=t, **TEMPORAL).forces[15:],
+                               rtol=0, atol=1e-12)
+
+
+def test_a_block_failing_after_its_solve_does_not_advance_the_state(solves_in_this_process, monkeypatch):
+    """On the event loop the block runs on the session's state itself: a failure after the solve (here
+    a non-finite answer, injected) must not leave the state advanced."""
+    from service import adapter
+    from service.errors import InputError
+
+    T, gz, t = saccade(23, N=30)
+    real = adapter.checked
+    calls = {"n": 0}
+
+    def fail_second(obj, req):
+        calls["n"] += 1
+        if calls["n"] == 2:
+            raise InputError("torques", "injected failure after the solve")
+        return real(obj, req)
+
+    monkeypatch.setattr(adapter, "checked", fail_second)
+    with make_client() as c, c.websocket_connect("/v1/stream") as ws:
+        ws.send_text(json.dumps({"type": "config", "temporal": TEMPORAL}))
+        assert json.loads(ws.receive_text())["type"] == "config"
+        rows = []
+        for blk, (a, b) in enumerate(((0, 10), (10, 20), (10, 20), (20, 30))):
+            ws.send_text(json.dumps({"torques": T[a:b].tolist(), "gazes_deg": gz[a:b].tolist(),
+                                     "times_s": t[a:b].tolist()}))
+            m = json.loads(ws.receive_text())
+            assert m["type"] == ("error" if blk == 1 else "block"), m
+            if m["type"] == "block":
+                rows.extend(m["tensions"])
+    lib = allocate_sequence(T, gazes=gz, times_s=t, **TEMPORAL)
+    np.testing.assert_allclose(np.array(rows), lib.batch.tensions, rtol=0, atol=1e-12)
