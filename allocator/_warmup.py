@@ -18,7 +18,7 @@ __all__ = ["warm_up", "kernel_report"]
 
 def warm_up() -> float:
     """Run every compiled kernel once on small requests (the one-request fast path, a shared-gaze
-    batch, a per-row-gaze batch, an unattainable torque); returns the seconds it took."""
+    batch, a per-row-gaze batch, an unattainable torque, a causal sequence with limits); returns the seconds it took."""
     from ._api import allocate, allocate_batch
     from ._model import EyeModel
 
@@ -27,6 +27,12 @@ def warm_up() -> float:
     allocate([0.0, 1.0, 0.0], model=model)
     allocate_batch([[0.0, 1.0, 0.0], [0.5, -1.0, 2.0]] * 16, model=model)
     allocate_batch([[0.0, 1.0, 0.0], [500.0, 0.0, 0.0]] * 16, gazes=[[10.0, 5.0], [-20.0, 0.0]] * 16, model=model)
+    # the temporal allocation's kernels (the causal loop, its box and limit codes; an unattainable step)
+    from .temporal import allocate_sequence
+
+    allocate_sequence([[0.0, 1.0, 0.0], [0.5, -1.0, 2.0], [500.0, 0.0, 0.0], [0.0, 1.0, 0.0]],
+                      gazes=[[10.0, 5.0], [-20.0, 0.0], [0.0, 0.0], [5.0, 5.0]], dt_s=1e-3, model=model,
+                      smoothing=1.0, rate_limit_N_per_s=50.0, activation_ms="upat")
     return time.perf_counter() - t0
 
 

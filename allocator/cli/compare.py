@@ -31,7 +31,7 @@ __all__ = ["register"]
 _EPILOG = """\
 input file columns: torque_x, torque_y, torque_z (N·mm, head frame: +x elevation, +y extorsion,
 +z adduction for a right eye); optional gaze_horizontal_deg, gaze_vertical_deg (Fick degrees, both or
-neither) and label. Formats by extension: .csv, .jsonl/.ndjson, .parquet/.pq.
+neither), label and time_s (s: the samples' times, for --temporal). Formats by extension: .csv, .jsonl/.ndjson, .parquet/.pq.
 
 output in --out DIR: results.parquet, results.csv, summary.csv, summary.md, tensions.png (≤ 12
 requests), residuals.png, active_count.png, attainable_set.png, manifest.json.
@@ -41,6 +41,7 @@ examples:
   eye-alloc compare --suite random --n 2000 --seed 1 --strategies nonnegative_qp \\
       nonnegative_qp:backend=osqp min_activation --out runs/rand --dask local:2
   eye-alloc compare --input requests.csv --strategies pseudo_inverse:group=depression --out runs/file
+  eye-alloc compare --input track.csv --temporal smoothing=4,rate_limit_N_per_s=10,activation_ms=upat --out runs/seq
 """
 
 
@@ -91,6 +92,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     x.add_argument("--plot-gaze", nargs=2, type=float, metavar=("H", "V"), default=None,
                    help="Fick gaze (degrees) at which attainable_set.png draws the set; requests at other gazes "
                         "appear only in its margin panel (default: primary position)")
+    x.add_argument("--temporal", metavar="SPEC", default=None,
+                   help="also allocate the requests as a time series (nonnegative_qp along the samples): "
+                        "'smoothing=4,rate_limit_N_per_s=10,activation_ms=upat' (also rate_limit_N_per_s.<muscle>=, "
+                        "dt_s= when the requests carry no time_s column or .mot times, horizon=causal|whole); "
+                        "writes sequence.csv and force-histories.png (docs/temporal.md)")
     x.add_argument("--quiet", "-q", action="store_true", help="no progress bar and no table (for pipelines)")
     from ._common import add_model_arguments
 
@@ -184,6 +190,16 @@ def run(args: argparse.Namespace) -> int:
     out = Path(args.out)
     if out.exists() and not out.is_dir():
         raise OptionError("--out", f"{out} exists and is not a directory")
+    temporal = None
+    if args.temporal is not None:
+        from ._temporal import parse_temporal, run_temporal
+
+        times = requests.times_s
+        if args.motion_file:
+            from ..opensim import read_motion
+
+            times = read_motion(args.motion_file, model).times_s
+        temporal = run_temporal(requests, model, parse_temporal(args.temporal), times)
     progress = _Progress(enabled=not args.quiet)
     try:
         result = compare(requests, specs, model=model, upper=args.upper, partitions=args.partitions,
@@ -200,6 +216,10 @@ def run(args: argparse.Namespace) -> int:
 
         times = read_motion(args.motion_file, model).times_s if args.motion_file else None
         written = [*written, *comparison_storages(result, out, times_s=times)]
+    if temporal is not None:
+        from ._temporal import write_temporal
+
+        written = [*written, *write_temporal(*temporal, out, plots=not args.no_plots)]
     if not args.quiet:
         console = Console()
         console.print(_summary_table(result, console))

@@ -31,14 +31,14 @@ from .._errors import AllocatorError
 from .._gaze import MAX_FICK_DEG
 from .._limits import GAZE_LIMIT_REASON
 from .comparison import Comparison
-from .requests import GAZE_COLUMNS, LABEL_COLUMN, REQUEST_COLUMNS, RequestSet
+from .requests import GAZE_COLUMNS, LABEL_COLUMN, REQUEST_COLUMNS, TIME_COLUMN, RequestSet
 
 __all__ = ["RequestFileError", "read_requests", "write_comparison", "INPUT_FORMATS", "CSV_DELIMITERS", "file_sha256"]
 
 #: Request-file formats read by :func:`read_requests` (by file extension).
 INPUT_FORMATS = ("csv", "tsv", "jsonl", "parquet")
 _EXTENSIONS = {".csv": "csv", ".tsv": "tsv", ".tab": "tsv", ".jsonl": "jsonl", ".ndjson": "jsonl", ".parquet": "parquet", ".pq": "parquet"}
-_KNOWN = REQUEST_COLUMNS + GAZE_COLUMNS + (LABEL_COLUMN,)
+_KNOWN = REQUEST_COLUMNS + GAZE_COLUMNS + (LABEL_COLUMN, TIME_COLUMN)
 
 
 class RequestFileError(AllocatorError):
@@ -89,7 +89,7 @@ def _check_header(path: Path, columns: list[str]) -> None:
 
 
 def _number(path: Path, value: Any, row: int, column: str, line: int | None, *, text: bool) -> float:
-    unit = "degrees" if column in GAZE_COLUMNS else "N·mm"
+    unit = "degrees" if column in GAZE_COLUMNS else "s" if column == TIME_COLUMN else "N·mm"
     if value is None or (text and isinstance(value, str) and not value.strip()):
         raise RequestFileError(path, f"is empty; expected a number ({unit})", row=row, column=column, line=line)
     if text and isinstance(value, str):
@@ -116,7 +116,10 @@ def _records_to_set(path: Path, columns: list[str], records: list[tuple[int, int
     T = np.empty((N, 3))
     gz = np.empty((N, 2)) if GAZE_COLUMNS[0] in columns else None
     labels = [] if LABEL_COLUMN in columns else None
+    times = np.empty(N) if TIME_COLUMN in columns else None
     for i, (row, line, rec) in enumerate(records):
+        if times is not None:
+            times[i] = _number(path, rec.get(TIME_COLUMN), row, TIME_COLUMN, line, text=text)
         for j, c in enumerate(REQUEST_COLUMNS):
             T[i, j] = _number(path, rec.get(c), row, c, line, text=text)
         if gz is not None:
@@ -126,7 +129,7 @@ def _records_to_set(path: Path, columns: list[str], records: list[tuple[int, int
             v = rec.get(LABEL_COLUMN)
             labels.append("" if v is None else str(v))
     source = {"kind": "file", "path": str(path), "format": fmt, "sha256": file_sha256(path)}
-    return RequestSet(T, gz, None if labels is None else tuple(labels), source)
+    return RequestSet(T, gz, None if labels is None else tuple(labels), source, times)
 
 
 def read_requests(path: str | Path, format: str | None = None) -> RequestSet:

@@ -13,7 +13,7 @@ from .._gaze import MAX_FICK_DEG
 from .._limits import GAZE_LIMIT_REASON
 from .._problem import as_torques
 
-__all__ = ["RequestSet", "as_request_set", "REQUEST_COLUMNS", "GAZE_COLUMNS", "LABEL_COLUMN"]
+__all__ = ["RequestSet", "as_request_set", "REQUEST_COLUMNS", "GAZE_COLUMNS", "LABEL_COLUMN", "TIME_COLUMN"]
 
 #: Required input columns: the requested torque, N·mm, head frame (+x elevation, +y extorsion,
 #: +z adduction for a right eye).
@@ -22,6 +22,8 @@ REQUEST_COLUMNS = ("torque_x", "torque_y", "torque_z")
 GAZE_COLUMNS = ("gaze_horizontal_deg", "gaze_vertical_deg")
 #: Optional free-text name of a request (e.g. the primitive motion).
 LABEL_COLUMN = "label"
+#: Optional input column: the sample's time, s (a time series: ``eye-alloc compare --temporal``).
+TIME_COLUMN = "time_s"
 
 
 @dataclass(frozen=True, eq=False)
@@ -38,6 +40,9 @@ class RequestSet:
     gazes: np.ndarray | None = None
     labels: tuple[str, ...] | None = None
     source: dict[str, Any] = field(default_factory=dict)
+    #: (N,) s, the samples' times when the requests are a time series (a request file's ``time_s``
+    #: column), else None; their order is checked where a sequence uses them.
+    times_s: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         t = as_torques(self.torques, "requests.torques")
@@ -56,7 +61,14 @@ class RequestSet:
             if len(self.labels) != t.shape[0]:
                 raise TorqueError("requests.labels", f"must have one label per request ({t.shape[0]}), got {len(self.labels)}")
             object.__setattr__(self, "labels", tuple(str(x) for x in self.labels))
-        for a in (self.torques, self.gazes):
+        if self.times_s is not None:
+            ts = np.asarray(self.times_s, dtype=float)
+            if ts.shape != (t.shape[0],):
+                raise TorqueError("requests.times_s", f"must have one time per request ({t.shape[0]}), got shape {ts.shape}")
+            if not np.all(np.isfinite(ts)):
+                raise TorqueError(f"requests.times_s[{int(np.argwhere(~np.isfinite(ts))[0, 0])}]", "must be finite (s)")
+            object.__setattr__(self, "times_s", ts)
+        for a in (self.torques, self.gazes, self.times_s):
             if isinstance(a, np.ndarray):
                 a.setflags(write=False)
 

@@ -14,6 +14,7 @@ sparse QP over every step, :mod:`._whole`). ``min_activation`` takes hysteresis 
 
 from ._box import LIMIT_CODES, LIMITS
 from ._cost import sequence_cost
+from ._plot import plot_force_histories
 from ._sequence import SEQUENCE_STRATEGIES, SequenceResult, SequenceState, allocate_sequence, start_sequence
 from ._settings import ACTIVATION_PRESETS, HORIZONS, SMOOTHING_MAX, TemporalSettings, parse_activation, parse_settings
 from ._whole import WHOLE_BACKENDS, WHOLE_MAX_STEPS
@@ -35,4 +36,5 @@ __all__ = [
     "WHOLE_BACKENDS",
     "WHOLE_MAX_STEPS",
     "sequence_cost",
+    "plot_force_histories",
 ]
