@@ -44,6 +44,11 @@ WHOLE_MAX_STEPS = 200_000
 #: for digits below the forces' own 1e-6 N agreement with an independent solve.
 _CLARABEL = dict(tol_gap_abs=1e-9, tol_gap_rel=1e-9, tol_feas=1e-9, max_iter=200)
 _OSQP = dict(eps_abs=1e-10, eps_rel=1e-10, max_iter=200_000, polish=True, verbose=False)
+#: Phase 1 (the least residual of unattainable sequences): its torques τ* carry the square root of the
+#: objective's gap, so the gap is closed to round-off.
+PHASE1 = {"clarabel": dict(_CLARABEL, tol_gap_abs=1e-14, tol_gap_rel=1e-14, tol_feas=1e-12, tol_ktratio=1e-10,
+                           max_iter=400),
+          "osqp": _OSQP}
 
 
 def _blocks(N: int, n: int, diag: np.ndarray, off: np.ndarray | None) -> sp.csc_matrix:
@@ -124,11 +129,11 @@ def solve_whole(G: np.ndarray, T: np.ndarray, dt: np.ndarray, w: np.ndarray, l: 
     hin = np.concatenate(h) if h else None
     opts = _CLARABEL if backend == "clarabel" else _OSQP
 
-    def run(P_, q_, A_, b_, lb_, ub_, G_=Gin, h_=hin):
+    def run(P_, q_, A_, b_, lb_, ub_, G_=Gin, h_=hin, o=opts):
         with warnings.catch_warnings():
             # an infeasible phase 2 is expected (the torques are then unattainable): phase 1 follows
             warnings.simplefilter("ignore", UserWarning)
-            sol = solve_problem(Problem(P_, q_, G_, h_, A_, b_, lb_, ub_), solver=backend, **opts)
+            sol = solve_problem(Problem(P_, q_, G_, h_, A_, b_, lb_, ub_), solver=backend, **o)
         return sol if sol.found and sol.x is not None and np.all(np.isfinite(sol.x)) else None
 
     sol = run(P, q, A, b, lb, ub)
@@ -140,7 +145,10 @@ def solve_whole(G: np.ndarray, T: np.ndarray, dt: np.ndarray, w: np.ndarray, l: 
         A1 = sp.hstack([A, -E], format="csc")
         G1 = None if Gin is None else sp.hstack([Gin, sp.csc_matrix((Gin.shape[0], 3 * N))], format="csc")
         big = np.full(3 * N, np.inf)
-        s1 = run(P1, np.zeros(N * n + 3 * N), A1, b, np.concatenate([lb, -big]), np.concatenate([ub, big]), G1, hin)
+        # τ* = T + e* is unique but only as accurate as the square root of phase 1's objective gap
+        # (|Δe|² ≈ 2 Δobjective): phase 1 takes the tighter tolerances of PHASE1
+        s1 = run(P1, np.zeros(N * n + 3 * N), A1, b, np.concatenate([lb, -big]), np.concatenate([ub, big]), G1, hin,
+                 PHASE1[backend])
         if s1 is None:
             raise RuntimeError(f"whole horizon: {backend} found no solution of the least-residual phase")
         F1 = s1.x[: N * n]
