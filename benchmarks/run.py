@@ -49,7 +49,8 @@ CASES = ("feasible", "unattainable10", "gazes")
 OPTIONAL_SECTIONS = (("recruitment", "benchmarks.recruitment"), ("opensim", "benchmarks.opensim_bench"),
                      ("qp_tiers", "benchmarks.qp_tiers"),
                      ("http_issue12", "benchmarks.httpbench"), ("coldstart", "benchmarks.coldstart"),
-                     ("recording", "benchmarks.recording"), ("gaze_map", "benchmarks.gaze_map"))
+                     ("recording", "benchmarks.recording"), ("gaze_map", "benchmarks.gaze_map"),
+                     ("temporal", "benchmarks.temporal"))
 #: Per-call baselines: requests timed per case (a prefix of the seeded set).
 SUBSAMPLE = {"daqp": 2000, "quadprog": 2000, "clarabel": 500, "osqp": 500, "cvxpy": 300}
 
