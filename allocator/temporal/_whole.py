@@ -47,7 +47,7 @@ _OSQP = dict(eps_abs=1e-10, eps_rel=1e-10, max_iter=200_000, polish=True, verbos
 #: Phase 1 (the least residual of unattainable sequences): its torques τ* carry the square root of the
 #: objective's gap, so the gap is closed to round-off.
 PHASE1 = {"clarabel": dict(_CLARABEL, tol_gap_abs=1e-14, tol_gap_rel=1e-14, tol_feas=1e-12, tol_ktratio=1e-10,
-                           max_iter=400),
+                           max_iter=80),
           "osqp": _OSQP}
 
 
@@ -147,8 +147,10 @@ def solve_whole(G: np.ndarray, T: np.ndarray, dt: np.ndarray, w: np.ndarray, l: 
         big = np.full(3 * N, np.inf)
         # τ* = T + e* is unique but only as accurate as the square root of phase 1's objective gap
         # (|Δe|² ≈ 2 Δobjective): phase 1 takes the tighter tolerances of PHASE1
-        s1 = run(P1, np.zeros(N * n + 3 * N), A1, b, np.concatenate([lb, -big]), np.concatenate([ub, big]), G1, hin,
-                 PHASE1[backend])
+        args1 = (P1, np.zeros(N * n + 3 * N), A1, b, np.concatenate([lb, -big]), np.concatenate([ub, big]), G1, hin)
+        s1 = run(*args1, PHASE1[backend])
+        if s1 is None:  # the tight gap not reached (long sequences): the ordinary tolerances
+            s1 = run(*args1)
         if s1 is None:
             raise RuntimeError(f"whole horizon: {backend} found no solution of the least-residual phase")
         F1 = s1.x[: N * n]

@@ -210,3 +210,19 @@ def test_bad_input_names_the_field(kwargs, field):
     with pytest.raises(al.AllocatorError) as e:
         allocate_sequence([[0, 0, 1.0]] * 3, **kwargs)
     assert e.value.field == field
+
+
+def test_whole_horizon_phase1_falls_back_to_the_ordinary_tolerances(monkeypatch):
+    """When the round-off gap of phase 1 is not reached (long sequences: Clarabel stops "almost
+    solved"), phase 1 is solved again at the ordinary tolerances: an answer, not an error."""
+    import allocator.temporal._whole as whole
+
+    monkeypatch.setitem(whole.PHASE1, "clarabel", dict(whole._CLARABEL, max_iter=1))
+    m = _model("miller_demer", "right")
+    T, gz, t = saccade(7, N=40)
+    s = allocate_sequence(T * 3, gazes=gz, times_s=t, model=m, smoothing=1.0, rate_limit_N_per_s=20.0, horizon="whole")
+    assert (s.status == "unattainable").any()
+    G = _G(m, gz)
+    F, _ = ref.whole(G, T * 3, s.initial, s.dt_s, np.ones(6), np.zeros(6), np.full(6, 1.471), 1.0, np.full(6, 20.0))
+    # the ordinary gap: τ* to the square root of its accuracy
+    np.testing.assert_allclose(s.batch.produced_torque, np.einsum("kij,kj->ki", G, F), atol=1e-2)
