@@ -24,7 +24,11 @@ DESCRIPTION = """\
 One WebSocket connection carries a session of JSON text messages, each answered in order: an optional
 `config` (strategy, options, model, eye, error policy, as in POST /v1/allocate/batch), then samples
 `{torque, gaze}` and blocks `{torques, gazes_deg}` (at most 1000 rows), and `{type: close}`. Each answer
-carries `seq`, the index of the message it answers (from 0), and the message's `id`. A bad message is
+carries `seq`, the index of the message it answers (from 0), and the message's `id`. A config with
+`temporal` options (as POST /v1/allocate/sequence) and/or `dt_s` makes the session a causal sequence:
+samples carry `time_s` (blocks `times_s`) unless `dt_s` was given, each answer continues from the last
+forces of the previous one and carries `limits` and `switched`, and `{type: reset}` forgets the state
+(a message answered with an error leaves the state as it was). A bad message is
 answered with an `error` message and the stream goes on, unless the config set `close_on_error` (then
 the server closes with code 1007). Units: torques N·mm in the head frame ([x, y, z]: +x elevation,
 +y extorsion, +z adduction for a right eye), gazes degrees, tensions N. docs/streaming.md has a client.

@@ -20,6 +20,8 @@ __all__ = [
     "BATCH",
     "COMPARE",
     "HOLD",
+    "SEQUENCE",
+    "RECORDING",
     "MODEL_QUERY",
     "EXAMPLES_DIR",
     "ENDPOINTS",
@@ -123,13 +125,22 @@ HOLD: dict[str, dict[str, Any]] = {
     },
 }
 
+#: POST /v1/allocate/sequence: a ramp of adduction torque at 1 kHz, N·mm.
+SEQUENCE: dict[str, dict[str, Any]] = {
+    "smoothed": {
+        "summary": "A 1 kHz ramp with smoothing, a rate limit and UPAT activation dynamics, causal",
+        "value": {"torques": [[0, 0, 2], [0, 0, 4], [0, 0, 6], [0, 0, 8]], "dt_s": 0.001, "strategy": "nonnegative_qp",
+                  "temporal": {"smoothing": 1.0, "rate_limit_N_per_s": 200.0, "activation_ms": "upat"}},
+    },
+}
+
 #: A 10° rightward saccade of a right eye (abduction), 1 kHz, 80 ms; sample values rounded to 0.01°.
 _T = [round(0.001 * k, 3) for k in range(80)]
 _X = [round(10.0 / (1.0 + 2.718281828 ** (-(t - 0.04) / 0.006)), 2) for t in _T]
 RECORDING: dict[str, dict[str, Any]] = {
     "saccade": {
         "summary": "A 10° rightward saccade of a right eye, 80 samples at 1 kHz (physiology and tissue on)",
-        "value": {"eye": "right", "times_s": _T, "rightward_deg": _X, "upward_deg": [0.0] * len(_T),
+        "value": {"eye": "right", "strategy": "nonnegative_qp", "times_s": _T, "rightward_deg": _X, "upward_deg": [0.0] * len(_T),
                   "margin_ms": 0.0},
     },
 }
@@ -143,6 +154,7 @@ ENDPOINTS: dict[str, tuple[str, str, dict[str, dict[str, Any]] | None]] = {
     "batch": ("POST", "/v1/allocate/batch", BATCH),
     "compare": ("POST", "/v1/compare", COMPARE),
     "hold": ("POST", "/v1/hold", HOLD),
+    "sequence": ("POST", "/v1/allocate/sequence", SEQUENCE),
     "recording": ("POST", "/v1/recording", RECORDING),
     "model": ("GET", "/v1/model", None),
     "strategies": ("GET", "/v1/strategies", None),

@@ -5,25 +5,16 @@ from typing import Annotated
 
 from fastapi import APIRouter, Body, Response
 
-from .. import adapter
+from .. import adapter, examples
 from ..dependencies import SettingsDep, SolverDep
 from ..routing import validated_json_route
 from ..schemas.requests import RequestSchemas
 from ..schemas.sequence import SequenceResponse
-from ._responses import POST_ERRORS
+from ._responses import POST_ERRORS, ok_examples
 
 # No ``from __future__ import annotations``: see service/routers/allocate.py.
 
 __all__ = ["build"]
-
-EXAMPLES = {
-    "smoothed": {
-        "summary": "A 1 kHz ramp with smoothing and a rate limit",
-        "value": {"torques": [[0, 0, 2], [0, 0, 4], [0, 0, 6], [0, 0, 8]], "dt_s": 0.001,
-                  "temporal": {"smoothing": 1.0, "rate_limit_N_per_s": 200.0, "activation_ms": "upat"}},
-    },
-}
-
 
 def build(schemas: RequestSchemas) -> APIRouter:
     """The router, with the sequence request union of ``schemas``."""
@@ -34,10 +25,10 @@ def build(schemas: RequestSchemas) -> APIRouter:
         operation_id="allocate_sequence",
         summary="Allocate a time series of torques with smoothing and limits",
         response_model=SequenceResponse,
-        responses={**POST_ERRORS},
+        responses={**POST_ERRORS, **ok_examples(examples.response_examples("sequence"))},
     )
     async def allocate_sequence(
-        request: Annotated[schemas.sequence, Body(openapi_examples=EXAMPLES)],  # type: ignore[name-defined]
+        request: Annotated[schemas.sequence, Body(openapi_examples=examples.SEQUENCE)],  # type: ignore[name-defined]
         settings: SettingsDep,
         solve: SolverDep,
     ) -> Response:

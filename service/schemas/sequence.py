@@ -3,16 +3,16 @@ with smoothing, rate limits and activation dynamics (docs/temporal.md)."""
 
 from __future__ import annotations
 
-from typing import Annotated, Any, Literal
+from typing import Annotated, Literal
 
 from pydantic import Field
 
 from allocator.temporal import HORIZONS, LIMITS, SMOOTHING_MAX
 
 from .batch import BatchFields, BatchResponse
-from .common import RequestModel
+from .common import RequestModel, ResponseModel
 
-__all__ = ["TemporalConfig", "SequenceFields", "SequenceResponse"]
+__all__ = ["TemporalConfig", "SequenceFields", "SequenceResponse", "TemporalUsed", "ActivationUsed"]
 
 Milliseconds = Annotated[float, Field(gt=0, le=60_000)]
 
@@ -47,6 +47,24 @@ class SequenceFields(BatchFields):
         "every step (offline, zero lag).")
 
 
+class ActivationUsed(ResponseModel):
+    """The activation time constants used, ms."""
+
+    activation: float = Field(description="τ_act, ms.")
+    deactivation: float = Field(description="τ_deact, ms.")
+
+
+class TemporalUsed(ResponseModel):
+    """The temporal options as resolved (allocator.temporal's TemporalSettings.to_dict)."""
+
+    smoothing: float = Field(description="ρ, dimensionless.")
+    rate_limit_N_per_s: dict[str, float] | None = Field(description="Force-rate limit per limited muscle, N/s "
+                                                        "(LR-equivalent); null: none.")
+    activation_ms: ActivationUsed | None = Field(description="Activation dynamics; null: none.")
+    activation_source: str | None = Field(description="Where the activation constants come from (a preset's "
+                                          "reference); null for user values or none.")
+
+
 class SequenceResponse(BatchResponse):
     """The batch answer plus, per step, which limit bounds each muscle."""
 
@@ -55,4 +73,4 @@ class SequenceResponse(BatchResponse):
     switched: list[bool] = Field(description="Per step, whether the active set differs from the previous step's.")
     switches: int = Field(description="Number of active-set changes (count).")
     horizon: str = Field(description="The horizon used.")
-    temporal: dict[str, Any] = Field(description="The temporal options as resolved (rates per muscle, N/s).")
+    temporal: TemporalUsed = Field(description="The temporal options as resolved (rates per muscle, N/s).")

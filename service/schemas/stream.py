@@ -13,14 +13,18 @@ from typing import Annotated, Any, Literal, Union
 
 from pydantic import Field, StrictBool
 
+from allocator.temporal import LIMITS
+
 from .allocate import EchoedOptions, Status
 from .batch import Rows
-from .common import TORQUE_FRAME, Eye, Gaze, GazeAngle, RequestModel, ResponseModel, Torque, Vector3
+from .common import TORQUE_FRAME, Eye, Gaze, GazeAngle, RequestModel, ResponseModel, Torque, Vector3, finite
 from .errors import ErrorKind
 from .eye_model import ModelChoice
+from .sequence import TemporalConfig, TemporalUsed
 
-__all__ = ["CLIENT_MESSAGES", "SERVER_MESSAGES", "StreamConfig", "StreamSample", "StreamBlock", "StreamClose",
-           "StreamConfigAck", "StreamSampleResult", "StreamBlockResult", "StreamError", "StreamErrorDetail"]
+__all__ = ["CLIENT_MESSAGES", "SERVER_MESSAGES", "StreamConfig", "StreamSample", "StreamBlock", "StreamReset",
+           "StreamClose", "StreamConfigAck", "StreamSampleResult", "StreamBlockResult", "StreamResetAck", "StreamError",
+           "StreamErrorDetail"]
 
 #: Any JSON value the client attaches to a message; the answer carries it back.
 MessageId = Annotated[Any, Field(description="Any JSON value; echoed in the answer (null when absent).")]
@@ -40,6 +44,13 @@ class StreamConfig(RequestModel):
     eye: Eye | None = Field(None, description="Eye; default the model's own.")
     close_on_error: StrictBool | None = Field(None, description="Close the connection (code 1007) after an error "
                                               "answer instead of going on; default false.")
+    temporal: TemporalConfig | None = Field(None, description="Makes the session a causal sequence (as POST "
+                                            "/v1/allocate/sequence; strategy nonnegative_qp): "
+                                            "each answer continues from the last forces of the previous one, and "
+                                            "carries limits and switched. Samples then need time_s (blocks times_s) "
+                                            "unless dt_s is given.")
+    dt_s: Annotated[float, Field(gt=0)] | None = Field(None, description="Constant sample interval of a temporal "
+                                                       "session, s (a config with it alone is temporal too).")
     id: MessageId = None
 
 
@@ -50,6 +61,8 @@ class StreamSample(RequestModel):
     torque: Torque
     gaze: Gaze | CompactGaze | None = Field(None, description="The gaze: an object as in POST /v1/allocate, or "
                                             "[horizontal_deg, vertical_deg]; absent: primary position.")
+    time_s: finite() | None = Field(None, description="Time of the sample, s, after the previous one (temporal "
+                                    "sessions without dt_s only).")
     id: MessageId = None
 
 
@@ -62,6 +75,16 @@ class StreamBlock(RequestModel):
     gazes_deg: list[CompactGaze] | None = Field(None, description="One [horizontal_deg, vertical_deg] per row, degrees.")
     gazes: list[Gaze | None] | None = Field(None, description="One gaze object per row (null: primary position).")
     gaze: Gaze | None = Field(None, description="One gaze for every row.")
+    times_s: list[finite()] | None = Field(None, description="Time of each row, s, increasing and after the previous "
+                                           "message's (temporal sessions without dt_s only).")
+    id: MessageId = None
+
+
+class StreamReset(RequestModel):
+    """Forget a temporal session's state: the next sample starts from its own static answer (a
+    session without temporal options has no state; the answer is the same)."""
+
+    type: Literal["reset"]
     id: MessageId = None
 
 
@@ -82,8 +105,16 @@ class StreamConfigAck(_Answer):
     strategy: str = Field(description="Strategy used from now on.")
     model: str = Field(description="Eye model name.")
     eye: Eye = Field(description="Eye the model describes.")
+    id: MessageId
     muscles: list[str] = Field(description="The model's muscle names: the column order of block tensions.")
     close_on_error: bool = Field(description="The error policy in force.")
+    temporal: TemporalUsed | None = Field(None, description="A temporal session's options as resolved (rates per "
+                                          "muscle, N/s); absent otherwise.")
+
+
+#: Per muscle, the limit that bounds it at a step (muscles no limit bounds are absent).
+StepLimits = Annotated[dict[str, Literal[LIMITS]], Field(  # type: ignore[valid-type]
+    description="{muscle: rate | activation | upper | lower} for the muscles a limit bounds at the step.")]
 
 
 class StreamSampleResult(_Answer):
@@ -95,6 +126,9 @@ class StreamSampleResult(_Answer):
     residual_torque: Vector3 = Field(description=f"Requested − produced torque [x, y, z], {TORQUE_FRAME}.")
     residual_norm: float = Field(description="Norm of residual_torque, N·mm.")
     status: Status = Field(description="Status of the allocation (see POST /v1/allocate).")
+    limits: StepLimits | None = Field(None, description="Temporal sessions only: the limits that bound each muscle.")
+    switched: bool | None = Field(None, description="Temporal sessions only: whether the active set differs from the "
+                                  "previous step's.")
 
 
 class StreamBlockResult(_Answer):
@@ -107,6 +141,17 @@ class StreamBlockResult(_Answer):
     residual_torque: Rows = Field(description=f"Requested − produced torques, shape (rows, 3), {TORQUE_FRAME}.")
     residual_norm: list[float] = Field(description="Norm of each residual, N·mm.")
     status: list[Status] = Field(description="Status of each row.")
+    limits: list[StepLimits] | None = Field(None, description="Temporal sessions only: per row, the limits that "
+                                            "bound each muscle.")
+    switched: list[bool] | None = Field(None, description="Temporal sessions only: per row, whether the active set "
+                                        "differs from the previous step's.")
+
+
+class StreamResetAck(_Answer):
+    """The temporal state is forgotten."""
+
+    type: Literal["reset"]
+    id: MessageId
 
 
 class StreamErrorDetail(ResponseModel):
@@ -134,10 +179,10 @@ class StreamError(_Answer):
 
 #: What a client sends, and what the server answers, by message name.
 CLIENT_MESSAGES: dict[str, type[RequestModel]] = {
-    "config": StreamConfig, "sample": StreamSample, "block": StreamBlock, "close": StreamClose,
+    "config": StreamConfig, "sample": StreamSample, "block": StreamBlock, "reset": StreamReset, "close": StreamClose,
 }
 SERVER_MESSAGES: dict[str, type[ResponseModel]] = {
     "configAck": StreamConfigAck, "sampleResult": StreamSampleResult, "blockResult": StreamBlockResult,
-    "error": StreamError,
+    "resetAck": StreamResetAck, "error": StreamError,
 }
-ServerMessage = Union[StreamConfigAck, StreamSampleResult, StreamBlockResult, StreamError]
+ServerMessage = Union[StreamConfigAck, StreamSampleResult, StreamBlockResult, StreamResetAck, StreamError]

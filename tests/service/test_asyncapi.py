@@ -55,8 +55,8 @@ def test_schemas_are_shared_with_the_openapi_components_and_every_ref_resolves(d
     op = doc["operations"]["allocate"]
     sent = {m["$ref"].rsplit("/", 1)[1] for m in op["messages"]}
     answered = {m["$ref"].rsplit("/", 1)[1] for m in op["reply"]["messages"]}
-    assert sent == {"config", "sample", "block", "close"}
-    assert answered == {"configAck", "sampleResult", "blockResult", "error"}
+    assert sent == {"config", "sample", "block", "reset", "close"}
+    assert answered == {"configAck", "sampleResult", "blockResult", "resetAck", "error"}
 
 
 def _validator(doc, message: str) -> Draft202012Validator:
@@ -65,7 +65,8 @@ def _validator(doc, message: str) -> Draft202012Validator:
 
 
 #: The answer's ``type`` → its message in the document.
-ANSWERS = {"config": "configAck", "sample": "sampleResult", "block": "blockResult", "error": "error"}
+ANSWERS = {"config": "configAck", "sample": "sampleResult", "block": "blockResult", "reset": "resetAck",
+           "error": "error"}
 
 
 def test_a_real_session_matches_the_documented_messages(doc, live_server):
@@ -79,6 +80,16 @@ def test_a_real_session_matches_the_documented_messages(doc, live_server):
         ("block", {"type": "block", "torques": [[200.0, 0.0, 0.0]], "gaze": {"rotation_vector_deg": [0, 0, 10]}}),
         ("config", {"type": "config", "strategy": "pseudo_inverse", "eye": "left", "close_on_error": False}),
         ("block", {"torques": [[1.0, 0.0, 0.0]], "gazes": [None]}),
+        # A temporal session: a causal sequence with a rate limit, times from the messages, then dt_s.
+        ("config", {"type": "config", "strategy": "nonnegative_qp", "temporal": {"smoothing": 1.0,
+                    "rate_limit_N_per_s": {"LR": 50.0}, "activation_ms": "upat"}, "id": "t"}),
+        ("sample", {"torque": [0.0, 0.0, -5.0], "time_s": 0.0, "id": "t0"}),
+        ("sample", {"torque": [0.0, 0.0, -10.0], "time_s": 0.001}),
+        ("block", {"torques": [[0.0, 0.0, -15.0], [0.0, 0.0, -20.0]], "times_s": [0.002, 0.003]}),
+        ("reset", {"type": "reset", "id": "r"}),
+        ("config", {"type": "config", "dt_s": 0.001}),
+        ("block", {"torques": [[2.0, 0.0, 0.0], [4.0, 0.0, 0.0]]}),
+        ("reset", {"type": "reset"}),
     ]
     invalid = [
         {"torque": [1.0, 0.0], "id": "short"},          # validation error
@@ -88,6 +99,7 @@ def test_a_real_session_matches_the_documented_messages(doc, live_server):
     ]
     ws_url = live_server.url.replace("http://", "ws://") + "/v1/stream"
     seen: set[str] = set()
+    temporal_session = False
     with connect(ws_url, additional_headers=live_server.headers, open_timeout=30) as ws:
         for seq, (kind, msg) in enumerate(session + [("invalid", m) for m in invalid]):
             if kind != "invalid":
@@ -102,6 +114,13 @@ def test_a_real_session_matches_the_documented_messages(doc, live_server):
             assert not errors, (msg, answer, errors)
             assert answer["seq"] == seq
             assert (answer["type"] == "error") == (kind == "invalid"), answer
+            if kind == "config":
+                temporal = "temporal" in msg or "dt_s" in msg
+                assert ("temporal" in answer) == temporal, answer
+                temporal_session = temporal
+            if kind in ("sample", "block"):
+                # A temporal session's answers carry the limits and the switches, documented above.
+                assert ("limits" in answer and "switched" in answer) == temporal_session, answer
         assert not list(_validator(doc, "close").iter_errors({"type": "close"}))
         ws.send(json.dumps({"type": "close"}))
         with pytest.raises(Exception):

@@ -20,6 +20,8 @@ OPERATION_IDS = {
     ("get", "/healthz"): "healthz",
     ("get", "/readyz"): "readyz",
     ("post", "/v1/hold"): "hold",
+    ("post", "/v1/allocate/sequence"): "allocate_sequence",
+    ("post", "/v1/recording"): "recording",
 }
 #: A unit (or the word for having none) that every numeric field's description must name.
 UNIT = re.compile(r"N·mm|\bmm\b|\bN\b|N²|1/N²|1/\(N·mm\)²|degrees|°|\bms\b|\bs\b|\bg\b|kg·mm²|dimensionless|count|bytes|\bHz\b")

@@ -150,11 +150,20 @@ def test_every_union_of_objects_is_discriminated_or_exclusive(doc):
 
 
 def test_strategy_unions_name_every_strategy(doc, client):
+    """Each union over ``strategy`` names every strategy its endpoint serves: all of them, except
+    /v1/allocate/sequence (and the stream's temporal sessions), which serve the strategies with a
+    temporal form (allocator.temporal.SEQUENCE_STRATEGIES)."""
+    from allocator.temporal import SEQUENCE_STRATEGIES
+
     names = {s["name"] for s in client.get("/v1/strategies").json()["strategies"]}
     unions = [s for _w, s in _schemas(doc) if s.get("discriminator", {}).get("propertyName") == "strategy"]
-    assert len(unions) >= 4  # allocate, batch, hold, compare entries
+    assert len(unions) >= 6  # allocate, batch, hold, compare entries, sequence, recording
+    sequence = doc["paths"]["/v1/allocate/sequence"]["post"]["requestBody"]["content"]["application/json"]["schema"]
+    assert set(sequence["discriminator"]["mapping"]) == names & set(SEQUENCE_STRATEGIES)
     for u in unions:
-        assert set(u["discriminator"]["mapping"]) == names
+        refs = set(u["discriminator"]["mapping"].values())
+        expected = names & set(SEQUENCE_STRATEGIES) if all(r.endswith("Sequence") for r in refs) else names
+        assert set(u["discriminator"]["mapping"]) == expected, refs
 
 
 @pytest.mark.parametrize("path, body", [
