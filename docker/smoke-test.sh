@@ -36,6 +36,10 @@ log() { printf 'smoke: %s\n' "$*"; }
 ok() { passed=$((passed + 1)); printf 'PASS %s\n' "$*"; }
 bad() { failed=$((failed + 1)); printf 'FAIL %s\n' "$*"; }
 summary() { printf '%d passed, %d failed\n' "$passed" "$failed"; }
+# Seconds since a `date +%s.%N` stamp, and the host's 1-minute load average: start-up times are
+# printed with the load they were measured under (information, never a pass/fail criterion).
+since() { python3 -c "import sys, time; print(f'{time.time() - float(sys.argv[1]):.1f}')" "$1"; }
+load() { cut -d' ' -f1 /proc/loadavg 2>/dev/null || echo '?'; }
 
 if [ -z "${ENGINE:-}" ]; then
   for candidate in docker podman; do
@@ -114,6 +118,7 @@ base="http://127.0.0.1:$port"
 log "run $IMAGE as $container on $base"
 # stderr is kept aside: podman without systemd complains that it cannot schedule the HEALTHCHECK
 # timer (harmless here; the check itself is run below).
+started=$(date +%s.%N)
 if ! "$ENGINE" run -d --name "$container" -p "127.0.0.1:$port:8000" "$IMAGE" >/dev/null 2>"$errfile"; then
   sed 's/^/  | /' "$errfile"
   bad "container starts"
@@ -129,7 +134,7 @@ for _ in $(seq 1 "$READY_S"); do
   sleep 1
 done
 if [ "$ready" = 1 ]; then
-  ok "GET /healthz -> 200: ${reply#200 }"
+  ok "GET /healthz -> 200: ${reply#200 } ($(since "$started") s after run; load average $(load))"
 else
   bad "GET /healthz -> 200 within ${READY_S} s (last: $reply)"
   "$ENGINE" logs --tail 40 "$container" 2>&1 | sed 's/^/  | /'
@@ -178,14 +183,17 @@ assert body["status"] == "optimal" and body["residual_norm"] < 1e-6, body
   fi
 
   # The compiled kernels came from the image's build-time cache (copied to a writable directory), not
-  # a compile at start-up: each worker logs how long loading them took (a compile takes about 10 s).
-  loads=$("$ENGINE" logs "$container" 2>&1 | sed -n 's/.*compiled kernels ready in \([0-9.]*\) s.*/\1/p')
-  if [ -n "$loads" ] && python3 -c 'import sys; t = [float(x) for x in sys.argv[1].split()]; sys.exit(0 if max(t) < 5 else 1)' "$loads"; then
-    ok "compiled kernels loaded from the image's cache at start-up: $(echo $loads) s"
+  # a compile at start-up: each worker logs where its kernels came from and "0 compiled". How long that
+  # took is printed, not checked: it is the machine's load (a loaded 2-CPU host stretches a 1 s load to
+  # 20-30 s), while a compile is the code's fault and is what this check is for.
+  lines=$("$ENGINE" logs "$container" 2>&1 | grep 'compiled kernels ready in')
+  if [ -n "$lines" ] && ! grep -qv ' 0 compiled; build-time cache copied to ' <<<"$lines"; then
+    ok "compiled kernels loaded from the image's cache at start-up, none compiled"
   else
-    bad "compiled kernels loaded from the image's cache at start-up in < 5 s (got: '${loads}')"
+    bad "compiled kernels loaded from the image's cache at start-up, none compiled (got: '${lines}')"
     "$ENGINE" logs --tail 20 "$container" 2>&1 | sed 's/^/  | /'
   fi
+  sed 's/^.*compiled kernels ready/  | compiled kernels ready/' <<<"$lines"
 
   reply=$(http POST "$base/v1/allocate" '{"torque": [1.0, 2.0]}')
   if [ "${reply%% *}" = 422 ]; then
@@ -237,6 +245,7 @@ hard_uid=43210
 hardening=(--read-only --tmpfs /tmp --user "$hard_uid:0" --cap-drop ALL --security-opt no-new-privileges)
 "$ENGINE" rm -f "$container" >/dev/null 2>&1 || true
 log "run $IMAGE hardened (${hardening[*]}) on $base"
+started=$(date +%s.%N)
 if "$ENGINE" run -d --name "$container" -p "127.0.0.1:$port:8000" "${hardening[@]}" "$IMAGE" >/dev/null 2>"$errfile"; then
   ready=0
   for _ in $(seq 1 "$READY_S"); do
@@ -246,7 +255,7 @@ if "$ENGINE" run -d --name "$container" -p "127.0.0.1:$port:8000" "${hardening[@
     sleep 1
   done
   if [ "$ready" = 1 ]; then
-    ok "hardened (read-only, uid $hard_uid:0, no capabilities): GET /healthz -> 200"
+    ok "hardened (read-only, uid $hard_uid:0, no capabilities): GET /healthz -> 200 ($(since "$started") s after run; load average $(load))"
   else
     bad "hardened (read-only, uid $hard_uid:0, no capabilities): GET /healthz -> 200 within ${READY_S} s (last: $reply)"
     "$ENGINE" logs --tail 40 "$container" 2>&1 | sed 's/^/  | /'

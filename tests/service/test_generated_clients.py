@@ -178,6 +178,46 @@ def test_typed_answers_and_typed_errors(generated, server):
     assert isinstance(g.gaze, m.FickGaze) and g.gaze.horizontal_deg == 10.0
 
 
+def test_sequence_and_recording_answers_are_typed(generated, server):
+    """The endpoints added after the first clients: a sequence's per-step limits and resolved temporal
+    options, a recording's saccades and manifest come back as generated models, and a sequence with a
+    strategy that has no temporal form is a typed 422 naming the valid choices."""
+    pkg, _ = generated
+    m = importlib.import_module(f"{PACKAGE}.models")
+    client = pkg.AuthenticatedClient(base_url=server.url, token=server.token, timeout=60.0)
+    sequence = _api(pkg, "allocate_sequence")
+    r = sequence.sync_detailed(client=client, body=m.NonnegativeQPSequence.from_dict({
+        "torques": [[0.0, 0.0, 2.0], [0.0, 0.0, 40.0], [0.0, 0.0, 40.0]], "dt_s": 0.001, "strategy": "nonnegative_qp",
+        "temporal": {"rate_limit_N_per_s": 100.0}}))
+    assert r.status_code == 200, r.content[:400]
+    s = r.parsed
+    assert isinstance(s, m.SequenceResponse) and isinstance(s.temporal, m.TemporalUsed)
+    assert s.temporal.rate_limit_N_per_s.to_dict() == {mu: 100.0 for mu in s.muscles}
+    assert len(s.limits) == len(s.switched) == 3
+    # 0.1 N per 1 ms step: the jump to 40 N·mm of adduction is rate-limited in the step that asks for it.
+    assert "rate" in s.limits[1].to_dict().values(), [x.to_dict() for x in s.limits]
+    r = sequence.sync_detailed(client=client, body=m.MinActivationSequence.from_dict(
+        {"torques": [[1.0, 0.0, 0.0]], "strategy": "min_activation"}))
+    assert r.status_code == 200 and r.parsed.n == 1
+    wrong = m.NonnegativeQPSequence.from_dict({"torques": [[1.0, 0.0, 0.0]], "strategy": "nonnegative_qp"})
+    wrong.strategy = "pseudo_inverse"
+    r = sequence.sync_detailed(client=client, body=wrong)
+    assert r.status_code == 422 and isinstance(r.parsed, m.ErrorResponse), r.content[:400]
+    assert r.parsed.detail[0].field == "strategy" and "min_activation" in r.parsed.message, r.content[:400]
+
+    t = [0.001 * k for k in range(80)]
+    rec = _api(pkg, "recording").sync_detailed(client=client, body=m.NonnegativeQPRecording.from_dict({
+        "eye": "left", "strategy": "nonnegative_qp", "times_s": t, "margin_ms": 0.0,
+        "rightward_deg": [8.0 / (1.0 + 2.718281828 ** (-(x - 0.04) / 0.006)) for x in t],
+        "upward_deg": [0.0] * len(t)}))
+    assert rec.status_code == 200, rec.content[:400]
+    got = rec.parsed
+    assert isinstance(got.manifest, m.RecordingManifest) and got.manifest.input_.eye == m.RecordingInputEye.LEFT
+    assert got.manifest.input_.n_samples == 80 and got.manifest.samples.total == 80
+    assert got.saccades and all(isinstance(x, m.RecordingSaccade) for x in got.saccades)
+    assert got.saccades[0].agonist == "MR"  # rightward for a left eye: adduction, the medial rectus
+
+
 def test_the_plain_client_works_without_a_token_where_none_is_set(generated):
     pkg, _ = generated
     m = importlib.import_module(f"{PACKAGE}.models")
