@@ -18,6 +18,12 @@ the variable. This launcher uses three of them and adds one of its own:
 * ``SHUTDOWN_TIMEOUT_S`` -- image-only: seconds uvicorn waits for in-flight requests after SIGTERM,
   > 0 (default 8, below Docker's default 10 s stop grace period); rounded up to whole seconds.
 
+A read-only root filesystem without a tmpfs at /tmp (``docker run --read-only`` alone; podman's
+``--read-only-tmpfs=false``) leaves Python no temporary directory: the solver processes' forkserver
+needs one for its socket (every long request would fail) and the compiled kernels would compile in
+memory in every worker. The engines still mount a private tmpfs at ``/dev/shm`` (64 MB), so then
+:func:`ensure_temp_dir` points ``TMPDIR`` at a directory of this uid there (mode 0700), and says so.
+
 The rest (BATCH_LIMIT, BODY_LIMIT_BYTES, DEFAULT_MODEL, API_TOKEN, CORS_ORIGINS, SOLVE_TIMEOUT_S)
 are read by the service in each worker.
 """
@@ -26,7 +32,9 @@ from __future__ import annotations
 
 import math
 import os
+import stat
 import sys
+import tempfile
 from pathlib import Path
 from typing import NoReturn
 
@@ -98,7 +106,35 @@ def uvicorn_argv() -> list[str]:
     ]
 
 
+def ensure_temp_dir(shm: Path = Path("/dev/shm")) -> str | None:
+    """When Python finds no usable temporary directory ($TMPDIR, /tmp, /var/tmp, /usr/tmp, the working
+    directory), make ``<shm>/eye-alloc-tmp-<uid>`` (mode 0700, owned by this uid: the kernel cache files
+    are pickles, so nobody else may write there) and export it as ``TMPDIR``; returns it, or None when
+    a temporary directory was usable already or none can be made."""
+    try:
+        tempfile.gettempdir()
+        return None
+    except FileNotFoundError:
+        pass
+    directory = shm / f"eye-alloc-tmp-{os.getuid()}"
+    try:
+        directory.mkdir(mode=0o700, exist_ok=True)
+        st = directory.lstat()
+        if not stat.S_ISDIR(st.st_mode) or st.st_uid != os.getuid() or st.st_mode & (stat.S_IWGRP | stat.S_IWOTH):
+            return None
+        tempfile.TemporaryFile(dir=directory).close()
+    except OSError:
+        return None
+    os.environ["TMPDIR"] = str(directory)
+    tempfile.tempdir = None  # re-read TMPDIR
+    return str(directory)
+
+
 def main() -> None:
+    tmp = ensure_temp_dir()
+    if tmp is not None:
+        print(f"serve.py: no writable temporary directory (read-only root filesystem, no tmpfs at /tmp); "
+              f"TMPDIR={tmp} (the engine's /dev/shm tmpfs)", file=sys.stderr, flush=True)
     argv = uvicorn_argv()
     print("serve.py: exec " + " ".join(argv[1:]), file=sys.stderr, flush=True)
     os.execv(argv[0], argv)

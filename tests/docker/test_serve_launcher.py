@@ -94,3 +94,29 @@ def test_other_service_variables_are_validated_before_start(serve, monkeypatch, 
     with pytest.raises(SystemExit):
         serve.uvicorn_argv()
     assert "BATCH_LIMIT='lots'" in capsys.readouterr().err
+
+
+def test_no_temporary_directory_points_tmpdir_at_a_private_dir_in_dev_shm(serve, monkeypatch, tmp_path):
+    """A read-only root without a tmpfs at /tmp: TMPDIR becomes <shm>/eye-alloc-tmp-<uid>, 0700, owned by
+    this uid (the forkserver's socket and the kernel cache go there); with a usable one, nothing changes."""
+    import stat
+    import tempfile
+
+    monkeypatch.delenv("TMPDIR", raising=False)
+    assert serve.ensure_temp_dir(tmp_path) is None  # this machine has a usable temporary directory
+    assert "TMPDIR" not in os.environ
+
+    def none_usable() -> str:
+        raise FileNotFoundError(2, "No usable temporary directory found")
+
+    monkeypatch.setattr(tempfile, "gettempdir", none_usable)
+    monkeypatch.setattr(tempfile, "tempdir", None)
+    got = serve.ensure_temp_dir(tmp_path)
+    want = tmp_path / f"eye-alloc-tmp-{os.getuid()}"
+    assert got == str(want) and os.environ["TMPDIR"] == str(want)
+    assert stat.S_IMODE(want.stat().st_mode) == 0o700 and want.stat().st_uid == os.getuid()
+
+    # A directory of that name that others may write is not used (the cache files are pickles).
+    monkeypatch.delenv("TMPDIR")
+    want.chmod(0o777)
+    assert serve.ensure_temp_dir(tmp_path) is None and "TMPDIR" not in os.environ
