@@ -19,8 +19,11 @@
 # the server process (PID 1) runs as non-root and is uvicorn itself, and it exits 0 within 10 s of
 # SIGTERM; then, hardened (--read-only --tmpfs /tmp --user 43210:0 --cap-drop ALL
 # --security-opt no-new-privileges): /healthz, the kernels loaded from the build-time cache, a batch
-# equal to the library's answer, and `eye-alloc compare` writing into a mounted volume. Prints build time and image size, removes the container (and the image it built), and
-# ends with "N passed, N failed"; the exit status is 1 when anything failed.
+# equal to the library's answer, and `eye-alloc compare` writing into a mounted volume; and read-only
+# with no tmpfs at /tmp at all (`docker run --read-only` alone): /healthz, the kernels loaded (via
+# /dev/shm, none compiled), a batch long enough for a solver process. Prints build time, image size
+# and each run's start-up time (with the host's load), removes the container (and the image it
+# built), and ends with "N passed, N failed"; the exit status is 1 when anything failed.
 set -uo pipefail
 
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
@@ -297,6 +300,61 @@ for key in ("tensions", "forces"):
 else
   sed 's/^/  | /' "$errfile"
   bad "hardened container starts"
+fi
+
+# Read-only with no tmpfs at /tmp (docker's `--read-only` alone; podman mounts tmpfs on /tmp unless
+# told not to): serve.py finds no temporary directory and uses the engine's /dev/shm, so the kernels
+# still load from the build-time cache and the solver processes (a long batch) still start.
+notmp=(--read-only --user "$hard_uid:0" --cap-drop ALL --security-opt no-new-privileges)
+[ "$ENGINE" = podman ] && notmp+=(--read-only-tmpfs=false)
+"$ENGINE" rm -f "$container" >/dev/null 2>&1 || true
+log "run $IMAGE read-only without a tmpfs (${notmp[*]}) on $base"
+started=$(date +%s.%N)
+if "$ENGINE" run -d --name "$container" -p "127.0.0.1:$port:8000" "${notmp[@]}" "$IMAGE" >/dev/null 2>"$errfile"; then
+  ready=0
+  for _ in $(seq 1 "$READY_S"); do
+    reply=$(http GET "$base/healthz")
+    case "$reply" in 200\ *) ready=1; break ;; esac
+    [ "$("$ENGINE" inspect --format '{{.State.Running}}' "$container" 2>/dev/null)" = true ] || break
+    sleep 1
+  done
+  if [ "$ready" = 1 ]; then
+    ok "read-only, no tmpfs: GET /healthz -> 200 ($(since "$started") s after run; load average $(load))"
+  else
+    bad "read-only, no tmpfs: GET /healthz -> 200 within ${READY_S} s (last: $reply)"
+    "$ENGINE" logs --tail 40 "$container" 2>&1 | sed 's/^/  | /'
+  fi
+  lines=$("$ENGINE" logs "$container" 2>&1 | grep 'compiled kernels ready in')
+  if [ -n "$lines" ] && ! grep -qv ' 0 compiled; build-time cache copied to /dev/shm/' <<<"$lines"; then
+    ok "read-only, no tmpfs: kernels loaded from the build-time cache copied to /dev/shm, none compiled"
+  else
+    bad "read-only, no tmpfs: kernels loaded from the build-time cache copied to /dev/shm, none compiled (got: '${lines}')"
+  fi
+  sed 's/^.*compiled kernels ready/  | compiled kernels ready/' <<<"$lines"
+  if [ "$ready" = 1 ]; then
+    # 2000 rows of min_activation: more than the few microseconds solved on the event loop, so solved
+    # in a solver process (whose forkserver needs a temporary directory for its socket). The body and
+    # the answer stay inside python (too long for a command line).
+    if got=$(python3 - "$base" <<'PY' 2>&1
+import json, sys, urllib.request
+body = json.dumps({"torques": [[1.0, 0.0, 0.5], [0.0, 0.0, -2.0]] * 1000, "strategy": "min_activation"}).encode()
+req = urllib.request.Request(sys.argv[1] + "/v1/allocate/batch", data=body, headers={"Content-Type": "application/json"})
+with urllib.request.urlopen(req, timeout=120) as r:
+    b = json.loads(r.read())
+assert b["n"] == 2000 and set(b["status"]) == {"optimal"}, (b["n"], set(b["status"]))
+print(r.status, b["n"], "rows, all optimal")
+PY
+    ); then
+      ok "read-only, no tmpfs: a 2000-row POST /v1/allocate/batch (a solver process) -> $got"
+    else
+      bad "read-only, no tmpfs: a 2000-row POST /v1/allocate/batch -> 200 (got: ${got:0:300})"
+      "$ENGINE" logs --tail 20 "$container" 2>&1 | sed 's/^/  | /'
+    fi
+  fi
+  "$ENGINE" rm -f "$container" >/dev/null 2>&1 || true
+else
+  sed 's/^/  | /' "$errfile"
+  bad "read-only container without a tmpfs starts"
 fi
 
 # `eye-alloc compare` as the same arbitrary uid, read-only, writing into a mounted volume.
