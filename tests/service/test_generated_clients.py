@@ -192,7 +192,7 @@ def test_sequence_and_recording_answers_are_typed(generated, server):
     assert r.status_code == 200, r.content[:400]
     s = r.parsed
     assert isinstance(s, m.SequenceResponse) and isinstance(s.temporal, m.TemporalUsed)
-    assert s.temporal.rate_limit_N_per_s.to_dict() == {mu: 100.0 for mu in s.muscles}
+    assert s.temporal.rate_limit_n_per_s.to_dict() == {mu: 100.0 for mu in s.muscles}
     assert len(s.limits) == len(s.switched) == 3
     # 0.1 N per 1 ms step: the jump to 40 N·mm of adduction is rate-limited in the step that asks for it.
     assert "rate" in s.limits[1].to_dict().values(), [x.to_dict() for x in s.limits]
