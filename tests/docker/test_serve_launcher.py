@@ -102,21 +102,23 @@ def test_no_temporary_directory_points_tmpdir_at_a_private_dir_in_dev_shm(serve,
     import stat
     import tempfile
 
-    monkeypatch.delenv("TMPDIR", raising=False)
+    # setenv, not delenv: monkeypatch restores only what it recorded, and ensure_temp_dir sets TMPDIR
+    # itself (left behind, it would send every later subprocess's temporary files into tmp_path).
+    monkeypatch.setenv("TMPDIR", "")  # empty: ignored by tempfile
+    monkeypatch.setattr(tempfile, "tempdir", None)
     assert serve.ensure_temp_dir(tmp_path) is None  # this machine has a usable temporary directory
-    assert "TMPDIR" not in os.environ
+    assert os.environ["TMPDIR"] == ""
 
     def none_usable() -> str:
         raise FileNotFoundError(2, "No usable temporary directory found")
 
     monkeypatch.setattr(tempfile, "gettempdir", none_usable)
-    monkeypatch.setattr(tempfile, "tempdir", None)
     got = serve.ensure_temp_dir(tmp_path)
     want = tmp_path / f"eye-alloc-tmp-{os.getuid()}"
     assert got == str(want) and os.environ["TMPDIR"] == str(want)
     assert stat.S_IMODE(want.stat().st_mode) == 0o700 and want.stat().st_uid == os.getuid()
 
     # A directory of that name that others may write is not used (the cache files are pickles).
-    monkeypatch.delenv("TMPDIR")
+    monkeypatch.setenv("TMPDIR", "")
     want.chmod(0o777)
-    assert serve.ensure_temp_dir(tmp_path) is None and "TMPDIR" not in os.environ
+    assert serve.ensure_temp_dir(tmp_path) is None and os.environ["TMPDIR"] == ""
