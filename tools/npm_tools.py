@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import hashlib
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -42,6 +43,25 @@ def _stamp() -> str:
     return hashlib.sha256((NPM_DIR / "package-lock.json").read_bytes()).hexdigest()
 
 
+#: npm's error codes for a registry it cannot reach (no network, no DNS, a firewall, a proxy).
+_NETWORK_CODES = ("ECONNREFUSED", "ENOTFOUND", "ETIMEDOUT", "EAI_AGAIN", "ECONNRESET", "ENETUNREACH",
+                  "EHOSTUNREACH", "UNABLE_TO_GET_ISSUER_CERT_LOCALLY", "SELF_SIGNED_CERT_IN_CHAIN")
+
+
+def failure_reason(returncode: int, stderr: str) -> str:
+    """``npm ci``'s failure in one sentence: an unreachable registry named as such (with npm's error
+    code and the registry), otherwise npm's own error lines without the JavaScript stack."""
+    code = re.search(r"\bcode:? '?([A-Z_]+)'?", stderr)
+    if code and code.group(1) in _NETWORK_CODES:
+        registry = os.environ.get("npm_config_registry") or os.environ.get("NPM_CONFIG_REGISTRY") or \
+            "https://registry.npmjs.org/"
+        return (f"the npm registry ({registry}) is not reachable from this machine ({code.group(1)}); install "
+                "the pinned tools where it is (`make npm-tools`) or point npm at a mirror")
+    lines = [ln.removeprefix("npm error").strip() for ln in stderr.splitlines()]
+    lines = [ln for ln in lines if ln and not ln.startswith("at ") and not ln.startswith("A complete log")]
+    return f"npm ci failed ({returncode}): {' '.join(lines)[:600]}"
+
+
 def ensure(timeout_s: float = 600.0) -> Path:
     """The ``node_modules/.bin`` of the pinned tools, installed with ``npm ci`` when not yet (or when
     the lock file changed). Raises :class:`NodeToolsUnavailable` with the reason."""
@@ -62,7 +82,7 @@ def ensure(timeout_s: float = 600.0) -> Path:
     except subprocess.TimeoutExpired as exc:
         raise NodeToolsUnavailable(f"npm ci took longer than {timeout_s:g} s") from exc
     if run.returncode != 0:
-        raise NodeToolsUnavailable(f"npm ci failed ({run.returncode}): {run.stderr.strip()[-800:]}")
+        raise NodeToolsUnavailable(failure_reason(run.returncode, run.stderr))
     stamp.write_text(_stamp())
     return bin_dir
 
