@@ -15,13 +15,15 @@ from typing import Any, Literal
 from pydantic import Field
 
 from allocator.recording.segments import REASONS
+from allocator.temporal import HORIZONS
 
 from .allocate import EchoedOptions, Status, TargetFields
 from .common import Eye, RequestModel, ResponseModel, finite
 from .hold import Physiology, PhysiologyUsed, Tissue, TissueUsed
+from .sequence import TemporalConfig, TemporalUsed
 
-__all__ = ["RecordingFields", "RecordingResponse", "FilterFields", "MAX_RECORDING_SAMPLES", "RecordingSaccade",
-           "RecordingManifest"]
+__all__ = ["RecordingFields", "RecordingResponse", "FilterFields", "RecordingTemporal", "MAX_RECORDING_SAMPLES",
+           "RecordingSaccade", "RecordingManifest"]
 
 #: Samples per request at most (a 20 s recording at 1 kHz; the cost budget may refuse fewer).
 MAX_RECORDING_SAMPLES = 20_000
@@ -36,6 +38,13 @@ class FilterFields(RequestModel):
     window_ms: finite(gt=0.0, le=1000.0) = Field(10.0, description="Savitzky–Golay window, ms (default 10).")
     order: int = Field(2, ge=1, le=8, strict=True, description="SG polynomial order (≥ 2) or Butterworth order, dimensionless.")
     cutoff_hz: finite(gt=0.0, le=10000.0) = Field(75.0, description="Butterworth cut-off, Hz (default 75).")
+
+
+class RecordingTemporal(TemporalConfig):
+    """The temporal allocation of each valid segment (``allocator.allocate_sequence``; no state across gaps)."""
+
+    horizon: Literal[HORIZONS] = Field(  # type: ignore[valid-type]
+        "causal", description="'causal': step after step; 'whole': one QP over each segment (offline, zero lag).")
 
 
 class RecordingFields(TargetFields):
@@ -55,6 +64,10 @@ class RecordingFields(TargetFields):
     tissue: Tissue = True
     filter: FilterFields = Field(default_factory=FilterFields)
     margin_ms: finite(ge=0.0, le=10000.0) = Field(50.0, description="Trim at segment edges, ms (default 50).")
+    temporal: RecordingTemporal | None = Field(
+        None, description="Allocate each valid segment as one sequence with smoothing, rate limits and activation "
+        "dynamics (as POST /v1/allocate/sequence's temporal, plus horizon); null (default): each sample on its own. "
+        "The samples' limit labels are then the columns limit_<muscle>.")
 
 
 class RecordingSaccade(ResponseModel):
@@ -124,13 +137,33 @@ class RecordingOptionsUsed(ResponseModel):
     min_segment_ms: float = Field(description="Shortest segment kept, ms.")
     margin_source: str = Field(description="Where the margin default comes from.")
     filter_window_samples: int = Field(description="The filter window in samples (count).")
+    temporal: RecordingTemporal | None = Field(None, description="The temporal options as given; null: each sample "
+                                               "on its own.")
+
+
+class RecordingTemporalResolved(TemporalUsed):
+    """A recording's temporal options as resolved, with the horizon."""
+
+    horizon: Literal[HORIZONS] = Field(description="The horizon used.")  # type: ignore[valid-type]
+
+
+class RecordingTemporalUsed(RecordingTemporal):
+    """A recording's temporal options as given, and as resolved."""
+
+    resolved: RecordingTemporalResolved = Field(description="As resolved (rates per muscle, N/s).")
 
 
 class RecordingAllocation(ResponseModel):
     """How the samples were allocated."""
 
     call: str = Field(description="The library call, in words.")
+    physiology_boxes: list[str] = Field(default_factory=list, description="How steps outside their physiology box "
+                                        "were handled, in words.")
     resolved_per_sample: int = Field(description="Samples re-solved one at a time (count).")
+    temporal: RecordingTemporalUsed | None = Field(None, description="With temporal allocation: its options.")
+    switches: int | None = Field(None, description="With temporal allocation: active-set changes (count).")
+    limited_samples: dict[Literal["rate", "activation"], int] | None = Field(
+        None, description="With temporal allocation: samples where a rate or activation limit binds (count).")
 
 
 class RecordingSampleCounts(ResponseModel):
