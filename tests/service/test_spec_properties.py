@@ -150,11 +150,20 @@ def test_every_union_of_objects_is_discriminated_or_exclusive(doc):
 
 
 def test_strategy_unions_name_every_strategy(doc, client):
+    """Each union over ``strategy`` names every strategy its endpoint serves: all of them, except
+    /v1/allocate/sequence (and the stream's temporal sessions), which serve the strategies with a
+    temporal form (allocator.temporal.SEQUENCE_STRATEGIES)."""
+    from allocator.temporal import SEQUENCE_STRATEGIES
+
     names = {s["name"] for s in client.get("/v1/strategies").json()["strategies"]}
     unions = [s for _w, s in _schemas(doc) if s.get("discriminator", {}).get("propertyName") == "strategy"]
-    assert len(unions) >= 4  # allocate, batch, hold, compare entries
+    assert len(unions) >= 6  # allocate, batch, hold, compare entries, sequence, recording
+    sequence = doc["paths"]["/v1/allocate/sequence"]["post"]["requestBody"]["content"]["application/json"]["schema"]
+    assert set(sequence["discriminator"]["mapping"]) == names & set(SEQUENCE_STRATEGIES)
     for u in unions:
-        assert set(u["discriminator"]["mapping"]) == names
+        refs = set(u["discriminator"]["mapping"].values())
+        expected = names & set(SEQUENCE_STRATEGIES) if all(r.endswith("Sequence") for r in refs) else names
+        assert set(u["discriminator"]["mapping"]) == expected, refs
 
 
 @pytest.mark.parametrize("path, body", [
@@ -238,3 +247,20 @@ def test_no_description_claims_a_list_where_the_server_refuses_one(doc, client):
     r = client.post("/v1/allocate", json={"torque": [1, 0, 0], "strategy": "pseudo_inverse",
                                           "options": {"epsilon": [0.0] * 6}})
     assert r.status_code == 422 and r.json()["detail"][0]["field"].startswith("options.epsilon")
+
+
+def test_a_temporal_recording_answer_validates_against_the_published_schema(doc, client):
+    """The recording's manifest with the temporal allocation (options.temporal, allocation.temporal with
+    its resolved settings, switches, limited samples) is typed too: the live answer fits the schema."""
+    from service import examples
+
+    body = {**examples.RECORDING["saccade"]["value"],
+            "temporal": {"smoothing": 1.0, "rate_limit_N_per_s": 200.0, "activation_ms": "upat"}}
+    r = client.post("/v1/recording", json=body)
+    assert r.status_code == 200, r.text
+    got = r.json()
+    assert got["manifest"]["allocation"]["temporal"]["resolved"]["activation_ms"] == {"activation": 5.0,
+                                                                                      "deactivation": 5.0}
+    schema = doc["paths"]["/v1/recording"]["post"]["responses"]["200"]["content"]["application/json"]["schema"]
+    problems = [f"{'/'.join(map(str, e.absolute_path))}: {e.message}" for e in _validator(doc, schema).iter_errors(got)]
+    assert not problems, problems[:5]
