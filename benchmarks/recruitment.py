@@ -184,10 +184,12 @@ def lp_paths(rows: int = 200, counts=(6, 7, 12, 16), log=print) -> dict:
         Tk = np.einsum("Nij,Nj->Ni", Hk, rng.uniform(0, 0.6, size=(20, k)) * (rng.uniform(size=(20, k)) < 0.5))
         for crit in ("min_max", "linear"):
             allocate_batch(Tk[:2], gazes=g[:2], strategy="recruitment", model=m, criterion=crit)
-            tracemalloc.start()
+            # Timed without tracemalloc (it slows the Python around the LPs tens of times), traced apart.
             t0 = time.perf_counter()
             r = allocate_batch(Tk, gazes=g, strategy="recruitment", model=m, criterion=crit)
             dt = (time.perf_counter() - t0) / Tk.shape[0]
+            tracemalloc.start()
+            allocate_batch(Tk, gazes=g, strategy="recruitment", model=m, criterion=crit)
             peak = tracemalloc.get_traced_memory()[1]
             tracemalloc.stop()
             row = {"muscles": k, "criterion": crit, "ms_per_row": dt * 1e3, "peak_MB_20_rows": peak / 2**20,

@@ -172,11 +172,12 @@ class Solver:
                 f"the solve took longer than {self.timeout_s:g} s (SOLVE_TIMEOUT_S) and was stopped; "
                 "send fewer rows or raise the limit"
             ) from None
-        except SolveOutOfMemory:
+        except SolveOutOfMemory as exc:
             limit = self.memory_limit_bytes or 0
+            how = (f" (its process ended by {exc.args[1]} when an allocation failed)" if len(exc.args) > 1 else "")
             raise OverMemoryLimit(
                 "body", f"the solve needed more than {limit / 2**20:.4g} MiB of memory (SOLVER_MEMORY_LIMIT_BYTES) "
-                "and was stopped; send fewer rows, fewer muscles or another method", kind="over_memory_limit",
+                f"and was stopped{how}; send fewer rows, fewer muscles or another method", kind="over_memory_limit",
             ) from None
         finally:
             self.slots.release()

@@ -26,6 +26,7 @@ import logging
 import multiprocessing
 import os
 import pickle
+import signal
 import threading
 import time
 import traceback
@@ -44,6 +45,9 @@ PRELOAD = ["numpy", "scipy.optimize", "allocator", "service.adapter", "service._
 MAX_IDLE = 4
 #: A solver process whose resident set is more than this above its start-up size after a job is replaced, bytes.
 RECYCLE_BYTES = 48 << 20
+#: Signals by which native code ends a process whose allocation failed under RLIMIT_AS (measured: a
+#: 100 000-row batch under a 64 MiB cap died by SIGILL, Rust's abort, while its answer was serialised).
+ALLOCATION_FAILURE_SIGNALS = (signal.SIGILL, signal.SIGABRT, signal.SIGSEGV, signal.SIGBUS)
 
 
 class SolveKilled(Exception):
@@ -51,8 +55,10 @@ class SolveKilled(Exception):
 
 
 class SolveOutOfMemory(Exception):
-    """The solve hit its process's address-space cap (``MemoryError``); the process was replaced.
-    ``args[0]`` is the cap, bytes."""
+    """The solve hit its process's address-space cap; the process was replaced. ``args[0]`` is the cap,
+    bytes; ``args[1]``, when present, the signal that ended the process: native code (Rust's orjson,
+    pydantic-core and Clarabel; C libraries) does not raise ``MemoryError`` when an allocation fails
+    under the cap, it aborts (SIGILL from Rust's abort, SIGABRT, SIGSEGV, SIGBUS)."""
 
 
 class WorkerCrashed(RuntimeError):
@@ -235,6 +241,14 @@ class SolverPool:
             del raw, buf
         except (EOFError, OSError, BrokenPipeError) as exc:
             w.kill()
+            code = w.process.exitcode
+            if memory_limit_bytes is not None and code is not None and -code in ALLOCATION_FAILURE_SIGNALS:
+                # Under the cap, such a death is a native allocation failing: a clean "out of memory".
+                log.warning("solver process %s ended by %s under its %.0f MiB address-space cap", w.process.pid,
+                            signal.Signals(-code).name, memory_limit_bytes / 2**20)
+                with self._lock:
+                    self.recycled += 1
+                raise SolveOutOfMemory(memory_limit_bytes, signal.Signals(-code).name) from None
             raise WorkerCrashed(f"solver process {w.process.pid} died (exit code {w.process.exitcode})") from exc
         except BaseException:
             if w.process.is_alive() and not w.conn.closed:

@@ -72,8 +72,12 @@ REFERENCE_ROW_S = 1e-2
 LP_FAST_S = 1.2e-5
 LP_GROUP_S = 1e-3
 LP_CANDIDATE_S = 2e-6
-#: One HiGHS LP and its tie-break per row (more than six muscles), s: the measured worst, rounded up.
-HIGHS_ROW_S = 0.3
+#: One HiGHS LP and its tie-break per row (more than six muscles), s. Measured (issue 21 audit, 2-core
+#: machine at load average 8): 3.1–3.5 ms CPU and 9–11 ms wall per row for 7, 12 and 16 muscles on
+#: benchmarks.recruitment's attainable rows, 5.5 ms CPU with half the rows unattainable (two LPs);
+#: priced at 3× the worst wall time. The former 0.3 s came from the benchmark's timing under
+#: tracemalloc, which slows the Python around the LPs by tens of times.
+HIGHS_ROW_S = 0.03
 
 OPTIONS = (
     OptionSpec("criterion", "string", "polynomial",
@@ -176,8 +180,8 @@ class Recruitment(Strategy):
           torques): C(n, 3)·2ⁿ⁻³ or C(n, 2)·(3ⁿ⁻² − 2ⁿ⁻²) candidates per row, every one kept until the
           tie-break (``lp_candidates``): 2 µs and (n + 3) floats per candidate and row, per chunk of rows;
         * linear / min_max beyond ``ENUMERATE_MAX`` muscles: HiGHS per row plus the daqp tie-break
-          (:mod:`._recruitment_highs`), 90–240 ms per row measured under load for 7–16 muscles
-          (``python -m benchmarks.recruitment --muscles``), priced at ``HIGHS_ROW_S``; under 1 MB;
+          (:mod:`._recruitment_highs`), 3–6 ms CPU per row measured under load for 7–16 muscles,
+          priced at ``HIGHS_ROW_S``; under 1 MB;
         * backend cvxpy: one reference solve per row (10 ms at six muscles).
 
         Constants from benchmarks/costs.py (measured under load, rounded up)."""

@@ -88,8 +88,9 @@ def inline(n):
 def test_combinatorial_methods_are_priced_by_their_growth():
     """min_activation's support enumeration (2ⁿ supports) grows exponentially with the muscle count;
     recruitment's linear / min_max enumerate vertices up to six muscles and go to HiGHS per row beyond
-    (90–240 ms per row measured for 7–16 muscles, under 1 MB), so issue 21's measured cases — 2 rows of
-    linear on 16 muscles took 18 s and 1.4 GB by enumeration — are priced as what runs now."""
+    (3–6 ms CPU, 9–11 ms wall per row measured under load for 7–16 muscles, under 1 MB), so issue 21's
+    measured cases — 2 rows of linear on 16 muscles took 18 s and 1.4 GB by enumeration — are priced as
+    what runs now: at least the measured wall time per row, never on the event loop."""
     six = cost("allocate", {"torque": T, "strategy": "min_activation"})
     nine = cost("allocate", {"torque": T, "strategy": "min_activation", "model": inline(9)})
     assert six.inline and not nine.inline and nine.seconds > 100 * six.seconds
@@ -99,7 +100,7 @@ def test_combinatorial_methods_are_priced_by_their_growth():
                                 "model": inline(n)}) for n in (8, 12, 16) for rows in (2, 20)]
         assert not enum6.inline and all(not h.inline for h in highs)
         for two, twenty in zip(highs[::2], highs[1::2]):
-            assert two.seconds >= 2 * 0.09 and twenty.seconds >= 20 * 0.09  # at least the measured per-row time
+            assert two.seconds >= 2 * 0.011 and twenty.seconds >= 20 * 0.011  # at least the measured per-row time
             assert twenty.seconds > 5 * two.seconds  # per row: linear in rows
             assert two.peak_bytes < 64 << 20
 

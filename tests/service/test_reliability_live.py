@@ -145,16 +145,23 @@ def test_parallel_recruitment_allocates_left_eye_do_not_stall_the_loop(server):
 @pytest.mark.parametrize("n, options", [(12, {"criterion": "min_max"}), (16, {"criterion": "linear"})])
 def test_inline_models_that_once_exploded_are_solved_off_the_loop(server, n, options):
     """Issue 21 measured 9.6 s (12 muscles, min_max) and 18 s / 1.4 GB (16, linear) by vertex
-    enumeration on the event loop. Beyond six muscles recruitment's LPs now go to HiGHS per row: the
-    request is answered, in a solver process, with /healthz served throughout; a stream block too big
-    for COST_BUDGET_S at that price is refused before it runs."""
+    enumeration on the event loop. Beyond six muscles recruitment's LPs now go to HiGHS per row
+    (a few ms): the single request is answered with /healthz served throughout; a batch of such rows
+    runs in a solver process (its CPU is the children's, not the loop's); a stream block too big for
+    COST_BUDGET_S at that price is refused before it runs, a single sample is answered."""
     body = {"torque": [0, 0, 300], "strategy": "recruitment", "options": options, "model": model_of(n)}
-    main0, kids0 = _cpu(server)
     with Healthz(server.url) as hz:
         (code, out, _), = _post_all(server, [("/v1/allocate", body)], 1)
-    main1, kids1 = _cpu(server)
     assert code == 200 and out["status"] in ("optimal", "unattainable"), out
-    assert kids1 - kids0 > main1 - main0
+    assert hz.failures == 0 and hz.worst < HEALTHZ_BOUND_S, hz.worst
+    rows = {"torques": [[0, 0, 300], [1, 0, 0], [0, 2, 1], [300, 100, -50]] * 40, "strategy": "recruitment",
+            "options": options, "model": model_of(n)}
+    main0, kids0 = _cpu(server)
+    with Healthz(server.url) as hz:
+        (code, many, _), = _post_all(server, [("/v1/allocate/batch", rows)], 1)
+    main1, kids1 = _cpu(server)
+    assert code == 200 and many["status"][0] == out["status"], many.get("status")
+    assert kids1 - kids0 > main1 - main0, (kids1 - kids0, main1 - main0)
     assert hz.failures == 0 and hz.worst < HEALTHZ_BOUND_S, hz.worst
     ws_url = server.url.replace("http://", "ws://") + "/v1/stream"
     with connect(ws_url, additional_headers=server.headers, open_timeout=30) as ws:
@@ -245,18 +252,28 @@ def test_big_batches_over_capacity_get_503_before_their_parse_and_memory_comes_b
 
 def test_a_solve_over_the_address_space_cap_is_a_clean_error(tmp_path):
     """An estimate that is wrong (here: the budget set far above the cap) ends in a 422 naming the cap,
-    and the server goes on serving, instead of an OOM kill."""
+    and the server goes on serving, instead of an OOM kill: a 100 000-row batch (its process died by
+    SIGILL — Rust's abort in the answer's serialisation — and was a 500 before) and a whole-horizon
+    sequence of 8 000 steps (~270 MiB for the sparse factorisation), each under a 64 MiB cap."""
+    import numpy as np
+
+    from ..allocator.temporal.sequences import pursuit
+
     s = start_live_server(tmp_path, SOLVER_MEMORY_LIMIT_BYTES=str(64 << 20), MEMORY_BUDGET_BYTES=str(1 << 40),
                           COST_BUDGET_S="3600")
+    Ts, gz, t = pursuit(1, N=8000)
+    bodies = [("/v1/allocate/batch", {"torques": np.random.default_rng(3).uniform(-2, 2, (100_000, 3)).round(6).tolist()}),
+              ("/v1/allocate/sequence", {"torques": Ts.tolist(), "gazes_deg": gz.tolist(), "times_s": t.tolist(),
+                                         "temporal": {"smoothing": 1.0, "rate_limit_N_per_s": 25.0,
+                                                      "activation_ms": "upat"}, "horizon": "whole"})]
     try:
         with httpx.Client(base_url=s.url, headers=s.headers, timeout=300) as c:
-            body = {"torques": [[0, 0, 300], [300, 100, -50]] * 5, "strategy": "recruitment",
-                    "options": {"criterion": "min_max"}, "model": model_of(10)}
-            r = c.post("/v1/allocate/batch", json=body)
-            assert r.status_code == 422, r.text
-            assert r.json()["error"] == "over_memory_limit" and "SOLVER_MEMORY_LIMIT_BYTES" in r.json()["message"]
-            ok = c.post("/v1/allocate/batch", json={"torques": [T] * 2000})
-            assert ok.status_code == 200 and c.get("/healthz").status_code == 200
+            for path, body in bodies:
+                r = c.post(path, json=body)
+                assert r.status_code == 422, (path, r.text[:300])
+                assert r.json()["error"] == "over_memory_limit" and "SOLVER_MEMORY_LIMIT_BYTES" in r.json()["message"]
+                ok = c.post("/v1/allocate/batch", json={"torques": [T] * 2000})
+                assert ok.status_code == 200 and c.get("/healthz").status_code == 200
     finally:
         assert s.stop() == 0
     assert "Traceback" not in s.log()
