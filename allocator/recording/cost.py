@@ -9,6 +9,13 @@ recording's own work per sample.
   measured 3.5 ms (one-row batches) to 13 ms (``allocate_at``) per sample;
 * :data:`PER_SAMPLE_BYTES` per sample and muscle: the columns kept for the outputs (times, gaze, ω, α, the
   torque components, tensions, status, residual), a few copies of each.
+
+Checked (issue 21 audit; ``service.adapter.recording_one`` in a fresh process, CPU by
+``time.process_time``, peak by the growth of ``ru_maxrss``; 2-core machine at load average 8; a 1 kHz
+sinusoidal recording): 10 000 samples with the defaults 16 µs CPU and 0.5 kB per sample and muscle
+(declared, with the allocation's own price and the service's: 140 µs and 2.6 kB); 1 000 samples with
+``pseudo_inverse`` and physiology (every sample its own solve) 1.4 ms and 0.57 kB (declared 20 ms and
+2.5 kB). The declarations err high by 5–15×, within the calibration's "useful" range.
 """
 
 from __future__ import annotations

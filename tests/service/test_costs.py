@@ -147,3 +147,24 @@ def test_a_plug_in_strategy_is_priced_by_its_own_declaration():
     finally:
         unregister_strategy("toy_priced")
     assert generic.seconds > 0 and not generic.inline
+
+
+def _sequence(n, horizon):
+    return {"torques": [T] * n, "dt_s": 1e-3, "horizon": horizon,
+            "temporal": {"smoothing": 1.0, "rate_limit_N_per_s": 25.0, "activation_ms": "upat"}}
+
+
+def test_a_whole_horizon_sequence_is_priced_at_least_as_measured_and_bounded_in_memory():
+    """The whole horizon is one sparse QP: measured (allocator/temporal/_cost.py) 5.0 ms CPU per step and
+    6.3 kB per step and muscle for the 10 000-step saccade, 3.0 ms and 6.4 kB at 2 000 steps. Its price
+    covers that, never runs on the event loop, and the memory budget refuses it with the limit named."""
+    for n, per_step_s in ((2000, 3.0e-3), (10_000, 5.0e-3)):
+        whole = cost("sequence", _sequence(n, "whole"))
+        assert not whole.inline
+        assert whole.seconds >= n * per_step_s and whole.peak_bytes >= n * 6 * 6400
+        assert whole.seconds > cost("sequence", _sequence(n, "causal")).seconds
+    with pytest.raises(OverBudget, match=r"MiB of memory.*MEMORY_BUDGET_BYTES.*send at most \d+ rows"):
+        estimate("sequence", _sequence(20_000, "whole"), batch_limit=10**9, budget_s=1e9,
+                 memory_budget_bytes=256 << 20)
+    with pytest.raises(OverBudget, match=r"COST_BUDGET_S.*send at most \d+ rows"):
+        estimate("sequence", _sequence(20_000, "whole"), batch_limit=10**9, budget_s=30.0)
