@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import math
 import os
 import signal
@@ -12,7 +13,7 @@ import time
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Self
 
 import httpx
 import pytest
@@ -121,3 +122,51 @@ def live_server(tmp_path_factory: pytest.TempPathFactory):
     server = start_live_server(tmp_path_factory.mktemp("live"))
     yield server
     server.stop()
+
+
+_POLLER = r"""
+import json, sys, threading, time
+import httpx
+url, stop = sys.argv[1], threading.Event()
+threading.Thread(target=lambda: (sys.stdin.read(), stop.set()), daemon=True).start()
+worst, times, failures = 0.0, [], 0
+with httpx.Client(timeout=30) as c:
+    while not stop.is_set():
+        t0 = time.monotonic()
+        try:
+            ok = c.get(url + "/healthz").status_code == 200
+        except httpx.HTTPError:
+            ok = False
+        t1 = time.monotonic()
+        if not times:
+            print("ready", flush=True)
+        failures += not ok
+        worst, times = max(worst, t1 - t0), times + [t1]
+        stop.wait(0.05)
+print(json.dumps({"worst": worst, "times": times, "failures": failures}), flush=True)
+"""
+
+
+class Healthz:
+    """Polls ``url``/healthz every 50 ms from **another process** while the ``with`` block runs: ``worst``
+    is the slowest answer (s), ``times`` when each came (``time.monotonic``, system-wide on Linux),
+    ``failures`` the non-200s. A separate process, so that the client's own work (encoding big bodies,
+    decoding big answers: this process's GIL) does not count as the server's stall."""
+
+    def __init__(self, url: str):
+        self.url, self.worst, self.times, self.failures = url, 0.0, [], 0
+        self._proc: subprocess.Popen | None = None
+
+    def __enter__(self) -> Self:
+        self._proc = subprocess.Popen([sys.executable, "-c", _POLLER, self.url], stdin=subprocess.PIPE,
+                                      stdout=subprocess.PIPE, text=True, cwd=ROOT)
+        assert self._proc.stdout is not None
+        line = self._proc.stdout.readline()  # its first /healthz answered: polling has begun
+        assert line.strip() == "ready", line
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        assert self._proc is not None
+        out, _ = self._proc.communicate("", timeout=120)
+        d = json.loads(out.strip().splitlines()[-1])
+        self.worst, self.times, self.failures = d["worst"], d["times"], d["failures"]

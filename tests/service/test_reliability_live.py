@@ -23,7 +23,7 @@ from websockets.sync.client import connect
 
 from benchmarks.costs import model_of
 
-from .conftest import start_live_server
+from .conftest import Healthz, start_live_server
 
 #: /healthz latency bound under attack in these tests, s: generous (the goal, 0.3 s, is measured by
 #: tools/load.py); the stalls of issue 21 were 1.5–13 s.
@@ -39,37 +39,6 @@ def server(tmp_path_factory):
         assert c.post("/v1/allocate/batch", json={"torques": [T] * 3000}).status_code == 200
     yield s
     s.stop()
-
-
-class Healthz:
-    """Polls /healthz every 50 ms in a thread; ``worst`` is the slowest answer, ``times`` when each came."""
-
-    def __init__(self, url: str):
-        self.url, self.worst, self.times, self.failures = url, 0.0, [], 0
-        self._stop = threading.Event()
-        self._thread = threading.Thread(target=self._run, daemon=True)
-
-    def _run(self) -> None:
-        with httpx.Client(timeout=30) as c:
-            while not self._stop.is_set():
-                t0 = time.monotonic()
-                try:
-                    ok = c.get(self.url + "/healthz").status_code == 200
-                except httpx.HTTPError:
-                    ok = False
-                t1 = time.monotonic()
-                self.failures += not ok
-                self.worst = max(self.worst, t1 - t0)
-                self.times.append(t1)
-                self._stop.wait(0.05)
-
-    def __enter__(self) -> Healthz:
-        self._thread.start()
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self._stop.set()
-        self._thread.join(timeout=60)
 
 
 def _cpu(server) -> tuple[float, float]:
