@@ -11,6 +11,7 @@ caused it (the inline model, the options, or the torques) and the outputs affect
 
 from __future__ import annotations
 
+import copy
 from collections.abc import Iterator
 from contextlib import contextmanager
 from functools import lru_cache
@@ -469,7 +470,10 @@ def start_stream_sequence(config: Any, temporal: Any, model: EyeModel) -> Any:
 def stream_sequence_block(req: Any, state: Any) -> tuple[dict[str, Any], Any]:
     """One stream block through the connection's causal sequence: (the answer's arrays, the state
     advanced past the block). It may run in a solver process, where ``state`` is a copy: the caller
-    keeps the returned state, and only on success, so a failed block leaves the session as it was."""
+    keeps the returned state, and only on success, so a failed block leaves the session as it was.
+    On the event loop (a cheap block) ``state`` is the session's own: the block advances a copy, so
+    that a block failing after its solve (a non-finite answer) leaves the session's state as it was too."""
+    state = copy.copy(state)  # its fields are replaced, never modified in place, by allocate_sequence
     s = _sequence(req, None, state)
     names = s.muscles
     return checked({

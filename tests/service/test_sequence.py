@@ -107,3 +107,47 @@ def test_a_temporal_config_takes_only_the_bounded_qp(client):
         ws.send_text(json.dumps({"type": "config", "strategy": "min_activation", "temporal": {"smoothing": 1}}))
         m = json.loads(ws.receive_text())
         assert m["type"] == "error" and "nonnegative_qp" in m["message"]
+
+
+def _tensions(ws, msg):
+    ws.send_text(json.dumps(msg))
+    return json.loads(ws.receive_text())
+
+
+@pytest.mark.parametrize("where", ["solver_process", "event_loop"])
+def test_a_failed_temporal_block_leaves_the_state_unchanged(monkeypatch, where):
+    """A block that fails — killed at SOLVE_TIMEOUT_S in its solver process, or a non-finite answer
+    after the solve on the event loop — answers an error, and the next block continues from the last
+    good one, exactly as the library's sequence over the good samples only."""
+    from service import adapter, dependencies
+    from service.solver_pool import SolveKilled
+
+    T, gz, t = saccade(5, N=80)
+    with make_client() as c, c.websocket_connect("/v1/stream") as ws:
+        assert _tensions(ws, {"type": "config", "temporal": TEMPORAL})["type"] == "config"
+        first = _tensions(ws, {"torques": T[:30].tolist(), "gazes_deg": gz[:30].tolist(), "times_s": t[:30].tolist()})
+        assert first["type"] == "block", first
+        if where == "solver_process":
+            class Killed:
+                def run(self, *a, **k):
+                    raise SolveKilled(0.0)
+
+            monkeypatch.setattr(dependencies, "POOL", Killed())
+            big = np.repeat(T[30:31], 1000, axis=0)
+            bad = {"torques": big.tolist(), "gaze": {"horizontal_deg": 0, "vertical_deg": 0},
+                   "times_s": (t[30] + 1e-4 * np.arange(1000) / 1000).tolist()}
+            want = "solve_timeout"
+        else:
+            def poisoned(obj, req):
+                raise adapter.NonFiniteResult("torques", "a poisoned answer (test)", kind="non_finite_result")
+
+            monkeypatch.setattr(adapter, "checked", poisoned)
+            bad = {"torques": T[30:40].tolist(), "gazes_deg": gz[30:40].tolist(), "times_s": t[30:40].tolist()}
+            want = "non_finite_result"
+        err = _tensions(ws, bad)
+        assert err["type"] == "error" and err["error"] == want, err
+        monkeypatch.undo()
+        rest = _tensions(ws, {"torques": T[30:].tolist(), "gazes_deg": gz[30:].tolist(), "times_s": t[30:].tolist()})
+        assert rest["type"] == "block", rest
+    lib = allocate_sequence(T, gazes=gz, times_s=t, **TEMPORAL)
+    np.testing.assert_allclose(np.vstack([first["tensions"], rest["tensions"]]), lib.batch.tensions, rtol=0, atol=1e-12)
