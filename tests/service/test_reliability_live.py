@@ -55,6 +55,52 @@ def _cpu(server) -> tuple[float, float]:
     return main.user_time + main.system_time, kids
 
 
+class CPUWatch:
+    """The CPU of the server's main thread and of its solver processes while the ``with`` block runs,
+    sampled every 50 ms per process, so that a solver process replaced after its job (its resident set
+    grew) still counts with what it had used by its last sample."""
+
+    def __init__(self, server):
+        self.proc, self.main, self.kids = psutil.Process(server.process.pid), 0.0, 0.0
+        self._first: dict[int, float] = {}
+        self._last: dict[int, float] = {}
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, daemon=True)
+
+    def _sample(self) -> None:
+        for c in self.proc.children(recursive=True):
+            try:
+                t = c.cpu_times()
+            except psutil.NoSuchProcess:
+                continue
+            self._first.setdefault(c.pid, t.user + t.system if not self._started else 0.0)
+            self._last[c.pid] = t.user + t.system
+
+    def _run(self) -> None:
+        while not self._stop.wait(0.05):
+            self._sample()
+
+    def __enter__(self) -> CPUWatch:
+        self._started = False
+        self._sample()
+        self._started = True
+        self._main0 = _cpu_main(self.proc)
+        self._thread.start()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self._stop.set()
+        self._thread.join(timeout=30)
+        self._sample()
+        self.main = _cpu_main(self.proc) - self._main0
+        self.kids = sum(self._last[p] - self._first.get(p, 0.0) for p in self._last)
+
+
+def _cpu_main(p: psutil.Process) -> float:
+    main = next(t for t in p.threads() if t.id == p.pid)
+    return main.user_time + main.system_time
+
+
 def _rss(server) -> int:
     p = psutil.Process(server.process.pid)
     total = p.memory_info().rss
@@ -246,3 +292,38 @@ def test_a_solve_over_the_address_space_cap_is_a_clean_error(tmp_path):
     finally:
         assert s.stop() == 0
     assert "Traceback" not in s.log()
+
+
+def _whole_sequence(n):
+    from ..allocator.temporal.sequences import saccade
+
+    Ts, gz, t = saccade(2, N=n)
+    return {"torques": Ts.tolist(), "gazes_deg": gz.tolist(), "times_s": t.tolist(), "horizon": "whole",
+            "temporal": {"smoothing": 1.0, "rate_limit_N_per_s": 25.0, "activation_ms": "upat"}}
+
+
+def _recording(n):
+    import numpy as np
+
+    from service import examples
+
+    t = np.arange(n) * 1e-3
+    return dict(examples.RECORDING["saccade"]["value"], times_s=t.tolist(),
+                rightward_deg=(10 * np.sin(2 * np.pi * 2 * t)).round(4).tolist(),
+                upward_deg=(5 * np.cos(2 * np.pi * 1.3 * t)).round(4).tolist())
+
+
+@pytest.mark.parametrize("path, make, n", [("/v1/allocate/sequence", _whole_sequence, 600),
+                                           ("/v1/recording", _recording, 20_000)])
+def test_the_merged_endpoints_solve_off_the_loop(server, path, make, n):
+    """POST /v1/allocate/sequence with the whole horizon (one sparse QP over every step) and a
+    20 000-sample POST /v1/recording: priced, solved in a solver process, /healthz served meanwhile;
+    the same request at ten times the size is refused by the cost gate before it runs."""
+    with Healthz(server.url) as hz, CPUWatch(server) as cpu:
+        (code, out, _), = _post_all(server, [(path, make(n))], 1)
+    assert code == 200, out
+    assert cpu.kids > cpu.main, (cpu.kids, cpu.main)
+    assert hz.failures == 0 and hz.worst < HEALTHZ_BOUND_S, hz.worst
+    (code, out, _), = _post_all(server, [(path, make(10 * n if path.endswith("sequence") else n) | (
+        {} if path.endswith("sequence") else {"strategy": "pseudo_inverse"}))], 1)
+    assert code == 422 and out["error"] == "over_cost_budget", out
