@@ -7,6 +7,12 @@ as ``tests/service`` does), runs schemathesis's engine over every operation of t
 on any server error (5xx), schema violation or other failed check.
 
     .venv/bin/python -m tools.fuzz [--examples 300] [--seed 20200410 [--seed 7 ...]]
+    .venv/bin/python -m tools.fuzz --attacks [NAME ...]
+
+``--attacks`` runs issue 21's attack shapes instead (:mod:`tools.attacks`: inline models of 7–16
+muscles × every strategy and criterion, tiny torques against an independent solve, pipelined
+WebSocket floods, concurrent big bodies, whole-horizon sequences, recordings, temporal streams), each
+with its 5xx count, worst /healthz latency, memory growth and wrong-but-optimal count.
 """
 
 from __future__ import annotations
@@ -71,7 +77,13 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--examples", type=int, default=DEFAULT_EXAMPLES, help="max generated cases per operation and phase")
     p.add_argument("--seed", type=int, action="append",
                    help=f"seed of one run; repeat for several runs, each against a fresh server (default {DEFAULT_SEED})")
+    p.add_argument("--attacks", nargs="*", metavar="NAME",
+                   help="run issue 21's attacks (all, or the ones named: see tools/attacks.py) instead of schemathesis")
     args = p.parse_args(argv)
+    if args.attacks is not None:
+        from tools.attacks import run_attacks
+
+        return run_attacks(args.attacks)
     seeds = args.seed or [DEFAULT_SEED]
     results = [_one(args.examples, seed) for seed in seeds]
     print(f"fuzz: {len(seeds)} seed(s) {', '.join(map(str, seeds))}: "
