@@ -178,12 +178,17 @@ assert body["status"] == "optimal" and body["residual_norm"] < 1e-6, body
   fi
 
   # The compiled kernels came from the image's build-time cache (copied to a writable directory), not
-  # a compile at start-up: each worker logs how long loading them took (a compile takes about 10 s).
-  loads=$("$ENGINE" logs "$container" 2>&1 | sed -n 's/.*compiled kernels ready in \([0-9.]*\) s.*/\1/p')
-  if [ -n "$loads" ] && python3 -c 'import sys; t = [float(x) for x in sys.argv[1].split()]; sys.exit(0 if max(t) < 5 else 1)' "$loads"; then
-    ok "compiled kernels loaded from the image's cache at start-up: $(echo $loads) s"
+  # a compile at start-up: each worker logs how long loading them took and how many it compiled. The
+  # check is the count (a recompile is the failure); the time is reported, and fails only beyond
+  # KERNEL_LOAD_MAX_S (60 s), which a loaded machine also meets: issue 21 measured 8.2 s for the load
+  # while other work ran, against the former bound of 5 s.
+  kernel_lines=$("$ENGINE" logs "$container" 2>&1 | grep 'compiled kernels ready in')
+  loads=$(sed -n 's/.*compiled kernels ready in \([0-9.]*\) s.*/\1/p' <<<"$kernel_lines")
+  if [ -n "$loads" ] && ! grep -qv ' 0 compiled' <<<"$kernel_lines" \
+      && python3 -c 'import sys; t = [float(x) for x in sys.argv[1].split()]; sys.exit(0 if max(t) < float(sys.argv[2]) else 1)' "$loads" "${KERNEL_LOAD_MAX_S:-60}"; then
+    ok "compiled kernels loaded from the image's cache at start-up, none compiled: $(echo $loads) s"
   else
-    bad "compiled kernels loaded from the image's cache at start-up in < 5 s (got: '${loads}')"
+    bad "compiled kernels loaded from the image's cache at start-up, none compiled, in < ${KERNEL_LOAD_MAX_S:-60} s (got: '${kernel_lines}')"
     "$ENGINE" logs --tail 20 "$container" 2>&1 | sed 's/^/  | /'
   fi
 
