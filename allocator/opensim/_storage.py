@@ -79,6 +79,12 @@ def read_storage(path: str | Path) -> Storage:
     labels = tuple(lab.strip() for lab in labels)
     if labels[0].lower() != "time":
         raise OptionError("motion", f"{p.name}: the first column must be 'time', got {labels[0]!r}")
+    seen: dict[str, int] = {}
+    for k, lab in enumerate(labels):
+        if lab in seen:
+            raise OptionError("motion", f"{p.name}: column {lab!r} appears twice (columns {seen[lab] + 1} and {k + 1}); "
+                                        "which one is meant is ambiguous")
+        seen[lab] = k
     try:
         rows = [[float(x) for x in ln.split()] for ln in body[1:]]
     except ValueError as exc:
@@ -90,6 +96,11 @@ def read_storage(path: str | Path) -> Storage:
     if not np.isfinite(data).all():
         raise OptionError("motion", f"{p.name}: values must be finite")
     return Storage(name, header, labels, data)
+
+
+#: Largest coordinate a motion may hold, rad (90°; the oculomotor range is about ±50°): beyond it the
+#: file's unit is wrong (degrees read as radians), not the eye.
+MAX_EYE_ROTATION_RAD = math.pi / 2
 
 
 @dataclass(frozen=True, eq=False)
@@ -144,6 +155,13 @@ def read_motion(path: str | Path, model: Any) -> Motion:
     q = np.column_stack([st.column(c) for c in joint.coordinates])
     if st.in_degrees:
         q = np.radians(q)
+    big = np.abs(q).max(axis=0) if q.size else np.zeros(len(joint.coordinates))
+    for c, v in zip(joint.coordinates, big):
+        if v > MAX_EYE_ROTATION_RAD:
+            unit = "degrees (inDegrees=yes)" if st.in_degrees else "radians (inDegrees=no, or no inDegrees line)"
+            raise GazeError(f"motion.{c}", f"reaches {v:.4g} rad ({np.degrees(v):.4g}°) in {Path(path).name}, read as "
+                                           f"{unit}; an eye rotates less than {MAX_EYE_ROTATION_RAD:.4g} rad (90°): "
+                                           "check the file's inDegrees header")
     if np.any(np.diff(st.times) <= 0):
         raise GazeError("motion.time", "must be strictly increasing (s)")
     return Motion(str(path), joint.coordinates, st.times.copy(), q, joint.rotations(q), model.eye)

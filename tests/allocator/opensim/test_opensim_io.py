@@ -327,3 +327,34 @@ def test_a_muscle_defined_twice_is_a_model_error(tmp_path, name):
     with pytest.raises(ModelError, match="defined twice") as exc:
         _load(p)
     assert f"muscles.{name}" in str(exc.value)
+
+
+def test_a_motion_with_a_column_twice_is_refused_naming_it(tmp_path):
+    """Issue 21: duplicated columns in a .mot were accepted silently (the first one won)."""
+    from allocator import OptionError
+
+    t = np.linspace(0, 0.01, 3)
+    p = tmp_path / "twice.mot"
+    p.write_text("twice\nnRows=3\nnColumns=3\ninDegrees=yes\nendheader\ntime\tr_eye_add_abd\tr_eye_add_abd\n"
+                 + "".join(f"{x}\t1.0\t2.0\n" for x in t))
+    with pytest.raises(OptionError, match=r"'r_eye_add_abd' appears twice \(columns 2 and 3\)"):
+        read_storage(p)
+
+
+@pytest.mark.parametrize("in_degrees", [False, True])
+def test_degrees_read_as_radians_are_refused_naming_the_coordinate(tmp_path, in_degrees):
+    """Issue 21: inDegrees=no with angles of 100 (degrees written as radians) was accepted silently as
+    100 rad; any coordinate beyond 90° is a unit mistake, refused naming the coordinate and the header."""
+    from allocator import GazeError
+
+    m = EyeModel.named("upat")
+    t = np.linspace(0, 0.05, 11)
+    big = 100.0 if not in_degrees else 400.0
+    cols = {"r_eye_add_abd": big * t / 0.05, "r_eye_sup_inf": 0 * t, "r_eye_inc_exc": 0 * t}
+    write_storage(tmp_path / "m.mot", t, cols, in_degrees=in_degrees)
+    with pytest.raises(GazeError, match=r"reaches .* read as (radians|degrees).*inDegrees") as info:
+        read_motion(tmp_path / "m.mot", m)
+    assert info.value.field == "motion.r_eye_add_abd"
+    ok = {**cols, "r_eye_add_abd": np.radians(30) * t / 0.05}
+    write_storage(tmp_path / "ok.mot", t, ok, in_degrees=False)
+    assert read_motion(tmp_path / "ok.mot", m).q_rad.max() == pytest.approx(np.radians(30))
