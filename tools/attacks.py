@@ -20,7 +20,8 @@ The attacks (``ATTACKS``):
 * ``compare_recruitment``: ``/v1/compare`` with eight recruitment entries p 10, 9.99, …, eight at once;
 * ``parallel_recruitment``: 32 parallel ``/v1/allocate`` recruitment p 10, left eye;
 * ``ws_flood``: one WebSocket pipelining 10 000 sample messages while another client allocates;
-* ``big_bodies``: four concurrent 100 000-row batches (3.3 MB each), twice;
+* ``big_bodies``: four concurrent 100 000-row batches (3.3 MB each), twice (503 ``server_busy`` for the
+  ones beyond MAX_CONCURRENT_SOLVES is the documented answer, counted apart from the 5xx);
 * ``sequence_whole``: two concurrent whole-horizon sequences of 2 000 steps and one of 20 000
   (refused by the cost gate), plus two causal ones of 20 000 steps;
 * ``recording``: two concurrent 20 000-sample recordings (defaults), one with ``pseudo_inverse``
@@ -292,15 +293,18 @@ def run_attacks(names: list[str] | None = None) -> int:
                 sampler.join()
                 time.sleep(1.0)
                 grown = _rss(server.process.pid) - rss0
-                n5 = sum(v for k, v in stats.statuses.items() if isinstance(k, int) and k >= 500)
+                # 503 server_busy (Retry-After) is the documented refusal when every solver process is busy,
+                # counted apart; 5xx are the failures (500, 504, …).
+                n5 = sum(v for k, v in stats.statuses.items() if isinstance(k, int) and k >= 500 and k != 503)
+                n503 = stats.statuses.get(503, 0)
                 n = sum(stats.statuses.values())
                 bad_transport = sum(v for k, v in stats.statuses.items() if str(k).startswith("transport"))
                 good = (n5 == 0 and bad_transport == 0 and hz.failures == 0 and hz.worst < 0.3
                         and grown < 100 * 2**20 and stats.wrong == 0)
                 ok &= good
                 st = ", ".join(f"{k}×{v}" for k, v in sorted(stats.statuses.items(), key=str))
-                rows.append((name, n, n5, hz.worst, grown, peak[0] - rss0, stats.wrong, stats.checked, elapsed))
-                print(f"{name:22} {n:6d} requests/messages  5xx {n5}  /healthz worst {hz.worst:.3f} s "
+                rows.append((name, n, n5, n503, hz.worst, grown, peak[0] - rss0, stats.wrong, stats.checked, elapsed))
+                print(f"{name:22} {n:6d} requests/messages  5xx {n5} (503 busy {n503})  /healthz worst {hz.worst:.3f} s "
                       f"({len(hz.times)} polls, {hz.failures} failed)  memory {grown / 2**20:+.0f} MiB after, peak "
                       f"{(peak[0] - rss0) / 2**20:+.0f} MiB  wrong-optimal {stats.wrong}/{stats.checked}  "
                       f"{elapsed:.0f} s  [{st}]", flush=True)
@@ -310,10 +314,11 @@ def run_attacks(names: list[str] | None = None) -> int:
             code = server.stop()
         log = server.log()
     print(f"server exit {code}, {'no traceback' if 'Traceback' not in log else 'TRACEBACK in the server log'}")
-    print("| attack | requests | 5xx | worst /healthz s | memory after MiB | peak MiB | wrong optimal / checked | s |")
-    print("| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |")
-    for name, n, n5, worst, grown, peak, wrong, checked, el in rows:
-        print(f"| `{name}` | {n} | {n5} | {worst:.3f} | {grown / 2**20:+.0f} | {peak / 2**20:+.0f} | "
+    print(f"load average at the end: {', '.join(f'{x:.1f}' for x in psutil.getloadavg())}")
+    print("| attack | requests | 5xx | 503 busy | worst /healthz s | memory after MiB | peak MiB | wrong optimal / checked | s |")
+    print("| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |")
+    for name, n, n5, n503, worst, grown, peak, wrong, checked, el in rows:
+        print(f"| `{name}` | {n} | {n5} | {n503} | {worst:.3f} | {grown / 2**20:+.0f} | {peak / 2**20:+.0f} | "
               f"{wrong} / {checked} | {el:.0f} |")
     ok &= code == 0 and "Traceback" not in log
     print("attacks: OK" if ok else "attacks: goals NOT all met")
