@@ -505,9 +505,10 @@ def recording_one(req: Any, default_model: str) -> dict[str, Any]:
     for name in ("rightward_deg", "upward_deg"):
         if len(getattr(req, name)) != n:
             raise RecordingError(name, f"has {len(getattr(req, name))} values, times_s {n}")
+    for k, b in enumerate(req.blinks_s or ()):
+        if len(b) != 2:  # checked before the reshape below, which would fail on it (a 500)
+            raise RecordingError(f"blinks_s[{k}]", f"has {len(b)} values; each blink is [start, end] in seconds")
     blinks = np.array(req.blinks_s, dtype=float).reshape(-1, 2) if req.blinks_s else np.zeros((0, 2))
-    if blinks.size and not (np.asarray([len(b) for b in req.blinks_s]) == 2).all():
-        raise RecordingError("blinks_s", "each blink is [start, end] in seconds")
     t = np.asarray(req.times_s, dtype=float)
     rate = req.sample_rate_hz or (1.0 / float(np.median(np.diff(t))) if n > 1 and np.all(np.diff(t) > 0) else 1.0)
     rec = Recording(times_s=t - t[0], rightward_deg=np.array([nan if x is None else x for x in req.rightward_deg]),

@@ -47,6 +47,9 @@ def test_missing_samples_are_null_and_split_segments(client):
     (dict(BODY, filter={"window_ms": -1}), "filter.window_ms"),
     (dict(BODY, strategy="magic"), "strategy"),
     (dict(BODY, times_s=list(reversed(BODY["times_s"]))), "request"),
+    # A blink of one value was a 500 (the reshape to [start, end] pairs failed first): found by tools.fuzz.
+    (dict(BODY, blinks_s=[[999999999.0]]), "blinks_s[0]"),
+    (dict(BODY, blinks_s=[[0.01, 0.02], [0.0, 1.0, 2.0]]), "blinks_s[1]"),
 ])
 def test_bad_input_is_422_naming_the_field(client, body, field):
     r = client.post("/v1/recording", json=body)
