@@ -23,7 +23,7 @@ from websockets.sync.client import connect
 
 from benchmarks.costs import model_of
 
-from .conftest import start_live_server
+from .conftest import Healthz, start_live_server
 
 #: /healthz latency bound under attack in these tests, s: generous (the goal, 0.3 s, is measured by
 #: tools/load.py); the stalls of issue 21 were 1.5–13 s.
@@ -41,37 +41,6 @@ def server(tmp_path_factory):
     s.stop()
 
 
-class Healthz:
-    """Polls /healthz every 50 ms in a thread; ``worst`` is the slowest answer, ``times`` when each came."""
-
-    def __init__(self, url: str):
-        self.url, self.worst, self.times, self.failures = url, 0.0, [], 0
-        self._stop = threading.Event()
-        self._thread = threading.Thread(target=self._run, daemon=True)
-
-    def _run(self) -> None:
-        with httpx.Client(timeout=30) as c:
-            while not self._stop.is_set():
-                t0 = time.monotonic()
-                try:
-                    ok = c.get(self.url + "/healthz").status_code == 200
-                except httpx.HTTPError:
-                    ok = False
-                t1 = time.monotonic()
-                self.failures += not ok
-                self.worst = max(self.worst, t1 - t0)
-                self.times.append(t1)
-                self._stop.wait(0.05)
-
-    def __enter__(self) -> Healthz:
-        self._thread.start()
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self._stop.set()
-        self._thread.join(timeout=60)
-
-
 def _cpu(server) -> tuple[float, float]:
     """(CPU s of the server's main thread — its event loop —, CPU s of its child processes, living ones)."""
     p = psutil.Process(server.process.pid)
@@ -84,6 +53,52 @@ def _cpu(server) -> tuple[float, float]:
         except psutil.NoSuchProcess:
             pass
     return main.user_time + main.system_time, kids
+
+
+class CPUWatch:
+    """The CPU of the server's main thread and of its solver processes while the ``with`` block runs,
+    sampled every 50 ms per process, so that a solver process replaced after its job (its resident set
+    grew) still counts with what it had used by its last sample."""
+
+    def __init__(self, server):
+        self.proc, self.main, self.kids = psutil.Process(server.process.pid), 0.0, 0.0
+        self._first: dict[int, float] = {}
+        self._last: dict[int, float] = {}
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, daemon=True)
+
+    def _sample(self) -> None:
+        for c in self.proc.children(recursive=True):
+            try:
+                t = c.cpu_times()
+            except psutil.NoSuchProcess:
+                continue
+            self._first.setdefault(c.pid, t.user + t.system if not self._started else 0.0)
+            self._last[c.pid] = t.user + t.system
+
+    def _run(self) -> None:
+        while not self._stop.wait(0.05):
+            self._sample()
+
+    def __enter__(self) -> CPUWatch:
+        self._started = False
+        self._sample()
+        self._started = True
+        self._main0 = _cpu_main(self.proc)
+        self._thread.start()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self._stop.set()
+        self._thread.join(timeout=30)
+        self._sample()
+        self.main = _cpu_main(self.proc) - self._main0
+        self.kids = sum(self._last[p] - self._first.get(p, 0.0) for p in self._last)
+
+
+def _cpu_main(p: psutil.Process) -> float:
+    main = next(t for t in p.threads() if t.id == p.pid)
+    return main.user_time + main.system_time
 
 
 def _rss(server) -> int:
@@ -145,16 +160,23 @@ def test_parallel_recruitment_allocates_left_eye_do_not_stall_the_loop(server):
 @pytest.mark.parametrize("n, options", [(12, {"criterion": "min_max"}), (16, {"criterion": "linear"})])
 def test_inline_models_that_once_exploded_are_solved_off_the_loop(server, n, options):
     """Issue 21 measured 9.6 s (12 muscles, min_max) and 18 s / 1.4 GB (16, linear) by vertex
-    enumeration on the event loop. Beyond six muscles recruitment's LPs now go to HiGHS per row: the
-    request is answered, in a solver process, with /healthz served throughout; a stream block too big
-    for COST_BUDGET_S at that price is refused before it runs."""
+    enumeration on the event loop. Beyond six muscles recruitment's LPs now go to HiGHS per row
+    (a few ms): the single request is answered with /healthz served throughout; a batch of such rows
+    runs in a solver process (its CPU is the children's, not the loop's); a stream block too big for
+    COST_BUDGET_S at that price is refused before it runs, a single sample is answered."""
     body = {"torque": [0, 0, 300], "strategy": "recruitment", "options": options, "model": model_of(n)}
-    main0, kids0 = _cpu(server)
     with Healthz(server.url) as hz:
         (code, out, _), = _post_all(server, [("/v1/allocate", body)], 1)
-    main1, kids1 = _cpu(server)
     assert code == 200 and out["status"] in ("optimal", "unattainable"), out
-    assert kids1 - kids0 > main1 - main0
+    assert hz.failures == 0 and hz.worst < HEALTHZ_BOUND_S, hz.worst
+    rows = {"torques": [[0, 0, 300], [1, 0, 0], [0, 2, 1], [300, 100, -50]] * 40, "strategy": "recruitment",
+            "options": options, "model": model_of(n)}
+    main0, kids0 = _cpu(server)
+    with Healthz(server.url) as hz:
+        (code, many, _), = _post_all(server, [("/v1/allocate/batch", rows)], 1)
+    main1, kids1 = _cpu(server)
+    assert code == 200 and many["status"][0] == out["status"], many.get("status")
+    assert kids1 - kids0 > main1 - main0, (kids1 - kids0, main1 - main0)
     assert hz.failures == 0 and hz.worst < HEALTHZ_BOUND_S, hz.worst
     ws_url = server.url.replace("http://", "ws://") + "/v1/stream"
     with connect(ws_url, additional_headers=server.headers, open_timeout=30) as ws:
@@ -245,18 +267,63 @@ def test_big_batches_over_capacity_get_503_before_their_parse_and_memory_comes_b
 
 def test_a_solve_over_the_address_space_cap_is_a_clean_error(tmp_path):
     """An estimate that is wrong (here: the budget set far above the cap) ends in a 422 naming the cap,
-    and the server goes on serving, instead of an OOM kill."""
+    and the server goes on serving, instead of an OOM kill: a 100 000-row batch (its process died by
+    SIGILL — Rust's abort in the answer's serialisation — and was a 500 before) and a whole-horizon
+    sequence of 8 000 steps (~270 MiB for the sparse factorisation), each under a 64 MiB cap."""
+    import numpy as np
+
+    from ..allocator.temporal.sequences import pursuit
+
     s = start_live_server(tmp_path, SOLVER_MEMORY_LIMIT_BYTES=str(64 << 20), MEMORY_BUDGET_BYTES=str(1 << 40),
                           COST_BUDGET_S="3600")
+    Ts, gz, t = pursuit(1, N=8000)
+    bodies = [("/v1/allocate/batch", {"torques": np.random.default_rng(3).uniform(-2, 2, (100_000, 3)).round(6).tolist()}),
+              ("/v1/allocate/sequence", {"torques": Ts.tolist(), "gazes_deg": gz.tolist(), "times_s": t.tolist(),
+                                         "temporal": {"smoothing": 1.0, "rate_limit_N_per_s": 25.0,
+                                                      "activation_ms": "upat"}, "horizon": "whole"})]
     try:
         with httpx.Client(base_url=s.url, headers=s.headers, timeout=300) as c:
-            body = {"torques": [[0, 0, 300], [300, 100, -50]] * 5, "strategy": "recruitment",
-                    "options": {"criterion": "min_max"}, "model": model_of(10)}
-            r = c.post("/v1/allocate/batch", json=body)
-            assert r.status_code == 422, r.text
-            assert r.json()["error"] == "over_memory_limit" and "SOLVER_MEMORY_LIMIT_BYTES" in r.json()["message"]
-            ok = c.post("/v1/allocate/batch", json={"torques": [T] * 2000})
-            assert ok.status_code == 200 and c.get("/healthz").status_code == 200
+            for path, body in bodies:
+                r = c.post(path, json=body)
+                assert r.status_code == 422, (path, r.text[:300])
+                assert r.json()["error"] == "over_memory_limit" and "SOLVER_MEMORY_LIMIT_BYTES" in r.json()["message"]
+                ok = c.post("/v1/allocate/batch", json={"torques": [T] * 2000})
+                assert ok.status_code == 200 and c.get("/healthz").status_code == 200
     finally:
         assert s.stop() == 0
     assert "Traceback" not in s.log()
+
+
+def _whole_sequence(n):
+    from ..allocator.temporal.sequences import saccade
+
+    Ts, gz, t = saccade(2, N=n)
+    return {"torques": Ts.tolist(), "gazes_deg": gz.tolist(), "times_s": t.tolist(), "horizon": "whole",
+            "temporal": {"smoothing": 1.0, "rate_limit_N_per_s": 25.0, "activation_ms": "upat"}}
+
+
+def _recording(n):
+    import numpy as np
+
+    from service import examples
+
+    t = np.arange(n) * 1e-3
+    return dict(examples.RECORDING["saccade"]["value"], times_s=t.tolist(),
+                rightward_deg=(10 * np.sin(2 * np.pi * 2 * t)).round(4).tolist(),
+                upward_deg=(5 * np.cos(2 * np.pi * 1.3 * t)).round(4).tolist())
+
+
+@pytest.mark.parametrize("path, make, n", [("/v1/allocate/sequence", _whole_sequence, 600),
+                                           ("/v1/recording", _recording, 20_000)])
+def test_the_merged_endpoints_solve_off_the_loop(server, path, make, n):
+    """POST /v1/allocate/sequence with the whole horizon (one sparse QP over every step) and a
+    20 000-sample POST /v1/recording: priced, solved in a solver process, /healthz served meanwhile;
+    the same request at ten times the size is refused by the cost gate before it runs."""
+    with Healthz(server.url) as hz, CPUWatch(server) as cpu:
+        (code, out, _), = _post_all(server, [(path, make(n))], 1)
+    assert code == 200, out
+    assert cpu.kids > cpu.main, (cpu.kids, cpu.main)
+    assert hz.failures == 0 and hz.worst < HEALTHZ_BOUND_S, hz.worst
+    (code, out, _), = _post_all(server, [(path, make(10 * n if path.endswith("sequence") else n) | (
+        {} if path.endswith("sequence") else {"strategy": "pseudo_inverse"}))], 1)
+    assert code == 422 and out["error"] == "over_cost_budget", out
