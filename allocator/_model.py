@@ -18,19 +18,21 @@ import numpy as np
 
 from ._errors import ModelError, UnknownMuscleError
 from ._gaze import gaze_rotations
-from ._geometry import MusclePaths, muscle_paths
-from ._wrap_opensim import opensim_sphere_paths
+from ._geometry import MusclePaths
 from ._joint import EyeJoint
 from ._osim import osim_model_data
+from ._wraps import WRAP_GEOMETRIES, WrapGeometry, get_wrap
 
 __all__ = ["EyeModel", "HUMAN_MUSCLES", "WRAPS", "bundled_models"]
 
 #: The six human extraocular muscles, in the default data-file order.
 HUMAN_MUSCLES = ("LR", "MR", "SR", "IR", "SO", "IO")
-#: Wrap-sphere choices: each muscle's own virtual globe through its insertion (SEE++), the globe, or
-#: OpenSim ``WrapSphere`` semantics on each muscle's own sphere (``wrap_centre_mm``/``wrap_radius_mm``;
-#: the insertion may lie off it; :mod:`allocator._wrap_opensim`).
-WRAPS = ("virtual_globe", "globe", "opensim_sphere")
+#: The built-in wrap-sphere choices, the names of :data:`allocator._wraps.WRAP_GEOMETRIES` at import:
+#: each muscle's own virtual globe through its insertion (SEE++), the globe, or OpenSim ``WrapSphere``
+#: semantics on each muscle's own sphere (``wrap_centre_mm``/``wrap_radius_mm``; the insertion may lie
+#: off it; :mod:`allocator._wrap_opensim`). Validation reads the live registry, so a wrap registered
+#: later (:func:`allocator._wraps.register_wrap`) is accepted and listed in the errors' choices.
+WRAPS = tuple(WRAP_GEOMETRIES)
 _EYES = ("right", "left")
 _TOP_KEYS = {"schema", "name", "title", "eye", "frame", "units", "globe", "sources", "muscles", "muscle_set", "wrap", "joint"}
 _REQUIRED_TOP = ("name", "globe", "muscles")
@@ -161,8 +163,8 @@ class EyeModel:
             raise ModelError("model", f"unknown model {name!r}", choices=names)
         if eye not in _EYES:
             raise ModelError("eye", f"unknown eye {eye!r}", choices=_EYES)
-        if wrap is not None and wrap not in WRAPS:
-            raise ModelError("wrap", f"unknown wrap {wrap!r}", choices=WRAPS)
+        if wrap is not None:
+            get_wrap(wrap)
         return _bundled(name, eye, wrap)
 
     @classmethod
@@ -171,8 +173,7 @@ class EyeModel:
         """Read an OpenSim 3.x or 4.x model file (see :func:`allocator.opensim.read_osim`): the six muscles
         of ``eye`` (UPAT names such as ``r_Lateral_Rectus`` by default; ``muscle_names`` maps our names
         ``LR, MR, SR, IR, SO, IO`` to the file's), in the head frame of docs/model-and-frame.md, mm."""
-        if wrap not in WRAPS:  # before reading the file: the cheaper error first
-            raise ModelError("wrap", f"unknown wrap {wrap!r}", choices=WRAPS)
+        get_wrap(wrap)  # before reading the file: the cheaper error first
         return cls.from_dict(osim_model_data(path, eye, muscle_names=muscle_names, wrap=wrap))
 
     @classmethod
@@ -205,8 +206,7 @@ class EyeModel:
         if eye not in _EYES:
             raise ModelError("eye", f"unknown eye {eye!r}", choices=_EYES)
         wrap = data.get("wrap", "virtual_globe")
-        if wrap not in WRAPS:
-            raise ModelError("wrap", f"unknown wrap {wrap!r}", choices=WRAPS)
+        geometry = get_wrap(wrap)
         muscle_set = data.get("muscle_set", "human")
         if muscle_set not in ("human", "custom"):
             raise ModelError("muscle_set", f"unknown muscle set {muscle_set!r}", choices=("human", "custom"))
@@ -251,11 +251,10 @@ class EyeModel:
             for key in ("optimal_fiber_length_mm", "tendon_slack_length_mm", "rest_length_mm", "wrap_radius_mm"):
                 row[key] = _positive(f"{where}.{key}", m[key]) if key in m else None
             row["wrap_centre_mm"] = _vec3(f"{where}.wrap_centre_mm", m["wrap_centre_mm"]) if "wrap_centre_mm" in m else None
-            if wrap == "opensim_sphere":
-                for key in ("wrap_centre_mm", "wrap_radius_mm"):
-                    if row[key] is None:
-                        raise ModelError(f"{where}.{key}", "is required with wrap 'opensim_sphere'")
-            _check_points(where, row, radius, wrap)
+            for key in geometry.required_muscle_keys:
+                if m.get(key) is None:
+                    raise ModelError(f"{where}.{key}", f"is required with wrap {wrap!r}")
+            _check_points(where, row, radius, geometry)
             rows.append(row)
 
         if muscle_set == "human":
@@ -360,9 +359,8 @@ class EyeModel:
         return EyeModel.from_dict(d)
 
     def with_wrap(self, wrap: str) -> EyeModel:
-        """The same model with another wrap sphere (see :data:`WRAPS`)."""
-        if wrap not in WRAPS:
-            raise ModelError("wrap", f"unknown wrap {wrap!r}", choices=WRAPS)
+        """The same model with another wrap sphere (a name of :data:`allocator._wraps.WRAP_GEOMETRIES`)."""
+        get_wrap(wrap)
         d = copy.deepcopy(self.to_dict())
         d["wrap"] = wrap
         return EyeModel.from_dict(d)
@@ -373,20 +371,21 @@ class EyeModel:
         return len(self.muscles)
 
     @property
+    def wrap_geometry(self) -> type[WrapGeometry]:
+        """The registered class of :attr:`wrap` (:mod:`allocator._wraps`): its sphere, paths and G."""
+        return get_wrap(self.wrap)
+
+    @property
     def wrap_radius(self) -> np.ndarray:
-        """Radius (n,) of each muscle's wrap sphere, mm."""
-        if self.wrap == "globe":
-            return np.full(self.n_muscles, self.globe_radius_mm)
-        if self.wrap == "opensim_sphere":
-            return np.asarray(self.wrap_sphere_radius)
-        return np.linalg.norm(self.insertion, axis=1)
+        """Radius (n,) of each muscle's wrap sphere, mm (:meth:`WrapGeometry.sphere` of :attr:`wrap`)."""
+        return self.wrap_geometry.sphere(self.insertion, self.globe_radius_mm, self.wrap_centre,
+                                         self.wrap_sphere_radius)[1]
 
     @property
     def wrap_insertion(self) -> np.ndarray:
-        """Insertions (n, 3) on their wrap spheres (projected radially onto the globe for ``wrap='globe'``)."""
-        if self.wrap == "globe":
-            return self.insertion * (self.globe_radius_mm / np.linalg.norm(self.insertion, axis=1))[:, None]
-        return np.asarray(self.insertion)
+        """Insertions (n, 3) the paths use, mm (:meth:`WrapGeometry.path_insertion`: on their wrap spheres,
+        projected radially onto the globe for ``wrap='globe'``)."""
+        return self.wrap_geometry.path_insertion(self.insertion, self.globe_radius_mm)
 
     @property
     def inertia_kg_mm2(self) -> float:
@@ -429,11 +428,8 @@ class EyeModel:
         return self.paths_at(rot)
 
     def paths_at(self, rotations: np.ndarray) -> MusclePaths:
-        """Muscle paths for globe rotation matrices (N, 3, 3)."""
-        if self.wrap == "opensim_sphere":
-            return opensim_sphere_paths(rotations, self.origin, self.insertion, self.pulley, self.wrap_centre,
-                                        self.wrap_sphere_radius)
-        return muscle_paths(rotations, self.origin, self.wrap_insertion, self.pulley, self.wrap_radius)
+        """Muscle paths for globe rotation matrices (N, 3, 3): :meth:`WrapGeometry.paths` of :attr:`wrap`."""
+        return self.wrap_geometry.paths(self, rotations)
 
     def moment_matrix(self, gaze: Any = None) -> np.ndarray:
         """G(gaze): shape (3, n) for one gaze, (N, 3, n) for a sequence/array of N gazes.
@@ -447,8 +443,8 @@ class EyeModel:
         return g if batched else g[0]
 
     def moment_matrix_at(self, rotations: np.ndarray) -> np.ndarray:
-        """G for rotation matrices (N, 3, 3) → (N, 3, n)."""
-        return self.paths_at(rotations).moment_matrix(self.lam)
+        """G for rotation matrices (N, 3, 3) → (N, 3, n): :meth:`WrapGeometry.moment_matrix` of :attr:`wrap`."""
+        return self.wrap_geometry.moment_matrix(self, rotations)
 
     def path_lengths(self, gaze: Any = None) -> np.ndarray:
         """Path lengths origin → pulley → tangent point → arc → insertion, mm: (n,) or (N, n)."""
@@ -479,15 +475,13 @@ def _bundled(name: str, eye: str, wrap: str) -> EyeModel:
     return m.mirrored() if eye != m.eye else m
 
 
-def _check_points(where: str, row: dict[str, Any], radius: float, wrap: str) -> None:
+def _check_points(where: str, row: dict[str, Any], radius: float, geometry: type[WrapGeometry]) -> None:
     o, i, p = row["origin"], row["insertion"], row["pulley"]
     ilen = float(np.linalg.norm(i))
     if ilen < radius - 0.01:
         raise ModelError(f"{where}.insertion_mm", f"lies inside the globe (|I| = {ilen:.3f} mm < radius {radius} mm)")
-    r_wrap = radius if wrap == "globe" else ilen
-    centre = np.zeros(3)
-    if wrap == "opensim_sphere":
-        r_wrap, centre = row["wrap_radius_mm"], row["wrap_centre_mm"]
+    centre, r = geometry.sphere(i, radius, row["wrap_centre_mm"], row["wrap_radius_mm"])
+    centre, r_wrap = np.asarray(centre, dtype=float), float(r)
     for key, pt in (("pulley_mm" if row["has_pulley"] else "origin_mm", p), ("origin_mm", o)):
         dist = float(np.linalg.norm(pt - centre))
         if dist <= r_wrap:

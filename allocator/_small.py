@@ -14,7 +14,8 @@ muscles:
 
 One code path of truth: whenever a row leaves the easy case — the strategy declines it (an
 unattainable torque, a singular piece, constraint rows, another backend…), the gaze is a rotation
-vector, the model's wrap mode has no formulas here — the function returns ``None`` and the caller
+vector, the model's wrap mode has no formulas here (its registered class, :mod:`._wraps`, says
+``small_path = False``) — the function returns ``None`` and the caller
 runs the batched engine, which treats that row exactly as it would in a batch.
 ``tests/allocator/test_small_path.py`` checks that both paths agree (forces to 1e-12 N, status,
 every diagnostic) on seeded hard sets, ``tests/allocator/test_result_paths.py`` every field for every
@@ -39,10 +40,6 @@ from .formulations._one_row import FastRequest
 from .formulations._results import row_result
 
 __all__ = ["allocate_one", "solve_one", "parse_torque", "parse_gaze"]
-
-#: Wrap modes whose G this module computes (those of :func:`._geometry.muscle_paths`); a model with
-#: another (``opensim_sphere``, :mod:`.._wrap_opensim`) always goes through the batched engine.
-SMALL_WRAPS = ("virtual_globe", "globe")
 
 
 class _Geometry:
@@ -160,8 +157,8 @@ def solve_one(strategy: Strategy, scalars: dict[str, Any], model: EyeModel, T: t
               gaze: dict[str, Any] | None) -> tuple[FastRequest, FastAnswer, float] | None:
     """One request through the strategy's fast path: (request, answer, elapsed s), or None when
     the batched engine must answer it. ``gaze``: :func:`parse_gaze`'s canonical form."""
-    if model.wrap not in SMALL_WRAPS or not strategy.has_fast_path():
-        return None  # G's formulas here are those of muscle_paths, not of other wrap modes
+    if not model.wrap_geometry.small_path or not strategy.has_fast_path():
+        return None  # G's formulas here are the centred sphere's (WrapGeometry.small_path), not other wraps'
     geo = _geometry(model)
     R = _rotation(gaze, geo.left)
     if R is None:

@@ -18,7 +18,7 @@ from typing import Annotated, Literal
 from pydantic import Field, field_validator
 
 from allocator import bundled_models
-from allocator.model import WRAPS
+from allocator.model import WRAPS, get_wrap
 
 from .common import FRAME, Eye, ModelName, RequestModel, finite, tagged_union
 
@@ -90,8 +90,9 @@ class InlineEyeModel(RequestModel):
         None, max_length=16, description="Units note of the file schema (accepted and ignored)."
     )
     eye: Eye = Field("right", description="Eye the points describe; a request's `eye` for the other eye mirrors them.")
-    # Inline muscles carry no OpenSim wrap spheres (wrap_centre_mm/wrap_radius_mm), so opensim_sphere is not offered.
-    wrap: Literal[tuple(w for w in WRAPS if w != "opensim_sphere")] = Field(  # type: ignore[valid-type]
+    # Inline muscles carry no per-muscle wrap keys (wrap_centre_mm/wrap_radius_mm), so only the built-in wraps
+    # that require none are offered (opensim_sphere requires both).
+    wrap: Literal[tuple(w for w in WRAPS if not get_wrap(w).required_muscle_keys)] = Field(  # type: ignore[valid-type]
         "virtual_globe", description="Wrap sphere: virtual_globe (each muscle's own, SEE++) or globe."
     )
     muscle_set: Literal["human", "custom"] = Field(
