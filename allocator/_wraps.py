@@ -108,7 +108,10 @@ class _CentredSphere(WrapGeometry):
 
     @classmethod
     def paths(cls, model, rotations):
-        return muscle_paths(rotations, model.origin, model.wrap_insertion, model.pulley, model.wrap_radius)
+        # The same points as EyeModel.wrap_insertion / wrap_radius, without their registry look-ups.
+        ins, r_globe = model.insertion, model.globe_radius_mm
+        return muscle_paths(rotations, model.origin, cls.path_insertion(ins, r_globe), model.pulley,
+                            cls._radius(ins, r_globe))
 
 
 class VirtualGlobe(_CentredSphere):
@@ -194,10 +197,10 @@ def unregister_wrap(name: str) -> type[WrapGeometry]:
 
 def get_wrap(name: Any) -> type[WrapGeometry]:
     """The class registered as ``name``; :class:`ModelError` on field ``wrap`` listing the choices otherwise."""
-    cls = WRAP_GEOMETRIES.get(name) if isinstance(name, str) else None
-    if cls is None:
-        raise ModelError("wrap", f"unknown wrap {name!r}", choices=tuple(WRAP_GEOMETRIES))
-    return cls
+    try:
+        return WRAP_GEOMETRIES[name]
+    except (KeyError, TypeError):  # TypeError: an unhashable value
+        raise ModelError("wrap", f"unknown wrap {name!r}", choices=tuple(WRAP_GEOMETRIES)) from None
 
 
 for _cls in (VirtualGlobe, Globe, OpenSimSphere):
