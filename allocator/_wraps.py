@@ -183,7 +183,7 @@ def register_wrap(cls: type[WrapGeometry], *, replace: bool = False) -> type[Wra
     if not isinstance(keys, tuple) or not all(isinstance(k, str) for k in keys):
         raise ValueError(f"register_wrap: {cls.__name__}.required_muscle_keys must be a tuple of strings")
     if not isinstance(cls.small_path, bool):
-        raise ValueError(f"register_wrap: {cls.__name__}.small_path must be a bool")
+        raise TypeError(f"register_wrap: {cls.__name__}.small_path must be a bool")
     WRAP_GEOMETRIES[name] = cls
     return cls
 

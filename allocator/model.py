@@ -9,14 +9,21 @@ holds every wrap mode a model may name. Units: mm, N; head frame of docs/model-a
 from ._api import resolve_model
 from ._bounds import UPPER_DEFAULT_DOC, default_upper, upper_bounds, upper_source
 from ._model import HUMAN_MUSCLES, WRAPS, EyeModel, bundled_models
-from ._wraps import WRAP_GEOMETRIES, WrapGeometry, WrapPaths, get_wrap, register_wrap, unregister_wrap
+from ._wraps import (
+    WRAP_GEOMETRIES,
+    WrapGeometry,
+    WrapPaths,
+    get_wrap,
+    register_wrap,
+    unregister_wrap,
+)
 
 __all__ = [
-    "EyeModel",
     "HUMAN_MUSCLES",
     "UPPER_DEFAULT_DOC",
     "WRAPS",
     "WRAP_GEOMETRIES",
+    "EyeModel",
     "WrapGeometry",
     "WrapPaths",
     "bundled_models",
@@ -24,7 +31,7 @@ __all__ = [
     "get_wrap",
     "register_wrap",
     "resolve_model",
+    "unregister_wrap",
     "upper_bounds",
     "upper_source",
-    "unregister_wrap",
 ]

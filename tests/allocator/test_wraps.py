@@ -6,10 +6,16 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from allocator import EyeModel, ModelError, allocate, allocate_batch
-from allocator import _small, _wraps
+from allocator import EyeModel, ModelError, _small, _wraps, allocate, allocate_batch
 from allocator.geometry import gaze_rotations
-from allocator.model import WRAP_GEOMETRIES, WRAPS, WrapGeometry, get_wrap, register_wrap, unregister_wrap
+from allocator.model import (
+    WRAP_GEOMETRIES,
+    WRAPS,
+    WrapGeometry,
+    get_wrap,
+    register_wrap,
+    unregister_wrap,
+)
 
 
 class _StraightPaths:
