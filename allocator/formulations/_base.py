@@ -91,6 +91,12 @@ class Strategy:
     #: :meth:`solve` takes ``resolved["lower"]``/``resolved["upper"]`` of shape (N, n), one box per
     #: row (then :meth:`run_in_boxes` answers in one batch). Declared by the strategy; False by default.
     row_boxes: ClassVar[bool] = False
+    #: How :func:`allocator.temporal.allocate_sequence` runs this strategy along a time series:
+    #: ``"qp"`` — its weighted QP (weights W, bounds) with the previous-solution penalty ρ and the
+    #: rate/activation box of each step (smoothing, rate limits, activation dynamics, both horizons,
+    #: streams); ``"hysteresis"`` — each step's answer keeps the previous step's set while it still
+    #: produces the torque (no other temporal option); None — not offered. Declared by the strategy.
+    sequence: ClassVar[str | None] = None
 
     def __init__(self, **options: Any):
         specs = {s.name: s for s in self.options_spec}

@@ -51,6 +51,7 @@ MILP_ROW_S = 7e-2
 class MinActivation(Strategy):
     name = "min_activation"
     box_optimal = True  # fewest muscles within lower ≤ F ≤ upper, then the least effort: box-only conditions
+    sequence = "hysteresis"  # keep the previous minimal set while it still produces the torque
     description = (
         "Fewest active muscles that produce T within the bounds (exact: enumeration or MILP); "
         "ties broken by least Σ wᵢFᵢ²; unattainable T gets the least residual first."

@@ -81,6 +81,7 @@ class NonnegativeQP(Strategy):
     name = "nonnegative_qp"
     box_optimal = True  # the lexicographic bounded QP over lower ≤ F ≤ upper
     row_boxes = True  # the engine's BoundedQP takes (N, n) bounds (solve_qp_rows)
+    sequence = "qp"  # the temporal problem is this QP plus ρ‖F − Fₜ₋₁‖²_W and each step's box
     description = (
         "Minimum effort Σ wᵢFᵢ² with G F = T and lower ≤ F ≤ upper; unattainable torques get the least "
         "torque error first, then the least effort (status 'unattainable')."

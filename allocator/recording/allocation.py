@@ -8,7 +8,7 @@ at each segment, from the static answer of its first sample).
 
 **Temporal** (``temporal`` a :class:`TemporalRequest`): the segment as one sequence of
 :func:`allocator.allocate_sequence` (issue 22: smoothing ρ, force-rate limits, activation dynamics,
-causal or whole horizon; the strategies it takes, :data:`allocator.temporal.SEQUENCE_STRATEGIES`),
+causal or whole horizon; the strategies it takes, :func:`allocator.temporal.sequence_strategies`),
 with the segment's own sample times.
 
 **Physiology bounds**, as :func:`allocator.dynamics.allocation.allocate_at` defines them (length-scaled

@@ -15,7 +15,7 @@ sparse QP over every step, :mod:`._whole`). ``min_activation`` takes hysteresis 
 from ._box import LIMIT_CODES, LIMITS
 from ._cost import sequence_cost
 from ._plot import plot_force_histories
-from ._sequence import SEQUENCE_STRATEGIES, SequenceResult, SequenceState, allocate_sequence, start_sequence
+from ._sequence import SequenceResult, SequenceState, allocate_sequence, sequence_strategies, start_sequence
 from ._settings import ACTIVATION_PRESETS, HORIZONS, SMOOTHING_MAX, TemporalSettings, parse_activation, parse_settings
 from ._whole import WHOLE_BACKENDS, WHOLE_MAX_STEPS
 
@@ -24,7 +24,7 @@ __all__ = [
     "start_sequence",
     "SequenceResult",
     "SequenceState",
-    "SEQUENCE_STRATEGIES",
+    "sequence_strategies",
     "LIMITS",
     "LIMIT_CODES",
     "HORIZONS",

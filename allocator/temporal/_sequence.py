@@ -16,6 +16,7 @@ from .._model import EyeModel
 from .._options import per_muscle
 from .._problem import AllocationProblem, build_problem
 from .._result import BatchResult
+from ..formulations import DEFAULT_STRATEGY, STRATEGIES
 from ..formulations._base import RawSolution, finalise
 from ._box import LIMIT_CODES, LIMITS, limit_codes
 from ._causal import CausalProblem, run_causal
@@ -23,11 +24,23 @@ from ._hysteresis import hysteresis
 from ._settings import HORIZONS, TemporalSettings, parse_settings, parse_steps
 from ._whole import WHOLE_BACKENDS, solve_whole
 
-__all__ = ["allocate_sequence", "SequenceResult", "SEQUENCE_STRATEGIES", "SequenceState", "start_sequence"]
+__all__ = ["allocate_sequence", "SequenceResult", "sequence_strategies", "SequenceState", "start_sequence"]
 
-#: Strategies a sequence takes: the bounded QP with every temporal option, and ``min_activation``
-#: with hysteresis on its minimal sets (its forces are not a QP's, so smoothing and limits do not apply).
-SEQUENCE_STRATEGIES = ("nonnegative_qp", "min_activation")
+
+def sequence_strategies(kind: str | None = None) -> tuple[str, ...]:
+    """The registered strategies a sequence takes (each declares how: :attr:`Strategy.sequence`,
+    ``"qp"`` with every temporal option, ``"hysteresis"`` on its minimal sets, whose forces are not a
+    QP's, so smoothing and limits do not apply); with ``kind``, those of that kind only."""
+    return tuple(name for name, cls in STRATEGIES.items()
+                 if cls.sequence is not None and (kind is None or cls.sequence == kind))
+
+
+def _kind(strategy: Any, where: str) -> str:
+    cls = STRATEGIES.get(strategy) if isinstance(strategy, str) else None
+    if cls is None or cls.sequence is None:
+        raise UnknownStrategyError("strategy", f"{where} does not take strategy {strategy!r}",
+                                   choices=sequence_strategies())
+    return cls.sequence
 
 
 @dataclass(frozen=True, eq=False)
@@ -140,15 +153,16 @@ class SequenceState:
         return c
 
 
-def start_sequence(*, strategy: str = "nonnegative_qp", model: EyeModel | str | None = None, eye: str | None = None,
+def start_sequence(*, strategy: str = DEFAULT_STRATEGY, model: EyeModel | str | None = None, eye: str | None = None,
                    smoothing: Any = 0.0, rate_limit_N_per_s: Any = None, activation_ms: Any = None,
                    **strategy_options: Any) -> SequenceState:
     """A causal sequence to continue call after call (:func:`allocate_sequence` with ``state=``);
     checked here so that a stream rejects a bad configuration before its first sample."""
     m = resolve_model(model, eye)
-    if strategy != "nonnegative_qp":
-        raise UnknownStrategyError("strategy", f"a continued (streamed) sequence takes nonnegative_qp, got {strategy!r}",
-                                   choices=("nonnegative_qp",))
+    if STRATEGIES.get(strategy) is None or STRATEGIES[strategy].sequence != "qp":
+        qp = sequence_strategies("qp")
+        raise UnknownStrategyError("strategy", f"a continued (streamed) sequence takes {', '.join(qp)}, got {strategy!r}",
+                                   choices=qp)
     _resolved(strategy, strategy_options, m)
     s = parse_settings(m, smoothing=smoothing, rate_limit_N_per_s=rate_limit_N_per_s, activation_ms=activation_ms)
     return SequenceState(m, strategy, strategy_options, s)
@@ -160,7 +174,7 @@ def allocate_sequence(
     gazes: Any = None,
     times_s: Any = None,
     dt_s: Any = None,
-    strategy: str = "nonnegative_qp",
+    strategy: str = DEFAULT_STRATEGY,
     model: EyeModel | str | None = None,
     eye: str | None = None,
     smoothing: Any = 0.0,
@@ -193,9 +207,7 @@ def allocate_sequence(
         m, strategy, strategy_options, settings = state.model, state.strategy, state.options, state.settings
     else:
         m = resolve_model(model, eye)
-        if strategy not in SEQUENCE_STRATEGIES:
-            raise UnknownStrategyError("strategy", f"allocate_sequence does not take strategy {strategy!r}",
-                                       choices=SEQUENCE_STRATEGIES)
+        _kind(strategy, "allocate_sequence")
         settings = parse_settings(m, smoothing=smoothing, rate_limit_N_per_s=rate_limit_N_per_s,
                                   activation_ms=activation_ms)
     if horizon not in HORIZONS:
@@ -207,10 +219,11 @@ def allocate_sequence(
     N, n = problem.torques.shape[0], m.n_muscles
     prev_t = state.time_s if state is not None else None
     times, dt = parse_steps(N, times_s, dt_s, settings.limited, prev_t)
-    if strategy == "min_activation":
+    if _kind(strategy, "allocate_sequence") == "hysteresis":
         if not settings.stateless:
-            raise OptionError("smoothing", "min_activation takes hysteresis only: smoothing, rate_limit_N_per_s and "
-                                           "activation_ms apply to nonnegative_qp", choices=("nonnegative_qp",))
+            qp = sequence_strategies("qp")
+            raise OptionError("smoothing", f"{strategy} takes hysteresis only: smoothing, rate_limit_N_per_s and "
+                                           f"activation_ms apply to {', '.join(qp)}", choices=qp)
         if initial is not None:
             raise OptionError("initial", "min_activation's hysteresis starts from the first sample's minimal set")
         raw, switched = hysteresis(strat, problem, resolved)

@@ -18,7 +18,6 @@ from typing import Any, Literal
 from pydantic import Field, create_model
 
 from allocator.formulations import DEFAULT_STRATEGY, STRATEGIES, Strategy
-from allocator.temporal import SEQUENCE_STRATEGIES
 
 from .allocate import AllocateFields
 from .batch import BatchFields
@@ -93,8 +92,8 @@ def _build(classes: tuple[type[Strategy], ...]) -> RequestSchemas:
     hold, _ = strategy_union(HoldFields, "Hold", classes, default, "Hold a gaze")
     recording, _ = strategy_union(RecordingFields, "Recording", classes, default, "Process a tracker recording")
     entry, members = strategy_union(CompareEntryFields, "Entry", classes, None, "One compare entry")
-    seq_classes = tuple(c for c in classes if c.name in SEQUENCE_STRATEGIES)
-    sequence = strategy_union(SequenceFields, "Sequence", seq_classes, default if default in SEQUENCE_STRATEGIES
+    seq_classes = tuple(c for c in classes if c.sequence is not None)  # each strategy declares it
+    sequence = strategy_union(SequenceFields, "Sequence", seq_classes, default if any(c.name == default for c in seq_classes)
                               else None, "Allocate a time series of torques")[0] if seq_classes else None
     every: Callable[[], list[Any]] = lambda: [m(strategy=n) for n, m in members.items()]  # noqa: E731
     compare = generated(create_model(

@@ -152,8 +152,10 @@ def test_every_union_of_objects_is_discriminated_or_exclusive(doc):
 def test_strategy_unions_name_every_strategy(doc, client):
     """Each union over ``strategy`` names every strategy its endpoint serves: all of them, except
     /v1/allocate/sequence (and the stream's temporal sessions), which serve the strategies with a
-    temporal form (allocator.temporal.SEQUENCE_STRATEGIES)."""
-    from allocator.temporal import SEQUENCE_STRATEGIES
+    temporal form (allocator.temporal.sequence_strategies())."""
+    from allocator.temporal import sequence_strategies
+
+    SEQUENCE_STRATEGIES = sequence_strategies()
 
     names = {s["name"] for s in client.get("/v1/strategies").json()["strategies"]}
     unions = [s for _w, s in _schemas(doc) if s.get("discriminator", {}).get("propertyName") == "strategy"]

@@ -226,3 +226,37 @@ def test_whole_horizon_phase1_falls_back_to_the_ordinary_tolerances(monkeypatch)
     F, _ = ref.whole(G, T * 3, s.initial, s.dt_s, np.ones(6), np.zeros(6), np.full(6, 1.471), 1.0, np.full(6, 20.0))
     # the ordinary gap: τ* to the square root of its accuracy
     np.testing.assert_allclose(s.batch.produced_torque, np.einsum("kij,kj->ki", G, F), atol=1e-2)
+
+
+def test_a_plug_in_strategy_is_sequenced_by_its_own_declaration():
+    """allocate_sequence asks the strategy how it runs along a series (Strategy.sequence) instead of
+    naming strategies: a registered copy of min_activation under another name gets its hysteresis, and
+    a strategy that declares nothing is refused with the declared ones as choices."""
+    from allocator.formulations import STRATEGIES, register_strategy, unregister_strategy
+    from allocator.temporal import sequence_strategies
+
+    class Sticky(STRATEGIES["min_activation"]):
+        name = "sticky_min_activation"
+
+    class Plain(STRATEGIES["min_activation"]):
+        name = "plain_min_activation"
+        sequence = None
+
+    register_strategy(Sticky)
+    register_strategy(Plain)
+    try:
+        assert "sticky_min_activation" in sequence_strategies("hysteresis")
+        assert "plain_min_activation" not in sequence_strategies()
+        T, gz, _ = pursuit(9, N=40)
+        a = allocate_sequence(T, gazes=gz, strategy="sticky_min_activation")
+        b = allocate_sequence(T, gazes=gz, strategy="min_activation")
+        np.testing.assert_array_equal(a.forces, b.forces)
+        assert a.switches == b.switches
+        with pytest.raises(al.UnknownStrategyError) as e:
+            allocate_sequence(T, gazes=gz, strategy="plain_min_activation")
+        assert set(e.value.choices) == set(sequence_strategies())
+        with pytest.raises(al.UnknownStrategyError):
+            start_sequence(strategy="sticky_min_activation")  # a stream continues a QP only
+    finally:
+        unregister_strategy("sticky_min_activation")
+        unregister_strategy("plain_min_activation")
