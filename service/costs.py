@@ -95,15 +95,35 @@ def strategy_cost(name: Any, options: Any, rows: int, muscles: int) -> tuple[flo
     if cls is None:
         c = Strategy.cost(Strategy.__new__(Strategy), rows, muscles)  # the base's default reads no option
         return float(c.cpu_s), int(c.peak_bytes)
-    try:
-        strategy = cls(**(options if isinstance(options, dict) else {}))
-    except (AllocatorError, TypeError, ValueError):
-        strategy = cls()
+    strategy = _priced(cls, options if isinstance(options, dict) else {})
     try:
         c = strategy.cost(rows, muscles)
     except (AllocatorError, TypeError, ValueError):
         c = cls().cost(rows, muscles)
     return float(c.cpu_s), int(c.peak_bytes)
+
+
+def _priced(cls: type[Strategy], options: dict[str, Any]) -> Strategy:
+    """The strategy to price: with ``options`` when it takes them, else with those of them it takes
+    one by one (an unknown or invalid option must not hide a costly valid one, such as a method: the
+    request is then refused for its cost before validation names the bad option), else its defaults."""
+    try:
+        return cls(**options)
+    except (AllocatorError, TypeError, ValueError):
+        pass
+    specs = {spec.name: spec for spec in cls.options_spec}
+    kept = {}
+    for k, v in options.items():
+        if k in specs:
+            try:
+                specs[k].check(f"options.{k}", v)
+            except (AllocatorError, TypeError, ValueError):
+                continue
+            kept[k] = v
+    try:
+        return cls(**kept)
+    except (AllocatorError, TypeError, ValueError):
+        return cls()
 
 
 def estimate(kind: str, body: Any, *, batch_limit: int, budget_s: float, memory_budget_bytes: int | None = None,

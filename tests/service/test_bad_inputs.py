@@ -211,7 +211,7 @@ CASES: list[Bad] = [
       "COST_BUDGET_S"),
     J("min_activation_on_a_big_custom_model_over_budget", A, {"torque": T, "strategy": "min_activation",
                                                               "model": _big_model(16)}, 422, "over_cost_budget",
-      "body", "16-muscle", "another method or strategy"),
+      "body", "16-muscle", "another method, criterion or strategy"),
     J("invalid_body_over_budget_is_refused_first", B, {"torques": [T] * 40, "strategy": "min_activation",
                                                        "options": {"method": "milp", "colour": 1}}, 422,
       "over_cost_budget", "body", "COST_BUDGET_S"),

@@ -16,6 +16,7 @@ import threading
 import time
 from concurrent.futures import ThreadPoolExecutor
 
+import numpy as np
 import httpx
 import psutil
 import pytest
@@ -132,14 +133,14 @@ def _check_errors(results):
 
 def test_compare_with_eight_high_exponent_recruitment_entries_runs_in_a_solver_process(server):
     entries = [{"strategy": "recruitment", "options": {"p": 10 - k / 100}} for k in range(8)]
-    body = {"torques": [[0, 0, 3], [1, 0, 0], [0, 2, 0]], "strategies": entries}
-    main0, kids0 = _cpu(server)
-    with Healthz(server.url) as hz:
+    # 16 torques (the most a compare takes), about 2 CPU s in all: far more than the loop's JSON work.
+    torques = (np.random.default_rng(21).normal(size=(16, 3)) * 5).round(3).tolist()
+    body = {"torques": torques, "strategies": entries}
+    with Healthz(server.url) as hz, CPUWatch(server) as cpu:
         results = _post_all(server, [("/v1/compare", body)] * 2, 2)
-    main1, kids1 = _cpu(server)
     _check_errors(results)
     assert [r[0] for r in results].count(200) >= 1
-    assert (kids1 - kids0) > (main1 - main0), (kids1 - kids0, main1 - main0)
+    assert cpu.kids > cpu.main, (cpu.kids, cpu.main)
     assert hz.failures == 0 and hz.worst < HEALTHZ_BOUND_S, hz.worst
 
 
@@ -169,14 +170,14 @@ def test_inline_models_that_once_exploded_are_solved_off_the_loop(server, n, opt
         (code, out, _), = _post_all(server, [("/v1/allocate", body)], 1)
     assert code == 200 and out["status"] in ("optimal", "unattainable"), out
     assert hz.failures == 0 and hz.worst < HEALTHZ_BOUND_S, hz.worst
-    rows = {"torques": [[0, 0, 300], [1, 0, 0], [0, 2, 1], [300, 100, -50]] * 40, "strategy": "recruitment",
+    # Attainable rows (HiGHS, ~1.2–1.8 ms of CPU each) besides the unattainable one: ~0.15 CPU s, priced
+    # (30 ms a row, err high) under the fixture's COST_BUDGET_S of 5 s.
+    rows = {"torques": [[0, 0, 300], [0, 0, 3], [1, 0, 0], [0, 2, 1]] * 30, "strategy": "recruitment",
             "options": options, "model": model_of(n)}
-    main0, kids0 = _cpu(server)
-    with Healthz(server.url) as hz:
+    with Healthz(server.url) as hz, CPUWatch(server) as cpu:
         (code, many, _), = _post_all(server, [("/v1/allocate/batch", rows)], 1)
-    main1, kids1 = _cpu(server)
     assert code == 200 and many["status"][0] == out["status"], many.get("status")
-    assert kids1 - kids0 > main1 - main0, (kids1 - kids0, main1 - main0)
+    assert cpu.kids > cpu.main, (cpu.kids, cpu.main)
     assert hz.failures == 0 and hz.worst < HEALTHZ_BOUND_S, hz.worst
     ws_url = server.url.replace("http://", "ws://") + "/v1/stream"
     with connect(ws_url, additional_headers=server.headers, open_timeout=30) as ws:

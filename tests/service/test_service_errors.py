@@ -125,7 +125,8 @@ def test_library_error_choices_for_a_backend_that_is_not_installed(client, monke
     from allocator.formulations import _qp_backends
 
     only = {"dual_newton": _qp_backends.DualNewton()}
-    monkeypatch.setattr(_qp_backends, "_registry", lambda: only)
+    # Each backend's package is imported when it is first asked for (_backend): only dual_newton imports.
+    monkeypatch.setattr(_qp_backends, "_backend", only.get)
     out = error(client.post("/v1/allocate", json={"torque": [1, 0, 0], "options": {"backend": "osqp"}}), 422)
     assert out["detail"][0]["choices"] == ["dual_newton", "active_set"]  # the installed one and its alias
     assert "not installed" in out["message"]
