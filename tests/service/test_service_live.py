@@ -58,6 +58,32 @@ def test_invalid_request_and_missing_token(http, live_server):
     assert httpx.get(f"{live_server.url}/readyz").json()["status"] == "ready"  # health needs no token
 
 
+def _default_strategy_rule(live_server):
+    """The one documented leniency of the request schemas: the spec requires ``strategy`` in every
+    member of a strategy union (a discriminator, so generated clients pick the member), while the
+    server reads a body without it as the default strategy (docs/service.md). A body that omits
+    ``strategy`` and is valid once the default is filled in is therefore not schema-violating data the
+    server should have refused; every other violation still is."""
+    import jsonschema
+
+    from allocator.formulations import DEFAULT_STRATEGY
+
+    doc = httpx.get(f"{live_server.url}/openapi.json", headers=live_server.headers).json()
+
+    def lenient(label: str, body) -> bool:
+        if not isinstance(body, dict) or "strategy" in body:
+            return False
+        method, path = label.split(" ", 1)
+        op = doc["paths"].get(path, {}).get(method.lower(), {})
+        schema = op.get("requestBody", {}).get("content", {}).get("application/json", {}).get("schema")
+        if schema is None:
+            return False
+        validator = jsonschema.Draft202012Validator({**schema, "components": doc["components"]})
+        return validator.is_valid({**body, "strategy": DEFAULT_STRATEGY})
+
+    return lenient
+
+
 def run_schemathesis(live_server, *, max_examples: int, seed: int) -> tuple[dict[str, int], list[str], set[str]]:
     """Run schemathesis's engine (examples, coverage and fuzzing phases, as its CLI does) against
     the live server's spec. Returns (status counts, failure descriptions, operations tested)."""
@@ -77,14 +103,19 @@ def run_schemathesis(live_server, *, max_examples: int, seed: int) -> tuple[dict
     counts: dict[str, int] = {}
     failures: list[str] = []
     tested: set[str] = set()
+    lenient = _default_strategy_rule(live_server)
     for event in engine.from_schema(schema).execute():
         if isinstance(event, events.ScenarioFinished):
             counts[event.status.value] = counts.get(event.status.value, 0) + 1
             if event.status != Status.SKIP:
                 tested.add(event.recorder.label)
-            for checks in event.recorder.checks.values():
+            for case_id, checks in event.recorder.checks.items():
                 for check in checks:
                     if check.status == Status.FAILURE:
+                        node = event.recorder.cases.get(case_id)
+                        if check.name == "negative_data_rejection" and node is not None and lenient(
+                                event.recorder.label, node.value.body):
+                            continue
                         info = check.failure_info
                         failures.append(f"{event.recorder.label}: {check.name}: {info.failure.title if info else ''}"
                                         f"\n  {info.code_sample if info else ''}")
