@@ -95,9 +95,14 @@ def _run_read_only(site: Path, *, tmp_writable: bool) -> dict:
     env = {k: v for k, v in os.environ.items() if not k.startswith(("NUMBA_", "XDG_", "PYTHON", "TMP"))}
     env.update(HOME=str(site), PYTHONPATH=str(site), PYTHONDONTWRITEBYTECODE="1")
     script = " && ".join(mounts) + ' && exec "$0" -c "$1" "$2"'
-    if tmp_writable:  # the install itself lives in /tmp (pytest's tmp_path): mount it again over the tmpfs
-        script = f"mkdir -p /run/ro-install && mount --bind {site} /run/ro-install && " + script.replace(
-            "mount -t tmpfs tmpfs /tmp", f"mount -t tmpfs tmpfs /tmp && mkdir -p {site} && mount --bind /run/ro-install {site}")
+    if tmp_writable:
+        # What lives under /tmp and must stay visible over the fresh tmpfs: the install (pytest's
+        # tmp_path) and, when the checkout itself is under /tmp (a CI clone), the interpreter's venv.
+        keep = [p for p in dict.fromkeys((site, Path(sys.prefix).resolve())) if Path("/tmp") in p.parents]
+        save = " && ".join(f"mkdir -p /run/keep{i} && mount --bind {p} /run/keep{i}" for i, p in enumerate(keep))
+        back = " && ".join(f"mkdir -p {p} && mount --bind /run/keep{i} {p}" for i, p in enumerate(keep))
+        script = (save + " && " if save else "") + script.replace(
+            "mount -t tmpfs tmpfs /tmp", "mount -t tmpfs tmpfs /tmp" + (" && " + back if back else ""))
     p = subprocess.run([*prefix, "sh", "-c", script, sys.executable, PROBE, json.dumps([TORQUES, GAZES])],
                        cwd=str(site), env=env, capture_output=True, text=True, timeout=900)
     assert p.returncode == 0, p.stderr[-3000:]

@@ -12,6 +12,8 @@ from allocator.formulations import STRATEGIES
 from service.schemas.batch import BatchResponse
 from service.schemas.compare import CompareResponse
 
+from .conftest import start_live_server
+
 
 @pytest.fixture(scope="module")
 def http(live_server):
@@ -136,8 +138,19 @@ def test_schemathesis(live_server):
     assert counts.get("success", 0) >= len(paths)
 
 
-def test_clean_shutdown(live_server):
-    code = live_server.stop()
+def test_clean_shutdown(tmp_path):
+    """A server that has answered (a solve on the loop, one in a solver process, a 422) stops with exit
+    status 0 and no traceback. Its own server: stopping the module's shared one would end the other
+    tests' server whenever random order runs this one first."""
+    server = start_live_server(tmp_path)
+    try:
+        with httpx.Client(base_url=server.url, headers=server.headers, timeout=120) as c:
+            assert c.post("/v1/allocate", json={"torque": [1, 0, 0]}).status_code == 200
+            assert c.post("/v1/allocate/batch", json={"torques": [[1, 0, 0]] * 3000}).status_code == 200
+            assert c.post("/v1/allocate", json={"torque": [1, 0]}).status_code == 422
+    finally:
+        code = server.stop()
+    live_server = server
     log = live_server.log()
     assert code == 0, log
     assert "Application shutdown complete" in log
