@@ -88,9 +88,9 @@ def _muscles(body: dict[str, Any]) -> int:
 
 
 def strategy_cost(name: Any, options: Any, rows: int, muscles: int) -> tuple[float, int]:
-    """(CPU s, peak bytes) of one strategy's solve from its own declaration. Options the strategy would
-    refuse are priced as its defaults (validation then refuses them); an unknown strategy costs the
-    base class's conservative default (validation refuses it too)."""
+    """(CPU s, peak bytes) of one strategy's solve from its own declaration, with the options it takes
+    (:func:`_priced`: the ones it would refuse are left out, and validation then refuses them); an
+    unknown strategy costs the base class's conservative default (validation refuses it too)."""
     cls = STRATEGIES.get(DEFAULT_STRATEGY if name is None else name) if isinstance(name, (str, type(None))) else None
     if cls is None:
         c = Strategy.cost(Strategy.__new__(Strategy), rows, muscles)  # the base's default reads no option
