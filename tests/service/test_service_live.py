@@ -126,6 +126,9 @@ def run_schemathesis(live_server, *, max_examples: int, seed: int) -> tuple[dict
     return counts, failures, tested
 
 
+# Every operation through three phases is ~4 min of requests on a quiet 2-core machine (the sequence and
+# recording endpoints solve what they are sent): the suite's 300 s hang guard is too close for this one.
+@pytest.mark.timeout(900)
 def test_schemathesis(live_server):
     """Every operation, examples + coverage + fuzzing, positive and negative data (fixed seed,
     20 examples per operation): no 5xx, documented status codes and content types, responses that
