@@ -9,11 +9,11 @@ server sends.
 
 from __future__ import annotations
 
-import argparse
-import json
 import sys
 from pathlib import Path
 from typing import Any
+
+from .openapi import render, spec, write_or_check
 
 __all__ = ["DEFAULT_PATH", "document", "render", "main"]
 
@@ -46,7 +46,6 @@ def document(openapi: dict[str, Any] | None = None) -> dict[str, Any]:
 
     import allocator
 
-    from .openapi import spec
     from .schemas.stream import CLIENT_MESSAGES, SERVER_MESSAGES
 
     openapi = spec() if openapi is None else openapi
@@ -120,26 +119,9 @@ def document(openapi: dict[str, Any] | None = None) -> dict[str, Any]:
     }
 
 
-def render(doc: dict[str, Any]) -> str:
-    return json.dumps(doc, indent=2, ensure_ascii=False) + "\n"
-
-
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(description=__doc__)
-    p.add_argument("path", nargs="?", type=Path, default=DEFAULT_PATH)
-    p.add_argument("--check", action="store_true", help="exit 1 when the file differs from the generated document")
-    args = p.parse_args(argv)
-    text = render(document())
-    if args.check:
-        current = args.path.read_text() if args.path.exists() else ""
-        if current != text:
-            print(f"{args.path} is out of date: run `make openapi`", file=sys.stderr)
-            return 1
-        return 0
-    args.path.parent.mkdir(parents=True, exist_ok=True)
-    args.path.write_text(text)
-    print(f"wrote {args.path}")
-    return 0
+    return write_or_check(argv, description=__doc__, default_path=DEFAULT_PATH, make=document,
+                          what="the generated document")
 
 
 if __name__ == "__main__":

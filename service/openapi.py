@@ -11,6 +11,7 @@ import argparse
 import json
 import sys
 from pathlib import Path
+from collections.abc import Callable
 from typing import Any
 
 # The post-processing of the served document lives in service.openapi_document (the app imports it;
@@ -32,12 +33,15 @@ def render(doc: dict[str, Any]) -> str:
     return json.dumps(doc, indent=2, ensure_ascii=False) + "\n"
 
 
-def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(description=__doc__)
-    p.add_argument("path", nargs="?", type=Path, default=DEFAULT_PATH)
-    p.add_argument("--check", action="store_true", help="exit 1 when the file differs from the app's spec")
+def write_or_check(argv: list[str] | None, *, description: str | None, default_path: Path,
+                   make: Callable[[], dict[str, Any]], what: str) -> int:
+    """The command line of a generated document (this spec, :mod:`service.asyncapi`): write ``make()``
+    rendered to PATH, or with ``--check`` exit 1 when PATH differs from it."""
+    p = argparse.ArgumentParser(description=description)
+    p.add_argument("path", nargs="?", type=Path, default=default_path)
+    p.add_argument("--check", action="store_true", help=f"exit 1 when the file differs from {what}")
     args = p.parse_args(argv)
-    text = render(spec())
+    text = render(make())
     if args.check:
         current = args.path.read_text() if args.path.exists() else ""
         if current != text:
@@ -48,6 +52,10 @@ def main(argv: list[str] | None = None) -> int:
     args.path.write_text(text)
     print(f"wrote {args.path}")
     return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    return write_or_check(argv, description=__doc__, default_path=DEFAULT_PATH, make=spec, what="the app's spec")
 
 
 if __name__ == "__main__":
