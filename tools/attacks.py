@@ -46,7 +46,7 @@ import httpx
 import numpy as np
 import psutil
 
-__all__ = ["ATTACKS", "run_attacks"]
+__all__ = ["ATTACKS", "run_attacks", "tree_rss"]
 
 MUSCLE_COUNTS = (7, 9, 12, 16)
 STRATEGY_CASES = [("pseudo_inverse", {}), ("nonnegative_qp", {}), ("min_activation", {}), ("recruitment", {}),
@@ -71,7 +71,8 @@ class Stats:
             self.statuses[code] += 1
 
 
-def _rss(pid: int) -> int:
+def tree_rss(pid: int) -> int:
+    """Resident set of process ``pid`` and its living children (bytes)."""
     p = psutil.Process(pid)
     total = p.memory_info().rss
     for c in p.children(recursive=True):
@@ -274,14 +275,14 @@ def run_attacks(names: list[str] | None = None) -> int:
             with httpx.Client(base_url=server.url, headers=server.headers, timeout=120) as c:
                 c.post("/v1/allocate/batch", json={"torques": [[0, 0, 3]] * 3000})  # a warm solver process
             time.sleep(1.0)
-            rss0 = _rss(server.process.pid)
+            rss0 = tree_rss(server.process.pid)
             for name in names:
                 stats, peak = Stats(), [0]
                 done = threading.Event()
 
                 def sample(peak=peak, done=done) -> None:
                     while not done.wait(0.2):
-                        peak[0] = max(peak[0], _rss(server.process.pid))
+                        peak[0] = max(peak[0], tree_rss(server.process.pid))
 
                 sampler = threading.Thread(target=sample, daemon=True)
                 sampler.start()
@@ -292,7 +293,7 @@ def run_attacks(names: list[str] | None = None) -> int:
                 done.set()
                 sampler.join()
                 time.sleep(1.0)
-                grown = _rss(server.process.pid) - rss0
+                grown = tree_rss(server.process.pid) - rss0
                 # 503 server_busy (Retry-After) is the documented refusal when every solver process is busy,
                 # counted apart; 5xx are the failures (500, 504, …).
                 n5 = sum(v for k, v in stats.statuses.items() if isinstance(k, int) and k >= 500 and k != 503)

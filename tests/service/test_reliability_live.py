@@ -23,6 +23,7 @@ import pytest
 from websockets.sync.client import connect
 
 from benchmarks.costs import model_of
+from tools.attacks import tree_rss
 
 from .conftest import Healthz, start_live_server
 
@@ -100,17 +101,6 @@ class CPUWatch:
 def _cpu_main(p: psutil.Process) -> float:
     main = next(t for t in p.threads() if t.id == p.pid)
     return main.user_time + main.system_time
-
-
-def _rss(server) -> int:
-    p = psutil.Process(server.process.pid)
-    total = p.memory_info().rss
-    for c in p.children(recursive=True):
-        try:
-            total += c.memory_info().rss
-        except psutil.NoSuchProcess:
-            pass
-    return total
 
 
 def _post_all(server, bodies: list[tuple[str, dict]], workers: int) -> list[tuple[int, dict, float]]:
@@ -250,7 +240,7 @@ def test_big_batches_over_capacity_get_503_before_their_parse_and_memory_comes_b
 
     rows = np.random.default_rng(3).uniform(-2, 2, size=(100_000, 3)).round(6).tolist()
     body = {"torques": rows}
-    rss0 = _rss(server)
+    rss0 = tree_rss(server.process.pid)
     with Healthz(server.url) as hz:
         t0 = time.monotonic()
         results = _post_all(server, [("/v1/allocate/batch", body)] * 4, 4)
@@ -262,7 +252,7 @@ def test_big_batches_over_capacity_get_503_before_their_parse_and_memory_comes_b
     assert hz.failures == 0 and hz.worst < HEALTHZ_BOUND_S, hz.worst
     assert t0 > 0
     time.sleep(1.0)
-    grown = _rss(server) - rss0
+    grown = tree_rss(server.process.pid) - rss0
     assert grown < 100 * 2**20, f"{grown / 2**20:.0f} MiB"
 
 
